@@ -1,0 +1,559 @@
+//! Environment files: loading (built-in or from a path), `--set` overrides,
+//! validation into an [`EnvConfig`], and content hashes.
+//!
+//! Every environment file has the same top-level tables:
+//!
+//! | table | what |
+//! |---|---|
+//! | `[env]` | `name`, `kind` (which simulator), `description` |
+//! | `[rewards]` | `step`, `subgoal`, `completion`, `failure` (summed within a step) |
+//! | `[dfa]` | the task automaton, see [`crate::dfa`] |
+//! | `[learning]` | α, γ, ε schedule and episode budget shared by every student method |
+//! | `[teacher]` | the teacher's budget, evaluation and distillation temperature τ |
+//! | `[transfer]` | method hyperparameters: λ_AD, λ_PD, η, k, θ, V_init, τ_S, w0, ρ |
+//! | `[source]`, `[target]` | the two variants; their keys depend on `env.kind` |
+//!
+//! Parsing goes text → TOML table → overrides → typed structs (unknown keys
+//! rejected, naming the valid keys at that level) → range checks. Only a
+//! validated [`EnvConfig`] can build environments.
+
+use crate::builtin;
+use crate::dfa::{Dfa, DfaSpec};
+use crate::env::registry::{self, EnvFactory, EnvKind};
+use crate::env::{Env, Variant};
+use crate::error::{check::Checker, ConfigError, Error, Result};
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// `[env]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Meta {
+    /// Name used for result directories.
+    pub name: String,
+    /// Which simulator the variants configure.
+    pub kind: EnvKind,
+    /// One-line description.
+    #[serde(default)]
+    pub description: String,
+}
+
+/// `[rewards]`: the reward convention of the Automaton Distillation
+/// environments. A step's reward is `step + subgoal·(subgoals reached) +
+/// completion (if the task completed) + failure (if it failed)`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Rewards {
+    /// Every step (default −0.1).
+    pub step: f64,
+    /// Each in-order subgoal (default +1).
+    pub subgoal: f64,
+    /// Task completion, which terminates (default +100).
+    pub completion: f64,
+    /// Entering a failure state, which terminates (default 0).
+    pub failure: f64,
+}
+
+/// `[learning]`: shared by every student method, so comparisons are fair.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Learning {
+    /// Learning rate α, in (0, 1].
+    pub alpha: f64,
+    /// Discount γ, in [0, 1).
+    pub gamma: f64,
+    /// ε at episode 0, in [0, 1].
+    pub epsilon_start: f64,
+    /// ε after the decay, in [0, 1].
+    pub epsilon_end: f64,
+    /// Episodes over which ε decays linearly from start to end (0: constant at end).
+    pub epsilon_decay_episodes: u64,
+    /// Student episodes per run.
+    pub episodes: u64,
+}
+
+/// `[teacher]`: Q-learning on the source variant, then distillation.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TeacherCfg {
+    /// Largest number of training episodes.
+    pub episodes: u64,
+    /// ε at episode 0.
+    pub epsilon_start: f64,
+    /// ε after the decay.
+    pub epsilon_end: f64,
+    /// Episodes over which ε decays linearly.
+    pub epsilon_decay_episodes: u64,
+    /// Evaluate the greedy policy every this many episodes.
+    pub eval_every: u64,
+    /// Greedy rollouts per evaluation (also used to distil π_teacher).
+    pub eval_episodes: u64,
+    /// Stop training once the greedy success rate reaches this, in (0, 1].
+    pub target_success: f64,
+    /// Distillation temperature τ of `softmax(Q_teacher/τ)` (paper: τ > 1).
+    pub tau: f64,
+    /// Default teacher seed.
+    pub seed: u64,
+}
+
+/// `[transfer]`: hyperparameters of the transfer methods.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Transfer {
+    /// λ_AD, scale of the automaton reward `r_AD = λ_AD·Q_AD(q,q')` (eq. 5).
+    pub lambda_ad: f64,
+    /// λ_PD, scale of the policy term `g_PD = λ_PD(π_T − π_S)` (eq. 6).
+    pub lambda_pd: f64,
+    /// η, learning rate of the volatility tracker (eq. 7), in (0, 1].
+    pub eta: f64,
+    /// k, sharpness of the trust gate (eq. 8), > 0.
+    pub k: f64,
+    /// θ, confidence threshold of the trust gate in reward units (eq. 8), >= 0.
+    pub theta: f64,
+    /// Initial volatility V_0 (paper: 0, i.e. the gate starts out trusting the student).
+    pub v_init: f64,
+    /// τ_S, temperature of the student softmax π_S (1 = no temperature, as Algorithm 1).
+    pub tau_s: f64,
+    /// w0, initial blend weight of `ad_blend`, in [0, 1].
+    pub w0: f64,
+    /// ρ, per-visit decay of the `ad_blend` weight `w = w0·ρ^n`, in [0, 1].
+    pub rho: f64,
+    /// Fixed trust ω of the `cadent_fixed_trust` ablation (paper: 0.5), in [0, 1].
+    pub fixed_trust: f64,
+}
+
+/// The whole file, after overrides, before kind-specific parsing.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnvFile {
+    pub env: Meta,
+    pub rewards: Rewards,
+    pub dfa: DfaSpec,
+    pub learning: Learning,
+    pub teacher: TeacherCfg,
+    pub transfer: Transfer,
+    pub source: toml::Table,
+    pub target: toml::Table,
+}
+
+/// Where an environment file came from: maps are looked up by built-in name
+/// first, then relative to the file.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Origin {
+    Builtin(&'static str),
+    Path(PathBuf),
+}
+
+impl Origin {
+    /// How the file is named in messages.
+    pub fn label(&self) -> String {
+        match self {
+            Origin::Builtin(n) => format!("envs/{n}.toml (built-in)"),
+            Origin::Path(p) => p.display().to_string(),
+        }
+    }
+
+    fn base_dir(&self) -> Option<PathBuf> {
+        match self {
+            Origin::Builtin(_) => None,
+            Origin::Path(p) => Some(p.parent().map(Path::to_path_buf).unwrap_or_default()),
+        }
+    }
+}
+
+/// What a kind-specific parser gets: the file, where it came from, and helpers.
+pub struct EnvContext<'a> {
+    pub file: &'a EnvFile,
+    pub origin: &'a Origin,
+    /// `origin.label()`.
+    pub label: String,
+}
+
+impl EnvContext<'_> {
+    /// The variant table deserialized into `T` (unknown keys rejected), with
+    /// errors naming `source.`/`target.` paths.
+    pub fn variant<T: DeserializeOwned>(&self, v: Variant) -> Result<T, ConfigError> {
+        let table = match v {
+            Variant::Source => &self.file.source,
+            Variant::Target => &self.file.target,
+        };
+        deserialize_table(table, &self.label, v.name())
+    }
+
+    /// A checker for keys under `source.`/`target.`.
+    pub fn checker(&self, v: Variant) -> Checker<'_> {
+        Checker::new(&self.label, v.name())
+    }
+
+    /// Loads a map (ASCII text): a built-in map name (`assets/maps/<name>`),
+    /// else a path relative to the environment file. `key` names the setting.
+    pub fn load_map(&self, name: &str, key: &str) -> Result<String, ConfigError> {
+        if let Some(text) = builtin::map(name) {
+            return Ok(text.to_string());
+        }
+        let candidates: Vec<PathBuf> = match self.origin.base_dir() {
+            Some(dir) => vec![dir.join(name)],
+            None => vec![PathBuf::from(name)],
+        };
+        for p in &candidates {
+            if let Ok(t) = std::fs::read_to_string(p) {
+                return Ok(t);
+            }
+        }
+        Err(ConfigError::new(
+            &self.label,
+            key,
+            format!(
+                "map `{name}` not found: it is neither a built-in map ({}) nor a readable file at {}",
+                builtin::map_names().join(", "),
+                candidates
+                    .iter()
+                    .map(|p| p.display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(" or ")
+            ),
+        ))
+    }
+}
+
+/// Deserializes a TOML table into `T`; errors name `prefix.<path>`.
+pub fn deserialize_table<T: DeserializeOwned>(
+    table: &toml::Table,
+    file: &str,
+    prefix: &str,
+) -> Result<T, ConfigError> {
+    let value = toml::Value::Table(table.clone());
+    serde_path_to_error::deserialize(value).map_err(|e| {
+        let path = e.path().to_string();
+        let key = match (prefix.is_empty(), path == ".") {
+            (true, _) => path,
+            (false, true) => prefix.to_string(),
+            (false, false) => format!("{prefix}.{path}"),
+        };
+        ConfigError::new(file, key, e.into_inner().to_string())
+    })
+}
+
+/// A validated environment configuration: the file, its DFA, and a factory
+/// for both variants.
+#[derive(Clone)]
+pub struct EnvConfig {
+    pub file: EnvFile,
+    pub origin: Origin,
+    pub dfa: Dfa,
+    factory: Arc<dyn EnvFactory>,
+}
+
+impl std::fmt::Debug for EnvConfig {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("EnvConfig")
+            .field("name", &self.file.env.name)
+            .field("origin", &self.origin)
+            .finish()
+    }
+}
+
+impl EnvConfig {
+    /// Loads `env` (a built-in name or a path) and applies `overrides`
+    /// (`key.path=value`).
+    pub fn load(env: &str, overrides: &[String]) -> Result<EnvConfig> {
+        let (text, origin) = read_source(env)?;
+        Self::from_text(&text, origin, overrides)
+    }
+
+    /// Parses, overrides and validates an environment file's text.
+    pub fn from_text(text: &str, origin: Origin, overrides: &[String]) -> Result<EnvConfig> {
+        let label = origin.label();
+        let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
+            ConfigError::new(&label, "", format!("invalid TOML: {e}"))
+        })?;
+        for o in overrides {
+            apply_override(&mut table, o, &label)?;
+        }
+        let file: EnvFile = deserialize_table(&table, &label, "")?;
+        validate_common(&file, &label)?;
+        let ctx = EnvContext {
+            file: &file,
+            origin: &origin,
+            label: label.clone(),
+        };
+        let factory = registry::parse(file.env.kind, &ctx)?;
+        let dfa = Dfa::from_spec(&file.dfa, &factory.labels(), &label)?;
+        Ok(EnvConfig {
+            file,
+            origin,
+            dfa,
+            factory: Arc::from(factory),
+        })
+    }
+
+    pub fn name(&self) -> &str {
+        &self.file.env.name
+    }
+
+    /// Builds a fresh environment of one variant.
+    pub fn build(&self, variant: Variant) -> Result<Box<dyn Env>> {
+        self.factory.build(variant)
+    }
+
+    /// SHA-256 of the whole resolved configuration (canonical JSON).
+    pub fn hash(&self) -> String {
+        hash_json(&self.file)
+    }
+
+    /// SHA-256 of everything the teacher depends on: kind, rewards, DFA,
+    /// learning rate and discount, teacher settings and the source variant.
+    /// A `--set target.…` override does not change it.
+    pub fn teacher_hash(&self) -> String {
+        #[derive(Serialize)]
+        struct TeacherKey<'a> {
+            kind: EnvKind,
+            rewards: &'a Rewards,
+            dfa: &'a DfaSpec,
+            alpha: f64,
+            gamma: f64,
+            teacher: &'a TeacherCfg,
+            source: &'a toml::Table,
+        }
+        let f = &self.file;
+        hash_json(&TeacherKey {
+            kind: f.env.kind,
+            rewards: &f.rewards,
+            dfa: &f.dfa,
+            alpha: f.learning.alpha,
+            gamma: f.learning.gamma,
+            teacher: &f.teacher,
+            source: &f.source,
+        })
+    }
+
+    /// The resolved file as TOML text.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(&self.file).unwrap_or_default()
+    }
+}
+
+/// SHA-256 hex digest of a value's JSON form.
+pub fn hash_json<T: Serialize>(v: &T) -> String {
+    let json = serde_json::to_vec(v).expect("serializable");
+    let d = Sha256::digest(&json);
+    d.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// Reads a built-in file by name, or a file from a path.
+fn read_source(env: &str) -> Result<(String, Origin)> {
+    if let Some((name, text)) = builtin::env_file(env) {
+        return Ok((text.to_string(), Origin::Builtin(name)));
+    }
+    let p = Path::new(env);
+    if p.exists() {
+        let text = std::fs::read_to_string(p).map_err(|e| {
+            Error::Input(format!("cannot read environment file {}: {e}", p.display()))
+        })?;
+        return Ok((text, Origin::Path(p.to_path_buf())));
+    }
+    Err(Error::Input(format!(
+        "unknown environment `{env}`: not a built-in name ({}) and no such file",
+        builtin::env_names().join(", ")
+    )))
+}
+
+/// Applies one `key.path=value` override to the raw table. The value is read
+/// as TOML (`0.2`, `true`, `"text"`, `[1, 2]`); anything that is not valid
+/// TOML is taken as a string. An integer given for a float key becomes a
+/// float. Unknown intermediate tables are errors listing the keys at that level;
+/// unknown final keys are caught by the typed parse that follows.
+pub fn apply_override(table: &mut toml::Table, o: &str, file: &str) -> Result<(), ConfigError> {
+    let (path, raw) = o.split_once('=').ok_or_else(|| {
+        ConfigError::new(
+            file,
+            "",
+            format!("--set `{o}`: expected KEY=VALUE, e.g. learning.alpha=0.2"),
+        )
+    })?;
+    let path = path.trim();
+    let raw = raw.trim();
+    if path.is_empty() || path.split('.').any(str::is_empty) {
+        return Err(ConfigError::new(
+            file,
+            path,
+            format!("--set `{o}`: empty key"),
+        ));
+    }
+    let mut value: toml::Value = match format!("v = {raw}").parse::<toml::Table>() {
+        Ok(mut t) => t.remove("v").expect("parsed key"),
+        Err(_) => toml::Value::String(raw.to_string()),
+    };
+    let parts: Vec<&str> = path.split('.').collect();
+    let mut cur = table;
+    for (i, part) in parts.iter().enumerate() {
+        let so_far = parts[..=i].join(".");
+        if i + 1 == parts.len() {
+            match cur.get(*part) {
+                Some(toml::Value::Float(_)) => {
+                    if let toml::Value::Integer(n) = value {
+                        value = toml::Value::Float(n as f64);
+                    }
+                }
+                Some(toml::Value::Table(_)) => {
+                    return Err(ConfigError::new(
+                        file,
+                        &so_far,
+                        format!(
+                            "is a table, not a value; its keys are: {}",
+                            keys_of(cur.get(*part))
+                        ),
+                    ))
+                }
+                Some(toml::Value::String(_)) => {
+                    if !value.is_str() {
+                        value = toml::Value::String(raw.to_string());
+                    }
+                }
+                _ => {}
+            }
+            cur.insert(part.to_string(), value);
+            return Ok(());
+        }
+        let listing = keys_of_table(cur);
+        match cur.get_mut(*part) {
+            Some(toml::Value::Table(t)) => cur = t,
+            Some(_) => {
+                return Err(ConfigError::new(
+                    file,
+                    &so_far,
+                    "is a value, not a table: cannot set a key inside it",
+                ))
+            }
+            None => {
+                return Err(ConfigError::new(
+                    file,
+                    &so_far,
+                    format!("unknown key `{part}`; valid keys at this level: {listing}"),
+                ))
+            }
+        }
+    }
+    Ok(())
+}
+
+fn keys_of(v: Option<&toml::Value>) -> String {
+    match v {
+        Some(toml::Value::Table(t)) => keys_of_table(t),
+        _ => String::new(),
+    }
+}
+
+fn keys_of_table(t: &toml::Table) -> String {
+    t.keys().cloned().collect::<Vec<_>>().join(", ")
+}
+
+/// Range checks of the common tables.
+fn validate_common(f: &EnvFile, file: &str) -> Result<(), ConfigError> {
+    let env = Checker::new(file, "env");
+    if f.env.name.is_empty()
+        || !f
+            .env
+            .name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+    {
+        return Err(env.err(
+            "name",
+            format!(
+                "`{}` is not a valid name: use letters, digits, `_` and `-`",
+                f.env.name
+            ),
+        ));
+    }
+    let r = Checker::new(file, "rewards");
+    r.finite("step", f.rewards.step)?;
+    r.finite("subgoal", f.rewards.subgoal)?;
+    r.finite("completion", f.rewards.completion)?;
+    r.finite("failure", f.rewards.failure)?;
+
+    let l = Checker::new(file, "learning");
+    l.left_open("alpha", f.learning.alpha, 0.0, 1.0)?;
+    l.right_open("gamma", f.learning.gamma, 0.0, 1.0)?;
+    l.closed("epsilon_start", f.learning.epsilon_start, 0.0, 1.0)?;
+    l.closed("epsilon_end", f.learning.epsilon_end, 0.0, 1.0)?;
+    l.count("episodes", f.learning.episodes, 1, 10_000_000)?;
+    l.count(
+        "epsilon_decay_episodes",
+        f.learning.epsilon_decay_episodes,
+        0,
+        10_000_000,
+    )?;
+
+    let t = Checker::new(file, "teacher");
+    t.count("episodes", f.teacher.episodes, 1, 10_000_000)?;
+    t.closed("epsilon_start", f.teacher.epsilon_start, 0.0, 1.0)?;
+    t.closed("epsilon_end", f.teacher.epsilon_end, 0.0, 1.0)?;
+    t.count(
+        "epsilon_decay_episodes",
+        f.teacher.epsilon_decay_episodes,
+        0,
+        10_000_000,
+    )?;
+    t.count("eval_every", f.teacher.eval_every, 1, 10_000_000)?;
+    t.count("eval_episodes", f.teacher.eval_episodes, 1, 100_000)?;
+    t.left_open("target_success", f.teacher.target_success, 0.0, 1.0)?;
+    t.positive("tau", f.teacher.tau)?;
+
+    let x = Checker::new(file, "transfer");
+    x.finite("lambda_ad", f.transfer.lambda_ad)?;
+    x.finite("lambda_pd", f.transfer.lambda_pd)?;
+    x.left_open("eta", f.transfer.eta, 0.0, 1.0)?;
+    x.positive("k", f.transfer.k)?;
+    x.non_negative("theta", f.transfer.theta)?;
+    x.non_negative("v_init", f.transfer.v_init)?;
+    x.positive("tau_s", f.transfer.tau_s)?;
+    x.closed("w0", f.transfer.w0, 0.0, 1.0)?;
+    x.closed("rho", f.transfer.rho, 0.0, 1.0)?;
+    x.closed("fixed_trust", f.transfer.fixed_trust, 0.0, 1.0)?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn table(s: &str) -> toml::Table {
+        s.parse().unwrap()
+    }
+
+    #[test]
+    fn override_sets_floats_from_integers() {
+        let mut t = table("[learning]\nalpha = 0.1\n");
+        apply_override(&mut t, "learning.alpha=1", "f").unwrap();
+        assert_eq!(t["learning"]["alpha"].as_float(), Some(1.0));
+    }
+
+    #[test]
+    fn override_unknown_table_lists_keys() {
+        let mut t = table("[learning]\nalpha = 0.1\n[env]\nname='x'\n");
+        let e = apply_override(&mut t, "lerning.alpha=1", "f").unwrap_err();
+        assert!(
+            e.message
+                .contains("valid keys at this level: env, learning"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn override_needs_equals() {
+        let mut t = table("");
+        let e = apply_override(&mut t, "learning.alpha", "f").unwrap_err();
+        assert!(e.message.contains("KEY=VALUE"));
+    }
+
+    #[test]
+    fn override_on_table_is_error() {
+        let mut t = table("[learning]\nalpha = 0.1\n");
+        let e = apply_override(&mut t, "learning=3", "f").unwrap_err();
+        assert!(e.message.contains("is a table"), "{e}");
+    }
+}

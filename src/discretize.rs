@@ -1,0 +1,343 @@
+//! Discretizers: continuous observation → tabular state index.
+//!
+//! Declared in an environment file per variant:
+//!
+//! ```toml
+//! [target.discretizer]
+//! dims = [
+//!   { name = "x", bins = 16, low = -1.2, high = 0.6 },
+//!   { name = "battery", categorical = 5 },
+//! ]
+//! ```
+//!
+//! A `bins` dimension splits `[low, high]` into equal-width bins; values
+//! outside clamp to the first or last bin. A `categorical` dimension rounds the
+//! value to the nearest integer and clamps it to `0..categorical`. The index is
+//! mixed-radix over the dimensions in the order listed (the first dimension
+//! varies slowest). Observation components not listed are ignored. A
+//! non-finite observation is an error, never an index.
+
+use crate::env::{Obs, ObsDim};
+use crate::error::{ConfigError, EnvError};
+use serde::{Deserialize, Serialize};
+
+/// One dimension as written in the file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DimSpec {
+    /// Observation component name (see `cadent envs`).
+    pub name: String,
+    /// Number of equal-width bins over `[low, high]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bins: Option<u64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub low: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub high: Option<f64>,
+    /// Number of categories `0..categorical` (values are rounded).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub categorical: Option<u64>,
+}
+
+/// The `discretizer` table of a variant.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DiscretizerSpec {
+    pub dims: Vec<DimSpec>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Dim {
+    Bins {
+        obs: usize,
+        bins: usize,
+        low: f64,
+        /// `bins / (high - low)`.
+        scale: f64,
+    },
+    Categorical {
+        obs: usize,
+        n: usize,
+    },
+}
+
+/// A validated discretizer.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Discretizer {
+    dims: Vec<Dim>,
+    names: Vec<String>,
+    n_states: usize,
+}
+
+/// Largest tabular state count a discretizer may produce.
+pub const MAX_STATES: u64 = 50_000_000;
+
+impl Discretizer {
+    /// Validates `spec` against the environment's observation components.
+    /// `key` is the dotted path of the table (`target.discretizer`).
+    pub fn new(
+        spec: &DiscretizerSpec,
+        obs: &[ObsDim],
+        file: &str,
+        key: &str,
+    ) -> Result<Self, ConfigError> {
+        let names: Vec<&str> = obs.iter().map(|d| d.name.as_str()).collect();
+        if spec.dims.is_empty() {
+            return Err(ConfigError::new(
+                file,
+                format!("{key}.dims"),
+                format!(
+                    "a discretizer needs at least one dimension; observation components are: {}",
+                    names.join(", ")
+                ),
+            ));
+        }
+        let mut dims = Vec::new();
+        let mut n_states: u64 = 1;
+        for (i, d) in spec.dims.iter().enumerate() {
+            let k = format!("{key}.dims[{i}]");
+            let e = |sub: &str, msg: String| {
+                let key = if sub.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{k}.{sub}")
+                };
+                ConfigError::new(file, key, msg)
+            };
+            let o = names.iter().position(|n| *n == d.name).ok_or_else(|| {
+                e(
+                    "name",
+                    format!(
+                        "unknown observation component `{}`; allowed: {}",
+                        d.name,
+                        names.join(", ")
+                    ),
+                )
+            })?;
+            if spec.dims[..i].iter().any(|p| p.name == d.name) {
+                return Err(e("name", format!("component `{}` is listed twice", d.name)));
+            }
+            let dim = match (d.bins, d.categorical) {
+                (Some(_), Some(_)) => {
+                    return Err(e(
+                        "",
+                        "give either `bins` (with `low` and `high`) or `categorical`, not both"
+                            .into(),
+                    ))
+                }
+                (None, None) => {
+                    return Err(e(
+                        "",
+                        "missing `bins` (with `low` and `high`) or `categorical`".into(),
+                    ))
+                }
+                (Some(b), None) => {
+                    if b == 0 || b > 100_000 {
+                        return Err(e(
+                            "bins",
+                            format!("{b} is out of range: must be an integer in [1, 100000]"),
+                        ));
+                    }
+                    let low = d
+                        .low
+                        .ok_or_else(|| e("low", "missing (required with `bins`)".into()))?;
+                    let high = d
+                        .high
+                        .ok_or_else(|| e("high", "missing (required with `bins`)".into()))?;
+                    if !low.is_finite() {
+                        return Err(e("low", format!("{low} is not a finite number")));
+                    }
+                    if !high.is_finite() {
+                        return Err(e("high", format!("{high} is not a finite number")));
+                    }
+                    if high <= low {
+                        return Err(e(
+                            "high",
+                            format!("{high} must be greater than low = {low}"),
+                        ));
+                    }
+                    Dim::Bins {
+                        obs: o,
+                        bins: b as usize,
+                        low,
+                        scale: b as f64 / (high - low),
+                    }
+                }
+                (None, Some(c)) => {
+                    if c == 0 || c > 100_000 {
+                        return Err(e(
+                            "categorical",
+                            format!("{c} is out of range: must be an integer in [1, 100000]"),
+                        ));
+                    }
+                    if d.low.is_some() || d.high.is_some() {
+                        return Err(e("", "`low`/`high` apply only to `bins` dimensions".into()));
+                    }
+                    Dim::Categorical {
+                        obs: o,
+                        n: c as usize,
+                    }
+                }
+            };
+            n_states = n_states.saturating_mul(dim.size() as u64);
+            dims.push(dim);
+        }
+        if n_states > MAX_STATES {
+            return Err(ConfigError::new(
+                file,
+                format!("{key}.dims"),
+                format!("the product of bins is {n_states} states; at most {MAX_STATES} allowed"),
+            ));
+        }
+        Ok(Discretizer {
+            dims,
+            names: spec.dims.iter().map(|d| d.name.clone()).collect(),
+            n_states: n_states as usize,
+        })
+    }
+
+    /// Number of tabular states.
+    pub fn n_states(&self) -> usize {
+        self.n_states
+    }
+
+    /// Names of the discretized components, in index order.
+    pub fn names(&self) -> &[String] {
+        &self.names
+    }
+
+    /// The mixed-radix index of `obs` (first dimension slowest).
+    #[inline]
+    pub fn index(&self, obs: &Obs) -> Result<usize, EnvError> {
+        let mut idx = 0usize;
+        for d in &self.dims {
+            let (o, size) = match *d {
+                Dim::Bins { obs, bins, .. } => (obs, bins),
+                Dim::Categorical { obs, n } => (obs, n),
+            };
+            let v = obs_value(obs, o)?;
+            let b = match *d {
+                Dim::Bins {
+                    bins, low, scale, ..
+                } => {
+                    let f = ((v - low) * scale).floor();
+                    if f <= 0.0 {
+                        0
+                    } else if f >= (bins - 1) as f64 {
+                        bins - 1
+                    } else {
+                        f as usize
+                    }
+                }
+                Dim::Categorical { n, .. } => {
+                    let r = v.round();
+                    if r <= 0.0 {
+                        0
+                    } else if r >= (n - 1) as f64 {
+                        n - 1
+                    } else {
+                        r as usize
+                    }
+                }
+            };
+            idx = idx * size + b;
+        }
+        Ok(idx)
+    }
+
+    /// Per-dimension bin of `obs` (for display and tests).
+    pub fn bins_of(&self, obs: &Obs) -> Result<Vec<usize>, EnvError> {
+        let mut idx = self.index(obs)?;
+        let mut out = vec![0; self.dims.len()];
+        for (i, d) in self.dims.iter().enumerate().rev() {
+            out[i] = idx % d.size();
+            idx /= d.size();
+        }
+        Ok(out)
+    }
+}
+
+fn obs_value(obs: &Obs, o: usize) -> Result<f64, EnvError> {
+    let v = obs[o];
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(EnvError::NonFinite {
+            what: format!("observation component {o}"),
+            value: v,
+        })
+    }
+}
+
+impl Dim {
+    fn size(&self) -> usize {
+        match *self {
+            Dim::Bins { bins, .. } => bins,
+            Dim::Categorical { n, .. } => n,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn obs_dims() -> Vec<ObsDim> {
+        vec![
+            ObsDim::new("x", -1.0, 1.0, "m"),
+            ObsDim::new("v", -2.0, 2.0, "m/s"),
+            ObsDim::new("flag", 0.0, 1.0, ""),
+        ]
+    }
+
+    fn spec() -> DiscretizerSpec {
+        toml::from_str(
+            r#"dims = [
+                { name = "x", bins = 4, low = -1.0, high = 1.0 },
+                { name = "flag", categorical = 2 },
+            ]"#,
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn mixed_radix_and_clamping() {
+        let d = Discretizer::new(&spec(), &obs_dims(), "f", "k").unwrap();
+        assert_eq!(d.n_states(), 8);
+        let ix = |x: f64, f: f64| d.index(&Obs::from_slice(&[x, 0.0, f])).unwrap();
+        assert_eq!(ix(-1.0, 0.0), 0);
+        assert_eq!(ix(-0.49, 0.0), 2);
+        assert_eq!(ix(-0.51, 1.0), 1);
+        assert_eq!(ix(0.99, 1.0), 7);
+        assert_eq!(ix(1.0, 1.0), 7);
+        assert_eq!(ix(55.0, 9.0), 7, "out of range clamps");
+        assert_eq!(ix(-55.0, -3.0), 0, "out of range clamps");
+    }
+
+    #[test]
+    fn non_finite_is_an_error() {
+        let d = Discretizer::new(&spec(), &obs_dims(), "f", "k").unwrap();
+        assert!(d.index(&Obs::from_slice(&[f64::NAN, 0.0, 0.0])).is_err());
+        assert!(d
+            .index(&Obs::from_slice(&[0.0, 0.0, f64::INFINITY]))
+            .is_err());
+    }
+
+    #[test]
+    fn rejects_zero_bins_bad_bounds_and_unknown_names() {
+        let bad = |t: &str| {
+            let s: DiscretizerSpec = toml::from_str(t).unwrap();
+            Discretizer::new(&s, &obs_dims(), "f", "target.discretizer").unwrap_err()
+        };
+        let e = bad(r#"dims = [{ name = "x", bins = 0, low = 0.0, high = 1.0 }]"#);
+        assert_eq!(e.key, "target.discretizer.dims[0].bins");
+        let e = bad(r#"dims = [{ name = "x", bins = 3, low = 1.0, high = 1.0 }]"#);
+        assert_eq!(e.key, "target.discretizer.dims[0].high");
+        let e = bad(r#"dims = [{ name = "x", bins = 3, low = nan, high = 1.0 }]"#);
+        assert!(e.message.contains("finite"));
+        let e = bad(r#"dims = [{ name = "speed", bins = 3, low = 0.0, high = 1.0 }]"#);
+        assert!(e.message.contains("allowed: x, v, flag"), "{e}");
+        let e = bad(r#"dims = [{ name = "flag", categorical = 0 }]"#);
+        assert_eq!(e.key, "target.discretizer.dims[0].categorical");
+    }
+}
