@@ -10,6 +10,8 @@ pub mod dfa;
 pub mod discretize;
 pub mod env;
 pub mod error;
+pub mod experiment;
+pub mod plot;
 
 pub use config::EnvConfig;
 pub use dfa::Dfa;

@@ -1,0 +1,490 @@
+//! The report of a results directory, rebuilt from the run CSVs alone (this
+//! is what `cadent plot DIR` does, and what `cadent experiment` ends with):
+//!
+//! ```text
+//! DIR/summary.md                      claims beside measurements, tables per environment, definitions
+//! DIR/<env>/summary.json              every statistic and curve (serde of EnvSummary)
+//! DIR/<env>/figures/*.svg, *.png      the figures of crate::plot::figures
+//! DIR/<env>/figures/dfa.dot (+ .svg, .png with Graphviz)
+//! ```
+//!
+//! Every file is written atomically, and the same inputs give byte-identical
+//! `summary.json`, `summary.md` and SVG files (no timestamps or absolute
+//! paths; fixed orders; seeded bootstrap).
+
+use super::methods;
+use super::results::{load_results, write_atomic};
+use super::stats::{Crossing, Interval, MeanSe};
+use super::summary::{seeds_text, summarize_env, ClaimUnit, EnvSummary, StatsConfig};
+use crate::error::{Error, Result};
+use crate::plot::dfa::{write_dfa_figures, DfaFigures};
+use crate::plot::figures::write_env_figures;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// What [`write_report_with`] computes and writes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReportOptions {
+    /// How the statistics are computed.
+    pub stats: StatsConfig,
+    /// Write figures (SVG and PNG); `false` writes only the summaries.
+    pub figures: bool,
+    /// The Graphviz executable used for the DFA diagram (`dot`).
+    pub graphviz: PathBuf,
+}
+
+impl Default for ReportOptions {
+    fn default() -> Self {
+        ReportOptions {
+            stats: StatsConfig::default(),
+            figures: true,
+            graphviz: PathBuf::from("dot"),
+        }
+    }
+}
+
+/// What was written.
+#[derive(Debug, Clone)]
+pub struct Report {
+    pub summaries: Vec<EnvSummary>,
+    /// Every file written, in writing order.
+    pub files: Vec<PathBuf>,
+    /// The automaton figures per environment (same order as `summaries`);
+    /// `None` without a `dfa.dot` or when figures are off.
+    pub dfa: Vec<Option<DfaFigures>>,
+}
+
+/// [`write_report_with`] with the default options.
+pub fn write_report(dir: &Path) -> Result<Report> {
+    write_report_with(dir, &ReportOptions::default())
+}
+
+/// Reads every run under `dir`, computes each environment's summary, and
+/// writes `summary.json` per environment, the figures, and `dir/summary.md`.
+pub fn write_report_with(dir: &Path, opts: &ReportOptions) -> Result<Report> {
+    opts.stats.validate()?;
+    let tree = load_results(dir)?;
+    let mut report = Report {
+        summaries: Vec::new(),
+        files: Vec::new(),
+        dfa: Vec::new(),
+    };
+    for env in &tree.envs {
+        let summary = summarize_env(env, &opts.stats)?;
+        let env_dir = dir.join(&env.env);
+        let json_path = env_dir.join("summary.json");
+        let mut json = serde_json::to_string_pretty(&summary)
+            .map_err(|e| Error::Other(format!("serializing the summary of {}: {e}", env.env)))?;
+        json.push('\n');
+        write_atomic(&json_path, json.as_bytes())?;
+        report.files.push(json_path);
+        let mut dfa = None;
+        if opts.figures {
+            let fig_dir = env_dir.join("figures");
+            report.files.extend(write_env_figures(&fig_dir, &summary)?);
+            if let Some(dot) = &env.dfa_dot {
+                let d = write_dfa_figures(&fig_dir, dot, &opts.graphviz)?;
+                report.files.extend(d.files());
+                dfa = Some(d);
+            }
+        }
+        report.summaries.push(summary);
+        report.dfa.push(dfa);
+    }
+    let md_path = dir.join("summary.md");
+    let md = markdown(&report.summaries, &report.dfa, opts.figures);
+    write_atomic(&md_path, md.as_bytes())?;
+    report.files.push(md_path);
+    Ok(report)
+}
+
+fn num(x: f64) -> String {
+    if x.abs() >= 1000.0 {
+        group(x.round() as i64)
+    } else {
+        format!("{x:.2}")
+    }
+}
+
+fn signed(x: f64) -> String {
+    if x >= 0.0 {
+        format!("+{}", num(x))
+    } else {
+        num(x)
+    }
+}
+
+fn group(v: i64) -> String {
+    let digits = v.unsigned_abs().to_string();
+    let mut out = String::new();
+    for (i, c) in digits.chars().enumerate() {
+        if i > 0 && (digits.len() - i).is_multiple_of(3) {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    if v < 0 {
+        format!("-{out}")
+    } else {
+        out
+    }
+}
+
+fn pct(x: f64) -> String {
+    format!("{:.0}%", x * 100.0)
+}
+
+fn mean_se(m: &MeanSe) -> String {
+    format!("{} ± {}", num(m.mean), num(m.se))
+}
+
+fn interval(iv: &Option<Interval>, f: fn(f64) -> String) -> String {
+    match iv {
+        Some(iv) => format!("{} [{}, {}]", f(iv.estimate), f(iv.low), f(iv.high)),
+        None => "—".to_string(),
+    }
+}
+
+fn crossing(c: &Option<Crossing>) -> String {
+    match c {
+        Some(Crossing::Reached(x)) => group(*x as i64),
+        Some(Crossing::Censored(x)) => format!("not reached (> {})", group(*x as i64)),
+        None => "—".to_string(),
+    }
+}
+
+const FIGURES: [(&str, &str); 5] = [
+    ("reward_per_episode", "Reward per episode"),
+    ("steps_per_episode", "Steps per episode"),
+    ("reward_per_cumulative_steps", "Reward per cumulative steps"),
+    ("ablation", "Ablation"),
+    ("trust_per_episode", "Mean trust per episode"),
+];
+
+/// The text of `summary.md`.
+pub fn markdown(summaries: &[EnvSummary], dfa: &[Option<DfaFigures>], figures: bool) -> String {
+    let mut s = String::new();
+    let version = env!("CARGO_PKG_VERSION");
+    let _ = writeln!(s, "# cadent results summary\n");
+    let _ = writeln!(
+        s,
+        "Computed by cadent {version} from the run CSVs alone; `cadent plot DIR` recomputes this file, every `<env>/summary.json` and every figure. Definitions are at the end.\n"
+    );
+
+    // Claims.
+    let _ = writeln!(s, "## The paper's claims beside the measurements\n");
+    let any_claims = summaries.iter().any(|e| !e.claims.is_empty());
+    if !any_claims {
+        let _ = writeln!(
+            s,
+            "No environment has `cadent` runs together with a baseline: no claim can be checked.\n"
+        );
+    } else {
+        let _ = writeln!(
+            s,
+            "Measured value: the estimate on all seeds, then its 95% bootstrap interval over seeds. Verdict rule: *supported* when the interval excludes no effect and overlaps the claimed range (*larger than claimed* when it lies above it); *partly* when it excludes no effect but lies below the range; *inconclusive* when it includes no effect but reaches the range; *not supported* when it includes no effect and stays below the range; *contradicted* when it lies entirely on the wrong side of zero. Claims without a range need the interval above zero.\n"
+        );
+        let _ = writeln!(
+            s,
+            "| Environment | Claim | CADENT vs | Claimed | Measured [95% CI] | Verdict | Notes |"
+        );
+        let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+        for e in summaries {
+            for c in &e.claims {
+                let f: fn(f64) -> String = match c.unit {
+                    ClaimUnit::Share => pct,
+                    ClaimUnit::Return => signed,
+                };
+                let claimed = match c.claimed {
+                    Some((lo, hi)) => format!("{}–{}", pct(lo), pct(hi)),
+                    None => "> 0".to_string(),
+                };
+                let _ = writeln!(
+                    s,
+                    "| {} | \"{}\" ({}) | {} | {} | {} | **{}** | {} |",
+                    e.env,
+                    c.claim,
+                    c.source,
+                    methods::display_name(&c.baseline),
+                    claimed,
+                    interval(&c.measured, f),
+                    c.verdict.text(),
+                    if c.notes.is_empty() {
+                        String::new()
+                    } else {
+                        c.notes.join("; ")
+                    }
+                );
+            }
+        }
+        let _ = writeln!(s);
+    }
+
+    // Q-tables out of range, up front: they must not go unnoticed.
+    let flagged: Vec<(&str, &str, &[u64], usize)> = summaries
+        .iter()
+        .flat_map(|e| {
+            e.methods
+                .iter()
+                .filter(|m| !m.q_out_of_range_seeds.is_empty())
+                .map(move |m| {
+                    (
+                        e.env.as_str(),
+                        m.method.as_str(),
+                        m.q_out_of_range_seeds.as_slice(),
+                        m.seeds.len(),
+                    )
+                })
+        })
+        .collect();
+    if !flagged.is_empty() {
+        let _ = writeln!(s, "## ⚠ Q-tables out of range\n");
+        let _ = writeln!(
+            s,
+            "These runs' Q-tables left the range the rewards allow (manifest `q_out_of_range`, SPEC §2). They are kept in every statistic, drawn dashed, and marked in the legends.\n"
+        );
+        for (env, method, seeds, n) in flagged {
+            let _ = writeln!(
+                s,
+                "- {env} / {method}: {}/{n} seeds (seed {})",
+                seeds.len(),
+                seeds_text(seeds)
+            );
+        }
+        let _ = writeln!(s);
+    }
+
+    let _ = writeln!(s, "## Environments\n");
+    for (e, d) in summaries.iter().zip(dfa) {
+        env_section(&mut s, e, d.as_ref(), figures);
+    }
+
+    definitions(&mut s, summaries.first().map(|e| &e.config));
+    s
+}
+
+fn env_section(s: &mut String, e: &EnvSummary, dfa: Option<&DfaFigures>, figures: bool) {
+    let _ = writeln!(s, "### {}\n", e.env);
+    let t = &e.threshold;
+    let threshold = match t.value {
+        Some(v) => format!(
+            "{} = L + {}·(H − L) with L = {}, the worst initial return ({}), and H = {}, the best final return ({})",
+            num(v),
+            t.fraction,
+            num(t.low),
+            methods::display_name(&t.low_method),
+            num(t.high),
+            methods::display_name(&t.high_method)
+        ),
+        None => format!(
+            "undefined: no method's final return ({}, {}) is above the worst initial return ({}, {})",
+            num(t.high),
+            methods::display_name(&t.high_method),
+            num(t.low),
+            methods::display_name(&t.low_method)
+        ),
+    };
+    let _ = writeln!(
+        s,
+        "Smoothing window: {} episodes. Threshold ({}%): {}. Teacher artifact: {}.\n",
+        e.smoothing_window,
+        (t.fraction * 100.0).round(),
+        threshold,
+        if e.teacher_present {
+            "present"
+        } else {
+            "missing"
+        }
+    );
+    for w in &e.warnings {
+        let _ = writeln!(s, "- **Warning:** {w}");
+    }
+    if !e.warnings.is_empty() {
+        let _ = writeln!(s);
+    }
+
+    let _ = writeln!(
+        s,
+        "| Method | Seeds | Episodes | Initial return | Final return | IQM final | Final steps/episode | Final success | Episodes to thr. | Steps to thr. | Seeds reaching thr. | Q out of range |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for m in &e.methods {
+        let reached = m
+            .seed_steps_to_threshold
+            .iter()
+            .filter(|c| !c.is_censored())
+            .count();
+        let oor = if m.q_out_of_range_seeds.is_empty() {
+            if m.seeds_without_manifest.len() == m.seeds.len() {
+                "unknown (no manifests)".to_string()
+            } else {
+                "none".to_string()
+            }
+        } else {
+            format!(
+                "**{}/{} (seed {})**",
+                m.q_out_of_range_seeds.len(),
+                m.seeds.len(),
+                seeds_text(&m.q_out_of_range_seeds)
+            )
+        };
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            m.display,
+            m.seeds.len(),
+            m.episodes,
+            mean_se(&m.initial_return),
+            mean_se(&m.final_return),
+            num(m.final_return_iqm),
+            mean_se(&m.final_steps),
+            pct(m.final_success.mean),
+            m.episodes_to_threshold
+                .map_or("not reached".to_string(), |x| x.to_string()),
+            crossing(&m.steps_to_threshold),
+            if e.threshold.value.is_some() {
+                format!("{reached}/{}", m.seeds.len())
+            } else {
+                "—".to_string()
+            },
+            oor
+        );
+    }
+    let _ = writeln!(s);
+
+    if !e.comparisons.is_empty() {
+        let _ = writeln!(
+            s,
+            "| Method vs baseline | Sample-efficiency ratio | Fewer samples | Censored resamples (method / baseline / both) | Steps/episode reduction | Jumpstart | Asymptotic gain |"
+        );
+        let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+        for c in &e.comparisons {
+            let ratio = match (
+                &c.sample_efficiency_ratio,
+                c.method_censored,
+                c.baseline_censored,
+            ) {
+                (Some(_), true, false) => format!(
+                    "≥ {} (method never reached)",
+                    interval(&c.sample_efficiency_ratio, num)
+                ),
+                (Some(_), false, true) => format!(
+                    "≤ {} (baseline never reached)",
+                    interval(&c.sample_efficiency_ratio, num)
+                ),
+                _ => interval(&c.sample_efficiency_ratio, num),
+            };
+            let resamples = c
+                .sample_efficiency_ratio
+                .map_or(e.config.bootstrap_resamples, |r| r.resamples);
+            let _ = writeln!(
+                s,
+                "| {} vs {} | {} | {} | {} / {} / {} of {} | {} | {} | {} |",
+                methods::display_name(&c.method),
+                methods::display_name(&c.baseline),
+                ratio,
+                interval(&c.fewer_samples, pct),
+                c.resamples_method_censored,
+                c.resamples_baseline_censored,
+                c.resamples_both_censored,
+                resamples,
+                interval(&c.steps_per_episode_reduction, pct),
+                interval(&c.jumpstart, signed),
+                interval(&c.asymptotic_gain, signed),
+            );
+        }
+        let _ = writeln!(s);
+    }
+
+    if figures {
+        let _ = writeln!(s, "Figures (SVG and PNG in `{}/figures/`):", e.env);
+        for (stem, title) in FIGURES {
+            let exists = match stem {
+                "ablation" => e.methods.iter().any(|m| methods::is_ablation(&m.method)),
+                "trust_per_episode" => e
+                    .methods
+                    .iter()
+                    .any(|m| m.curves.trust_smoothed_mean.is_some()),
+                _ => true,
+            };
+            if exists {
+                let _ = writeln!(
+                    s,
+                    "[{title}]({env}/figures/{stem}.svg) ([PNG]({env}/figures/{stem}.png))",
+                    env = e.env
+                );
+                let _ = writeln!(s);
+            }
+        }
+        match dfa {
+            Some(DfaFigures::Rendered { .. }) => {
+                let _ = writeln!(
+                    s,
+                    "DFA: [SVG]({env}/figures/dfa.svg), [PNG]({env}/figures/dfa.png), [DOT]({env}/figures/dfa.dot)\n",
+                    env = e.env
+                );
+            }
+            Some(DfaFigures::DotOnly { reason, .. }) => {
+                let _ = writeln!(
+                    s,
+                    "DFA: [DOT]({env}/figures/dfa.dot) only. {reason}.\n",
+                    env = e.env
+                );
+            }
+            None => {
+                let _ = writeln!(s, "DFA: no `dfa.dot` in the results.\n");
+            }
+        }
+    }
+}
+
+fn definitions(s: &mut String, cfg: Option<&StatsConfig>) {
+    let d = StatsConfig::default();
+    let c = cfg.unwrap_or(&d);
+    let _ = writeln!(s, "## Definitions\n");
+    let lines = [
+        "**Return**: the environment's own (extrinsic) return of an episode; intrinsic terms are never included.".to_string(),
+        "**Mean ± SE**: mean over seeds, and sample standard deviation (n − 1) over √n; 0 for a single seed.".to_string(),
+        format!(
+            "**Smoothing**: trailing moving average of each seed's curve over max(1, ⌊{}·n⌋) episodes (n = most episodes of any method in the environment); the window is in every figure subtitle.",
+            c.smoothing_fraction
+        ),
+        format!(
+            "**Initial / final performance**: mean raw return over the first / last max(1, ⌊{}·n⌋) episodes of a seed, then mean ± SE over seeds; **IQM**: mean of the seeds' final returns after dropping ⌊n/4⌋ from each end.",
+            c.segment_fraction
+        ),
+        format!(
+            "**Threshold**: T = L + {}·(H − L), where L is the worst initial and H the best final performance over all methods of the environment; a normalized scale, so returns may be negative.",
+            c.threshold_fraction
+        ),
+        "**Steps to threshold**: first cumulative environment step at which the mean over seeds of the smoothed return (value of the last finished episode) reaches T, on the steps every seed has run; a curve that never does is censored at its end. **Episodes to threshold**: first episode at which the mean smoothed return reaches T (Taylor & Stone's time to threshold).".to_string(),
+        "**Sample-efficiency ratio** of M vs B: steps_to_threshold(M) / steps_to_threshold(B); below 1 means M needs fewer samples; **fewer samples** = 1 − ratio. A censored curve counts at its total steps (the ratio is then a bound); resamples where both are censored have no ratio.".to_string(),
+        "**Steps/episode reduction**: 1 − final steps per episode of M / of B. **Jumpstart**: initial(M) − initial(B). **Asymptotic gain**: final(M) − final(B).".to_string(),
+        format!(
+            "**Intervals**: {:.0}% percentile bootstrap over seeds: the seeds of M and of B are resampled with replacement ({} resamples, ChaCha8 seeded with {} XOR FNV-1a(\"env/M/B\")), all curves and statistics recomputed per resample.",
+            c.confidence_level * 100.0,
+            c.bootstrap_resamples,
+            c.bootstrap_seed
+        ),
+        "**Q out of range**: the run's manifest says its Q-table left the range the rewards allow; such runs are kept (dropping them would flatter the method), listed above, and drawn dashed.".to_string(),
+    ];
+    for l in lines {
+        let _ = writeln!(s, "- {l}");
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn number_formats() {
+        assert_eq!(group(1234567), "1,234,567");
+        assert_eq!(group(-1000), "-1,000");
+        assert_eq!(group(999), "999");
+        assert_eq!(num(12.345), "12.35");
+        assert_eq!(num(123456.4), "123,456");
+        assert_eq!(pct(0.456), "46%");
+        assert_eq!(signed(1.5), "+1.50");
+    }
+}

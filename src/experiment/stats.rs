@@ -1,0 +1,415 @@
+//! Statistics primitives for learning curves: mean ± standard error, moving
+//! averages, final/initial performance, interquartile mean, threshold
+//! crossings on per-episode and per-cumulative-step curves, and a seeded
+//! two-sample percentile bootstrap.
+//!
+//! Everything here is a pure function of its inputs (the bootstrap takes its
+//! generator explicitly), sums run in a fixed order, and nothing allocates
+//! per element beyond the output, so the same inputs give bit-identical
+//! results. The aggregation per environment that uses these lives in
+//! [`super::summary`].
+//!
+//! # Definitions
+//!
+//! - **Standard error** of `n` values: sample standard deviation (divisor
+//!   `n − 1`) over `√n`; 0 when `n < 2` (one seed has no spread to report).
+//! - **Moving average** (smoothing) with window `w`: trailing, value at
+//!   episode `i` = mean of episodes `max(0, i−w+1) ..= i`. Trailing rather than
+//!   centred, so a smoothed curve never uses episodes that have not happened
+//!   yet and a threshold crossing is a point the learner had really reached.
+//! - **Window** for a fraction `f` of `n` episodes: `max(1, ⌊f·n⌋)`. The same
+//!   rule sizes the initial and final segments.
+//! - **Final performance**: mean over the last `max(1, ⌊f·n⌋)` episodes
+//!   (default `f` = 10%). **Initial performance**: mean over the first ones.
+//! - **Interquartile mean (IQM)**: mean of the values left after removing
+//!   `⌊n/4⌋` from each end of the sorted values (SciPy `trim_mean(x, 0.25)`,
+//!   as used by Agarwal et al. 2021, "Deep RL at the edge of the statistical
+//!   precipice"). For `n < 4` nothing is trimmed.
+//! - **Quantile** `p` of sorted values: linear interpolation between order
+//!   statistics at position `p·(n−1)` (Hyndman–Fan type 7, NumPy's default).
+//! - **Step curve**: a run's (smoothed) return as a function of cumulative
+//!   environment steps `x`: the value of the last episode that had finished by
+//!   step `x` (`cumulative_steps[i] ≤ x`); undefined before the first episode
+//!   ends. The mean of several step curves is defined on
+//!   `[max_r first_end_r, min_r total_steps_r]`, where every run has data.
+//! - **Threshold crossing** of a step curve or their mean: the first
+//!   cumulative step in that domain at which the value is ≥ the threshold. A
+//!   curve that never gets there is *censored* at the end of its domain.
+//! - **Bootstrap**: two independent samples (the seeds of two methods) are
+//!   each resampled with replacement, a statistic is recomputed per resample,
+//!   and the 2.5% and 97.5% quantiles of its values form the 95% percentile
+//!   interval. Resamples where the statistic is undefined are counted and
+//!   left out of the interval.
+
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+/// Mean of `xs` (0 for an empty slice).
+pub fn mean(xs: &[f64]) -> f64 {
+    if xs.is_empty() {
+        return 0.0;
+    }
+    xs.iter().sum::<f64>() / xs.len() as f64
+}
+
+/// Sample standard deviation (divisor `n − 1`); 0 when `n < 2`.
+pub fn sample_std(xs: &[f64]) -> f64 {
+    let n = xs.len();
+    if n < 2 {
+        return 0.0;
+    }
+    let m = mean(xs);
+    let ss: f64 = xs.iter().map(|x| (x - m) * (x - m)).sum();
+    (ss / (n - 1) as f64).sqrt()
+}
+
+/// Standard error of the mean: `sample_std / √n`; 0 when `n < 2`.
+pub fn standard_error(xs: &[f64]) -> f64 {
+    if xs.len() < 2 {
+        return 0.0;
+    }
+    sample_std(xs) / (xs.len() as f64).sqrt()
+}
+
+/// A mean with its standard error over `n` samples (seeds).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct MeanSe {
+    pub mean: f64,
+    pub se: f64,
+    pub n: usize,
+}
+
+impl MeanSe {
+    pub fn of(xs: &[f64]) -> MeanSe {
+        MeanSe {
+            mean: mean(xs),
+            se: standard_error(xs),
+            n: xs.len(),
+        }
+    }
+}
+
+/// Mean and standard error across runs at each index: `runs[r][i]` →
+/// `(mean_i, se_i)`. All runs must have the same length.
+pub fn mean_se_curve(runs: &[&[f64]]) -> (Vec<f64>, Vec<f64>) {
+    let n = runs.first().map_or(0, |r| r.len());
+    debug_assert!(runs.iter().all(|r| r.len() == n));
+    let mut means = Vec::with_capacity(n);
+    let mut ses = Vec::with_capacity(n);
+    let mut col = Vec::with_capacity(runs.len());
+    for i in 0..n {
+        col.clear();
+        col.extend(runs.iter().map(|r| r[i]));
+        means.push(mean(&col));
+        ses.push(standard_error(&col));
+    }
+    (means, ses)
+}
+
+/// `max(1, ⌊fraction·n⌋)`: the smoothing window and the initial/final
+/// segment length for `n` episodes.
+pub fn window_for(n: usize, fraction: f64) -> usize {
+    ((fraction * n as f64).floor() as usize).max(1)
+}
+
+/// Trailing moving average with window `w ≥ 1` (see the module doc).
+pub fn moving_average(xs: &[f64], w: usize) -> Vec<f64> {
+    let w = w.max(1);
+    let mut out = Vec::with_capacity(xs.len());
+    for i in 0..xs.len() {
+        let lo = (i + 1).saturating_sub(w);
+        out.push(mean(&xs[lo..=i]));
+    }
+    out
+}
+
+/// Mean over the last `max(1, ⌊fraction·n⌋)` values: final performance.
+pub fn final_mean(xs: &[f64], fraction: f64) -> f64 {
+    tail_mean(xs, window_for(xs.len(), fraction))
+}
+
+/// Mean over the first `max(1, ⌊fraction·n⌋)` values: initial performance.
+pub fn initial_mean(xs: &[f64], fraction: f64) -> f64 {
+    head_mean(xs, window_for(xs.len(), fraction))
+}
+
+/// Mean over the last `k` values (all of them if there are fewer).
+pub fn tail_mean(xs: &[f64], k: usize) -> f64 {
+    mean(&xs[xs.len() - k.min(xs.len())..])
+}
+
+/// Mean over the first `k` values (all of them if there are fewer).
+pub fn head_mean(xs: &[f64], k: usize) -> f64 {
+    mean(&xs[..k.min(xs.len())])
+}
+
+/// Interquartile mean: trims `⌊n/4⌋` values from each end of the sorted
+/// values and averages the rest (0 for an empty slice).
+pub fn interquartile_mean(xs: &[f64]) -> f64 {
+    if xs.is_empty() {
+        return 0.0;
+    }
+    let mut v = xs.to_vec();
+    v.sort_by(f64::total_cmp);
+    let cut = v.len() / 4;
+    mean(&v[cut..v.len() - cut])
+}
+
+/// Quantile `p ∈ [0, 1]` of already sorted values (type 7); `None` if empty.
+pub fn quantile_sorted(sorted: &[f64], p: f64) -> Option<f64> {
+    let n = sorted.len();
+    if n == 0 {
+        return None;
+    }
+    let h = p.clamp(0.0, 1.0) * (n - 1) as f64;
+    let lo = h.floor() as usize;
+    let hi = (lo + 1).min(n - 1);
+    Some(sorted[lo] + (h - lo as f64) * (sorted[hi] - sorted[lo]))
+}
+
+/// First index at which `xs[i] >= threshold`.
+pub fn first_crossing(xs: &[f64], threshold: f64) -> Option<usize> {
+    xs.iter().position(|&x| x >= threshold)
+}
+
+/// The threshold on a normalized scale: `low + fraction·(high − low)`, where
+/// `low` is the worst initial and `high` the best final performance. `None`
+/// when `high ≤ low` (nothing improved, so there is no level to reach).
+pub fn normalized_threshold(low: f64, high: f64, fraction: f64) -> Option<f64> {
+    (high > low).then_some(low + fraction * (high - low))
+}
+
+/// A run's value as a function of cumulative steps (see "Step curve" in the
+/// module doc). Episodes of zero steps share their end with the episode
+/// before; the last of them holds the value at that step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepCurve {
+    /// Cumulative steps at the end of each episode (non-decreasing).
+    pub ends: Vec<u64>,
+    /// Value of each episode (e.g. smoothed return).
+    pub values: Vec<f64>,
+}
+
+impl StepCurve {
+    pub fn new(ends: Vec<u64>, values: Vec<f64>) -> StepCurve {
+        assert_eq!(ends.len(), values.len(), "one value per episode");
+        assert!(!ends.is_empty(), "a step curve needs at least one episode");
+        StepCurve { ends, values }
+    }
+
+    /// Cumulative steps at which the first episode ended.
+    pub fn start(&self) -> u64 {
+        self.ends[0]
+    }
+
+    /// Total steps of the run.
+    pub fn end(&self) -> u64 {
+        *self.ends.last().unwrap()
+    }
+
+    /// Index of the last episode finished by step `x`, if any.
+    fn index_at(&self, x: u64) -> Option<usize> {
+        self.ends.partition_point(|&e| e <= x).checked_sub(1)
+    }
+
+    /// The value at cumulative step `x` (`None` before the first episode ends).
+    pub fn value_at(&self, x: u64) -> Option<f64> {
+        self.index_at(x).map(|i| self.values[i])
+    }
+
+    /// First cumulative step at which this run's value is ≥ `threshold`.
+    pub fn crossing(&self, threshold: f64) -> Crossing {
+        match self.values.iter().position(|&v| v >= threshold) {
+            Some(i) => Crossing::Reached(self.ends[i]),
+            None => Crossing::Censored(self.end()),
+        }
+    }
+}
+
+/// Where a curve reaches a threshold.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Crossing {
+    /// Reached at this cumulative step.
+    Reached(u64),
+    /// Never reached; the curve ends at this cumulative step.
+    Censored(u64),
+}
+
+impl Crossing {
+    /// The step (the censoring point for a censored curve).
+    pub fn steps(self) -> u64 {
+        match self {
+            Crossing::Reached(x) | Crossing::Censored(x) => x,
+        }
+    }
+
+    pub fn reached(self) -> Option<u64> {
+        match self {
+            Crossing::Reached(x) => Some(x),
+            Crossing::Censored(_) => None,
+        }
+    }
+
+    pub fn is_censored(self) -> bool {
+        matches!(self, Crossing::Censored(_))
+    }
+}
+
+/// Domain `[start, end]` on which the mean of `curves` is defined; `None` if
+/// empty (some run ends before another's first episode has finished).
+pub fn common_domain(curves: &[&StepCurve]) -> Option<(u64, u64)> {
+    let start = curves.iter().map(|c| c.start()).max()?;
+    let end = curves.iter().map(|c| c.end()).min()?;
+    (start <= end).then_some((start, end))
+}
+
+/// Mean over `curves` at cumulative step `x` (`None` outside the common
+/// domain). Curves may repeat (bootstrap resamples).
+pub fn mean_at(curves: &[&StepCurve], x: u64) -> Option<f64> {
+    let mut sum = 0.0;
+    for c in curves {
+        if x > c.end() {
+            return None;
+        }
+        sum += c.value_at(x)?;
+    }
+    Some(sum / curves.len() as f64)
+}
+
+/// First cumulative step at which the mean of `curves` is ≥ `threshold`,
+/// searched exactly over every episode end in the common domain; censored at
+/// the end of that domain. `None` when the curves have no common domain.
+pub fn mean_crossing(curves: &[&StepCurve], threshold: f64) -> Option<Crossing> {
+    let (start, end) = common_domain(curves)?;
+    let n = curves.len() as f64;
+    // idx[r] = last episode of run r finished by the current step x.
+    let mut idx: Vec<usize> = curves
+        .iter()
+        .map(|c| {
+            c.index_at(start)
+                .expect("start is at or after every first end")
+        })
+        .collect();
+    let mut x = start;
+    loop {
+        let sum: f64 = curves.iter().zip(&idx).map(|(c, &i)| c.values[i]).sum();
+        if sum / n >= threshold {
+            return Some(Crossing::Reached(x));
+        }
+        // The next episode end among all runs.
+        let next = curves
+            .iter()
+            .zip(&idx)
+            .filter_map(|(c, &i)| c.ends.get(i + 1).copied())
+            .min();
+        match next {
+            Some(nx) if nx <= end => {
+                x = nx;
+                for (c, i) in curves.iter().zip(idx.iter_mut()) {
+                    while c.ends.get(*i + 1).is_some_and(|&e| e <= x) {
+                        *i += 1;
+                    }
+                }
+            }
+            _ => return Some(Crossing::Censored(end)),
+        }
+    }
+}
+
+/// A statistic with a bootstrap percentile confidence interval.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Interval {
+    /// The statistic on the full samples.
+    pub estimate: f64,
+    /// Lower end of the interval (quantile `(1 − level)/2`).
+    pub low: f64,
+    /// Upper end of the interval (quantile `(1 + level)/2`).
+    pub high: f64,
+    /// Confidence level (0.95).
+    pub level: f64,
+    /// Resamples drawn.
+    pub resamples: usize,
+    /// Resamples where the statistic was defined (the interval is over these).
+    pub defined: usize,
+}
+
+/// Draws `resamples` pairs of index resamples (`n_a` indices into sample A,
+/// `n_b` into sample B, with replacement) from `rng`, in a fixed order.
+/// The same generator state gives the same resamples.
+pub fn bootstrap_indices(
+    n_a: usize,
+    n_b: usize,
+    resamples: usize,
+    rng: &mut ChaCha8Rng,
+) -> Vec<(Vec<usize>, Vec<usize>)> {
+    (0..resamples)
+        .map(|_| {
+            let a = (0..n_a).map(|_| rng.random_range(0..n_a)).collect();
+            let b = (0..n_b).map(|_| rng.random_range(0..n_b)).collect();
+            (a, b)
+        })
+        .collect()
+}
+
+/// Percentile interval of `values` at `level` around `estimate`; `None` when
+/// no value is defined.
+pub fn percentile_interval(estimate: f64, values: &[Option<f64>], level: f64) -> Option<Interval> {
+    let mut v: Vec<f64> = values.iter().flatten().copied().collect();
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    let alpha = (1.0 - level) / 2.0;
+    Some(Interval {
+        estimate,
+        low: quantile_sorted(&v, alpha)?,
+        high: quantile_sorted(&v, 1.0 - alpha)?,
+        level,
+        resamples: values.len(),
+        defined: v.len(),
+    })
+}
+
+/// Two-sample percentile bootstrap of one statistic: `stat(a, b)` receives
+/// index resamples of sample A (`n_a` items) and sample B (`n_b` items) and
+/// returns the statistic, or `None` where undefined. The estimate is
+/// `stat(0..n_a, 0..n_b)`; `None` if it is undefined or no resample is.
+pub fn bootstrap_two_sample(
+    n_a: usize,
+    n_b: usize,
+    resamples: usize,
+    level: f64,
+    rng: &mut ChaCha8Rng,
+    mut stat: impl FnMut(&[usize], &[usize]) -> Option<f64>,
+) -> Option<Interval> {
+    let all_a: Vec<usize> = (0..n_a).collect();
+    let all_b: Vec<usize> = (0..n_b).collect();
+    let estimate = stat(&all_a, &all_b)?;
+    let values: Vec<Option<f64>> = bootstrap_indices(n_a, n_b, resamples, rng)
+        .iter()
+        .map(|(a, b)| stat(a, b))
+        .collect();
+    percentile_interval(estimate, &values, level)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mean_crossing_agrees_with_brute_force() {
+        let a = StepCurve::new(vec![3, 5, 9, 12, 20], vec![0.0, 1.0, 2.0, 5.0, 6.0]);
+        let b = StepCurve::new(vec![4, 6, 7, 15, 18], vec![1.0, 0.0, 3.0, 3.0, 9.0]);
+        let curves = [&a, &b];
+        for t in [-1.0, 0.5, 1.0, 2.0, 2.5, 4.0, 5.0, 7.0, 100.0] {
+            let fast = mean_crossing(&curves, t).unwrap();
+            let (s, e) = common_domain(&curves).unwrap();
+            let brute = (s..=e)
+                .find(|&x| mean_at(&curves, x).unwrap() >= t)
+                .map_or(Crossing::Censored(e), Crossing::Reached);
+            assert_eq!(fast, brute, "threshold {t}");
+        }
+    }
+}

@@ -1,0 +1,225 @@
+//! The figures of one environment, built from its
+//! [`EnvSummary`] (and therefore from the CSVs alone), as in the paper's §5:
+//!
+//! | file (`.svg` and `.png`) | content |
+//! |---|---|
+//! | `reward_per_episode` | smoothed extrinsic return per episode, every method except the ablations, with the threshold |
+//! | `steps_per_episode` | smoothed steps per episode, same methods |
+//! | `reward_per_cumulative_steps` | smoothed return against cumulative environment steps, same methods, with the threshold |
+//! | `ablation` | CADENT and its three ablations: the three panels above, stacked |
+//! | `trust_per_episode` | smoothed mean trust ω per episode, methods that log it |
+//!
+//! Lines are the mean over seeds of each seed's trailing moving average, the
+//! band ±1 standard error over seeds; the window and the number of seeds are
+//! in every subtitle. Methods with a Q-table flagged out of range are drawn
+//! dashed, with the count of flagged seeds in the legend. A figure with no
+//! data (e.g. no ablation runs) is not written.
+
+use super::chart::{Figure, HLine, Panel, Series};
+use super::style::{method_color, THRESHOLD_COLOR};
+use crate::error::Result;
+use crate::experiment::methods;
+use crate::experiment::summary::{EnvSummary, MethodSummary};
+use std::path::{Path, PathBuf};
+
+/// Which quantity a panel shows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Quantity {
+    RewardPerEpisode,
+    StepsPerEpisode,
+    RewardPerCumulativeSteps,
+    TrustPerEpisode,
+}
+
+impl Quantity {
+    fn title(self) -> &'static str {
+        match self {
+            Quantity::RewardPerEpisode => "Reward per episode",
+            Quantity::StepsPerEpisode => "Steps per episode",
+            Quantity::RewardPerCumulativeSteps => "Reward per cumulative steps",
+            Quantity::TrustPerEpisode => "Mean trust ω per episode",
+        }
+    }
+
+    fn x_label(self) -> &'static str {
+        match self {
+            Quantity::RewardPerCumulativeSteps => "Cumulative environment steps",
+            _ => "Episode",
+        }
+    }
+
+    fn y_label(self) -> &'static str {
+        match self {
+            Quantity::RewardPerEpisode | Quantity::RewardPerCumulativeSteps => {
+                "Extrinsic return (smoothed)"
+            }
+            Quantity::StepsPerEpisode => "Steps per episode (smoothed)",
+            Quantity::TrustPerEpisode => "Mean trust ω (smoothed)",
+        }
+    }
+}
+
+fn series(m: &MethodSummary, q: Quantity, grid: &[u64]) -> Option<Series> {
+    let c = &m.curves;
+    let per_episode = |mean: &[f64], se: &[f64]| -> Vec<(f64, f64, f64)> {
+        mean.iter()
+            .zip(se)
+            .enumerate()
+            .map(|(i, (&m, &s))| (i as f64, m, s))
+            .collect()
+    };
+    let points = match q {
+        Quantity::RewardPerEpisode => per_episode(&c.return_smoothed_mean, &c.return_smoothed_se),
+        Quantity::StepsPerEpisode => per_episode(&c.steps_smoothed_mean, &c.steps_smoothed_se),
+        Quantity::TrustPerEpisode => per_episode(
+            c.trust_smoothed_mean.as_deref()?,
+            c.trust_smoothed_se.as_deref()?,
+        ),
+        Quantity::RewardPerCumulativeSteps => grid
+            .iter()
+            .zip(&c.grid_return_smoothed_mean)
+            .zip(&c.grid_return_smoothed_se)
+            .filter_map(|((&x, m), s)| Some((x as f64, (*m)?, (*s)?)))
+            .collect(),
+    };
+    (!points.is_empty()).then(|| Series {
+        label: m.legend_label(),
+        color: method_color(&m.method),
+        points,
+        dashed: !m.q_out_of_range_seeds.is_empty(),
+    })
+}
+
+fn panel(summary: &EnvSummary, methods: &[&MethodSummary], q: Quantity, title: &str) -> Panel {
+    let hlines = match (q, summary.threshold.value) {
+        (Quantity::RewardPerEpisode | Quantity::RewardPerCumulativeSteps, Some(t)) => {
+            vec![HLine {
+                label: format!(
+                    "threshold {:.0}% = {}",
+                    summary.threshold.fraction * 100.0,
+                    super::style::tick_label(t)
+                ),
+                y: t,
+                color: THRESHOLD_COLOR,
+            }]
+        }
+        _ => Vec::new(),
+    };
+    Panel {
+        title: title.to_string(),
+        x_label: q.x_label().to_string(),
+        y_label: q.y_label().to_string(),
+        series: methods
+            .iter()
+            .filter_map(|m| series(m, q, &summary.grid))
+            .collect(),
+        hlines,
+    }
+}
+
+fn subtitle(summary: &EnvSummary, methods: &[&MethodSummary]) -> String {
+    let lo = methods.iter().map(|m| m.seeds.len()).min().unwrap_or(0);
+    let hi = methods.iter().map(|m| m.seeds.len()).max().unwrap_or(0);
+    let seeds = if lo == hi {
+        format!("{lo} seeds")
+    } else {
+        format!("{lo}–{hi} seeds")
+    };
+    let w = summary.smoothing_window;
+    format!(
+        "{} · trailing moving average over {w} episode{} · line: mean over {seeds}, band: ±1 standard error",
+        summary.env,
+        if w == 1 { "" } else { "s" }
+    )
+}
+
+/// The figures of one environment: `(file stem, figure)`, in the order of the
+/// module doc, without the ones that would be empty.
+pub fn env_figures(summary: &EnvSummary) -> Vec<(String, Figure)> {
+    let all: Vec<&MethodSummary> = summary.methods.iter().collect();
+    let main: Vec<&MethodSummary> = all
+        .iter()
+        .copied()
+        .filter(|m| !methods::is_ablation(&m.method))
+        .collect();
+    let ablation: Vec<&MethodSummary> = all
+        .iter()
+        .copied()
+        .filter(|m| m.method == methods::CADENT || methods::is_ablation(&m.method))
+        .collect();
+    let gated: Vec<&MethodSummary> = all
+        .iter()
+        .copied()
+        .filter(|m| m.curves.trust_smoothed_mean.is_some())
+        .collect();
+
+    let single = |stem: &str, methods: &[&MethodSummary], q: Quantity| {
+        let p = panel(summary, methods, q, "");
+        (!p.series.is_empty()).then(|| {
+            (
+                stem.to_string(),
+                Figure {
+                    title: format!("{} — {}", q.title(), summary.env),
+                    subtitle: subtitle(summary, methods),
+                    panels: vec![p],
+                },
+            )
+        })
+    };
+    let mut out = Vec::new();
+    out.extend(single(
+        "reward_per_episode",
+        &main,
+        Quantity::RewardPerEpisode,
+    ));
+    out.extend(single(
+        "steps_per_episode",
+        &main,
+        Quantity::StepsPerEpisode,
+    ));
+    out.extend(single(
+        "reward_per_cumulative_steps",
+        &main,
+        Quantity::RewardPerCumulativeSteps,
+    ));
+    let has_ablation = ablation.iter().any(|m| methods::is_ablation(&m.method));
+    if has_ablation {
+        let panels: Vec<Panel> = [
+            Quantity::RewardPerEpisode,
+            Quantity::StepsPerEpisode,
+            Quantity::RewardPerCumulativeSteps,
+        ]
+        .iter()
+        .map(|&q| panel(summary, &ablation, q, q.title()))
+        .collect();
+        out.push((
+            "ablation".to_string(),
+            Figure {
+                title: format!("Ablation study — {}", summary.env),
+                subtitle: subtitle(summary, &ablation),
+                panels,
+            },
+        ));
+    }
+    out.extend(single(
+        "trust_per_episode",
+        &gated,
+        Quantity::TrustPerEpisode,
+    ));
+    out
+}
+
+/// Writes every figure of `summary` into `dir` as SVG and PNG; returns the
+/// files written.
+pub fn write_env_figures(dir: &Path, summary: &EnvSummary) -> Result<Vec<PathBuf>> {
+    let mut files = Vec::new();
+    for (stem, fig) in env_figures(summary) {
+        let svg = dir.join(format!("{stem}.svg"));
+        fig.write_svg(&svg)?;
+        files.push(svg);
+        let png = dir.join(format!("{stem}.png"));
+        fig.write_png(&png)?;
+        files.push(png);
+    }
+    Ok(files)
+}

@@ -1,0 +1,307 @@
+//! Figures: files are valid SVG/PNG with the expected series, titles state
+//! the smoothing window, flagged Q-tables show in legends, identical inputs
+//! give byte-identical SVGs, and the DFA is exported with or without Graphviz.
+
+use cadent::experiment::synthetic::{write_env, SyntheticEnv, SyntheticMethod};
+use cadent::experiment::{write_report_with, ReportOptions, StatsConfig};
+use cadent::plot::chart::{Figure, Panel, Series};
+use cadent::plot::dfa::DfaFigures;
+use cadent::plot::env_figures;
+use plotters::style::RGBColor;
+use std::path::{Path, PathBuf};
+
+const STEMS: [&str; 5] = [
+    "reward_per_episode",
+    "steps_per_episode",
+    "reward_per_cumulative_steps",
+    "ablation",
+    "trust_per_episode",
+];
+
+fn synthetic(dir: &Path, methods: &[(&str, f64)]) {
+    let methods = methods
+        .iter()
+        .map(|&(name, mid)| {
+            let mut m = SyntheticMethod::new(name, mid);
+            m.noise = 5.0;
+            if name == "cadent" {
+                m.q_out_of_range_seeds = vec![1];
+            }
+            m
+        })
+        .collect();
+    let spec = SyntheticEnv {
+        env: "plot_env".into(),
+        episodes: 60,
+        seeds: vec![0, 1, 2],
+        seed_jitter: 0.05,
+        methods,
+        seed: 3,
+    };
+    write_env(dir, &spec).unwrap();
+}
+
+const ALL: [(&str, f64); 7] = [
+    ("no_transfer", 0.5),
+    ("ad", 0.4),
+    ("pd", 0.45),
+    ("cadent", 0.25),
+    ("cadent_fixed_trust", 0.3),
+    ("cadent_ad_only", 0.35),
+    ("cadent_pd_only", 0.35),
+];
+
+fn options(graphviz: &Path) -> ReportOptions {
+    ReportOptions {
+        stats: StatsConfig {
+            bootstrap_resamples: 100,
+            ..StatsConfig::default()
+        },
+        figures: true,
+        graphviz: graphviz.to_path_buf(),
+    }
+}
+
+fn no_graphviz() -> PathBuf {
+    PathBuf::from("/nonexistent/graphviz-dot")
+}
+
+/// Tag balance of an XML document (elements open and close in order).
+fn assert_well_formed_xml(text: &str, name: &str) {
+    let mut stack: Vec<String> = Vec::new();
+    let mut rest = text;
+    let mut saw_root = false;
+    while let Some(start) = rest.find('<') {
+        let after = &rest[start + 1..];
+        let end = after
+            .find('>')
+            .unwrap_or_else(|| panic!("{name}: unclosed tag"));
+        let tag = &after[..end];
+        rest = &after[end + 1..];
+        if tag.starts_with('?') || tag.starts_with('!') {
+            continue;
+        }
+        if let Some(closing) = tag.strip_prefix('/') {
+            let open = stack
+                .pop()
+                .unwrap_or_else(|| panic!("{name}: stray </{closing}>"));
+            assert_eq!(open, closing.trim(), "{name}: mismatched tags");
+        } else if !tag.ends_with('/') {
+            let n = tag.split_whitespace().next().unwrap().to_string();
+            if stack.is_empty() {
+                assert!(!saw_root, "{name}: two root elements");
+                assert_eq!(n, "svg", "{name}: root is not <svg>");
+                saw_root = true;
+            }
+            stack.push(n);
+        }
+    }
+    assert!(
+        saw_root && stack.is_empty(),
+        "{name}: unbalanced: {stack:?}"
+    );
+}
+
+/// The trimmed contents of every `<text>` element.
+fn svg_texts(svg: &str) -> Vec<String> {
+    svg.split("<text")
+        .skip(1)
+        .filter_map(|t| {
+            let body = &t[t.find('>')? + 1..];
+            Some(body[..body.find("</text>")?].trim().to_string())
+        })
+        .collect()
+}
+
+fn has_pixel(img: &image::RgbImage, c: RGBColor) -> bool {
+    img.pixels().any(|p| p.0 == [c.0, c.1, c.2])
+}
+
+#[test]
+fn figures_are_valid_svg_and_png_with_the_expected_series() {
+    let dir = tempfile::tempdir().unwrap();
+    synthetic(dir.path(), &ALL);
+    let report = write_report_with(dir.path(), &options(&no_graphviz())).unwrap();
+    let figs = dir.path().join("plot_env/figures");
+    let main_names = ["No Transfer", "AD", "PD", "CADENT"];
+    let ablation_names = ["CADENT", "No Trust Gate", "AD Only", "PD Only"];
+    for stem in STEMS {
+        let svg_path = figs.join(format!("{stem}.svg"));
+        let svg = std::fs::read_to_string(&svg_path).unwrap();
+        assert_well_formed_xml(&svg, stem);
+        // The window is 10% of 60 episodes.
+        assert!(
+            svg.contains("trailing moving average over 6 episodes"),
+            "{stem}: no smoothing window in the title"
+        );
+        assert!(svg.contains("±1 standard error") && svg.contains("3 seeds"));
+        let expected: &[&str] = match stem {
+            "ablation" | "trust_per_episode" => &ablation_names,
+            _ => &main_names,
+        };
+        let texts = svg_texts(&svg);
+        for name in expected {
+            assert!(
+                texts.iter().any(|t| t == name),
+                "{stem}: no legend entry {name}"
+            );
+        }
+        if !matches!(stem, "ablation" | "trust_per_episode") {
+            assert!(
+                !texts.iter().any(|t| t == "AD Only"),
+                "{stem}: ablations belong in their own figure"
+            );
+        }
+        // The flagged method is marked in the legend.
+        assert!(
+            svg.contains("[Q out of range: 1/3 seeds]"),
+            "{stem}: Q flag missing"
+        );
+
+        let png = image::open(figs.join(format!("{stem}.png")))
+            .unwrap()
+            .to_rgb8();
+        let panels = if stem == "ablation" { 3 } else { 1 };
+        assert_eq!(png.dimensions(), (1200, 70 + 600 * panels), "{stem}");
+        // CADENT's red line is drawn.
+        assert!(
+            has_pixel(&png, RGBColor(214, 39, 40)),
+            "{stem}: no CADENT pixels"
+        );
+    }
+    let reward = std::fs::read_to_string(figs.join("reward_per_episode.svg")).unwrap();
+    assert!(reward.contains("threshold 80%"), "threshold line missing");
+    let texts = svg_texts(&reward);
+    assert!(texts.iter().any(|t| t == "Episode"));
+    assert!(texts.iter().any(|t| t == "Extrinsic return (smoothed)"));
+    let cum = std::fs::read_to_string(figs.join("reward_per_cumulative_steps.svg")).unwrap();
+    assert!(cum.contains("Cumulative environment steps"));
+    // No temporary files are left behind.
+    for entry in std::fs::read_dir(&figs).unwrap() {
+        let name = entry.unwrap().file_name().to_string_lossy().into_owned();
+        assert!(!name.starts_with('.'), "left over: {name}");
+    }
+    assert!(report.files.iter().all(|f| f.exists()));
+}
+
+#[test]
+fn svgs_are_byte_identical_for_identical_inputs() {
+    let a = tempfile::tempdir().unwrap();
+    let b = tempfile::tempdir().unwrap();
+    synthetic(a.path(), &ALL);
+    synthetic(b.path(), &ALL);
+    write_report_with(a.path(), &options(&no_graphviz())).unwrap();
+    write_report_with(b.path(), &options(&no_graphviz())).unwrap();
+    for stem in STEMS {
+        let f = format!("plot_env/figures/{stem}.svg");
+        assert!(
+            std::fs::read(a.path().join(&f)).unwrap() == std::fs::read(b.path().join(&f)).unwrap(),
+            "{f} differs"
+        );
+    }
+    assert_eq!(
+        std::fs::read(a.path().join("summary.md")).unwrap(),
+        std::fs::read(b.path().join("summary.md")).unwrap()
+    );
+}
+
+#[test]
+fn figures_without_data_are_not_written() {
+    let dir = tempfile::tempdir().unwrap();
+    synthetic(dir.path(), &[("no_transfer", 0.5), ("pd", 0.4)]);
+    let report = write_report_with(dir.path(), &options(&no_graphviz())).unwrap();
+    let stems: Vec<String> = env_figures(&report.summaries[0])
+        .into_iter()
+        .map(|(s, _)| s)
+        .collect();
+    assert_eq!(
+        stems,
+        [
+            "reward_per_episode",
+            "steps_per_episode",
+            "reward_per_cumulative_steps"
+        ]
+    );
+    let figs = dir.path().join("plot_env/figures");
+    assert!(!figs.join("ablation.svg").exists() && !figs.join("trust_per_episode.png").exists());
+    let md = std::fs::read_to_string(dir.path().join("summary.md")).unwrap();
+    assert!(md.contains("no claim can be checked"));
+    assert!(!md.contains("ablation.svg"));
+}
+
+#[test]
+fn dfa_is_dot_only_without_graphviz_and_rendered_with_it() {
+    let dir = tempfile::tempdir().unwrap();
+    synthetic(dir.path(), &[("no_transfer", 0.5), ("cadent", 0.3)]);
+    let figs = dir.path().join("plot_env/figures");
+
+    let report = write_report_with(dir.path(), &options(&no_graphviz())).unwrap();
+    assert!(matches!(report.dfa[0], Some(DfaFigures::DotOnly { .. })));
+    assert_eq!(
+        std::fs::read_to_string(figs.join("dfa.dot")).unwrap(),
+        std::fs::read_to_string(dir.path().join("plot_env/dfa.dot")).unwrap()
+    );
+    let md = std::fs::read_to_string(dir.path().join("summary.md")).unwrap();
+    assert!(md.contains("is not installed"), "{md}");
+
+    // A stand-in for Graphviz that answers -Tsvg and -Tpng.
+    let fake = dir.path().join("fake-dot");
+    std::fs::write(
+        &fake,
+        "#!/bin/sh\ncat > /dev/null\ncase \"$1\" in\n  -Tsvg) echo '<svg xmlns=\"http://www.w3.org/2000/svg\"><text>dfa</text></svg>' ;;\n  -Tpng) printf 'PNGDATA' ;;\n  *) exit 3 ;;\nesac\n",
+    )
+    .unwrap();
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).unwrap();
+    }
+    let report = write_report_with(dir.path(), &options(&fake)).unwrap();
+    assert!(matches!(report.dfa[0], Some(DfaFigures::Rendered { .. })));
+    assert!(std::fs::read_to_string(figs.join("dfa.svg"))
+        .unwrap()
+        .contains("<text>dfa</text>"));
+    assert_eq!(std::fs::read(figs.join("dfa.png")).unwrap(), b"PNGDATA");
+    let md = std::fs::read_to_string(dir.path().join("summary.md")).unwrap();
+    assert!(md.contains("plot_env/figures/dfa.svg"));
+
+    // Without Graphviz again, the stale diagrams go.
+    write_report_with(dir.path(), &options(&no_graphviz())).unwrap();
+    assert!(!figs.join("dfa.svg").exists() && !figs.join("dfa.png").exists());
+}
+
+#[test]
+fn degenerate_series_still_draw() {
+    let fig = Figure {
+        title: "Flat & single <point>".into(),
+        subtitle: String::new(),
+        panels: vec![Panel {
+            title: String::new(),
+            x_label: "x".into(),
+            y_label: "y".into(),
+            series: vec![
+                Series {
+                    label: "flat".into(),
+                    color: RGBColor(1, 2, 3),
+                    points: vec![(0.0, 5.0, 0.0), (1.0, 5.0, 0.0)],
+                    dashed: false,
+                },
+                Series {
+                    label: "one".into(),
+                    color: RGBColor(4, 5, 6),
+                    points: vec![(0.5, 5.0, 0.0)],
+                    dashed: true,
+                },
+            ],
+            hlines: Vec::new(),
+        }],
+    };
+    let svg = fig.to_svg().unwrap();
+    assert_well_formed_xml(&svg, "degenerate");
+    // Text is escaped.
+    assert!(svg.contains("Flat &amp; single &lt;point&gt;"));
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("sub/d.png");
+    fig.write_png(&png).unwrap();
+    assert_eq!(image::open(&png).unwrap().width(), 1200);
+}

@@ -1,0 +1,529 @@
+//! Statistics on hand-made curves (standard error, smoothing, threshold
+//! crossing, bootstrap with a fixed seed, IQM, jumpstart, sample-efficiency
+//! ratio with censoring) and the summary of a synthetic results tree
+//! (claims, Q-out-of-range flags, byte-identical output).
+
+use cadent::experiment::results::{load_results, RunData, RunManifest};
+use cadent::experiment::stats::{self, Crossing, StepCurve};
+use cadent::experiment::summary::{summarize_env, StatsConfig, Verdict};
+use cadent::experiment::synthetic::{write_env, SyntheticEnv, SyntheticMethod};
+use cadent::experiment::{write_report_with, EnvResults, ReportOptions};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use std::collections::BTreeMap;
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() < 1e-12 * b.abs().max(1.0)
+}
+
+#[test]
+fn standard_error_uses_the_sample_standard_deviation() {
+    let xs = [2.0, 4.0, 4.0, 4.0, 5.0, 5.0, 7.0, 9.0];
+    // Sum of squares 32, n − 1 = 7.
+    assert!(close(stats::sample_std(&xs), (32.0f64 / 7.0).sqrt()));
+    assert!(close(
+        stats::standard_error(&xs),
+        (32.0f64 / 7.0).sqrt() / 8f64.sqrt()
+    ));
+    assert_eq!(stats::standard_error(&[3.0]), 0.0);
+    let (m, se) = stats::mean_se_curve(&[&[1.0, 10.0][..], &[3.0, 10.0][..]]);
+    assert_eq!(m, [2.0, 10.0]);
+    assert!(close(se[0], 1.0) && se[1] == 0.0);
+}
+
+#[test]
+fn moving_average_is_trailing() {
+    assert_eq!(
+        stats::moving_average(&[1.0, 2.0, 3.0, 4.0], 2),
+        [1.0, 1.5, 2.5, 3.5]
+    );
+    // A step up is not seen before it happens.
+    let sm = stats::moving_average(&[0.0, 0.0, 0.0, 10.0, 10.0], 3);
+    assert_eq!(sm[2], 0.0);
+    assert!(close(sm[3], 10.0 / 3.0));
+    assert_eq!(stats::window_for(500, 0.1), 50);
+    assert_eq!(stats::window_for(9, 0.1), 1);
+    assert_eq!(stats::window_for(0, 0.1), 1);
+}
+
+#[test]
+fn initial_and_final_segments() {
+    let xs: Vec<f64> = (0..20).map(f64::from).collect();
+    // 10% of 20 episodes = 2.
+    assert_eq!(stats::initial_mean(&xs, 0.1), 0.5);
+    assert_eq!(stats::final_mean(&xs, 0.1), 18.5);
+    assert_eq!(stats::final_mean(&[4.0], 0.1), 4.0);
+}
+
+#[test]
+fn interquartile_mean_trims_a_quarter_from_each_end() {
+    assert_eq!(stats::interquartile_mean(&[100.0, 2.0, 1.0, 4.0, 3.0]), 3.0);
+    // 8 values: drop 2 from each end.
+    assert_eq!(
+        stats::interquartile_mean(&[-50.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 90.0]),
+        3.5
+    );
+    // Fewer than 4: nothing trimmed.
+    assert_eq!(stats::interquartile_mean(&[1.0, 2.0, 9.0]), 4.0);
+}
+
+#[test]
+fn quantiles_interpolate_linearly() {
+    let v = [1.0, 2.0, 3.0, 4.0];
+    assert_eq!(stats::quantile_sorted(&v, 0.5), Some(2.5));
+    assert_eq!(stats::quantile_sorted(&v, 0.25), Some(1.75));
+    assert_eq!(stats::quantile_sorted(&v, 1.0), Some(4.0));
+    assert_eq!(stats::quantile_sorted(&[], 0.5), None);
+}
+
+#[test]
+fn threshold_crossing_of_one_and_of_the_mean_of_step_curves() {
+    let a = StepCurve::new(vec![10, 20, 30], vec![0.0, 5.0, 10.0]);
+    let b = StepCurve::new(vec![15, 25, 35], vec![0.0, 0.0, 10.0]);
+    assert_eq!(a.crossing(5.0), Crossing::Reached(20));
+    assert_eq!(a.crossing(11.0), Crossing::Censored(30));
+    assert_eq!(a.value_at(9), None);
+    assert_eq!(a.value_at(29), Some(5.0));
+    let both = [&a, &b];
+    // Common domain: both have a finished episode and neither has ended.
+    assert_eq!(stats::common_domain(&both), Some((15, 30)));
+    // Mean: 0 on [15, 20), 2.5 on [20, 30), 5 at 30.
+    assert_eq!(
+        stats::mean_crossing(&both, 0.0),
+        Some(Crossing::Reached(15))
+    );
+    assert_eq!(
+        stats::mean_crossing(&both, 2.5),
+        Some(Crossing::Reached(20))
+    );
+    assert_eq!(
+        stats::mean_crossing(&both, 5.0),
+        Some(Crossing::Reached(30))
+    );
+    assert_eq!(
+        stats::mean_crossing(&both, 6.0),
+        Some(Crossing::Censored(30))
+    );
+    // Repeating a curve (as a bootstrap resample does) weights it.
+    assert_eq!(
+        stats::mean_crossing(&[&a, &a, &b], 10.0 / 3.0),
+        Some(Crossing::Reached(20))
+    );
+    assert_eq!(stats::first_crossing(&[0.0, 1.0, 3.0, 2.0], 2.0), Some(2));
+    assert_eq!(stats::first_crossing(&[0.0, 1.0], 2.0), None);
+}
+
+#[test]
+fn normalized_threshold_handles_negative_returns() {
+    assert_eq!(stats::normalized_threshold(-20.0, 100.0, 0.8), Some(76.0));
+    assert_eq!(
+        stats::normalized_threshold(-200.0, -100.0, 0.5),
+        Some(-150.0)
+    );
+    assert_eq!(stats::normalized_threshold(5.0, 5.0, 0.8), None);
+}
+
+#[test]
+fn bootstrap_is_reproducible_and_covers_the_mean() {
+    let a = [1.0, 2.0, 3.0, 4.0, 5.0];
+    let run = |seed| {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        stats::bootstrap_two_sample(5, 1, 2000, 0.95, &mut rng, |ia, _| {
+            Some(ia.iter().map(|&i| a[i]).sum::<f64>() / ia.len() as f64)
+        })
+        .unwrap()
+    };
+    let x = run(7);
+    assert_eq!(x, run(7), "same seed, same interval");
+    // The resamples themselves follow the seed.
+    let idx = |seed| stats::bootstrap_indices(5, 3, 50, &mut ChaCha8Rng::seed_from_u64(seed));
+    assert_eq!(idx(7), idx(7));
+    assert_ne!(idx(7), idx(8));
+    assert!(idx(9)
+        .iter()
+        .all(|(a, b)| a.len() == 5 && b.len() == 3 && a.iter().all(|&i| i < 5)));
+    assert_eq!(x.estimate, 3.0);
+    assert_eq!((x.resamples, x.defined), (2000, 2000));
+    // Bootstrap SE of the mean is √(2/5) ≈ 0.63: the interval is about ±1.24.
+    assert!(x.low > 1.6 && x.low < 2.2, "{x:?}");
+    assert!(x.high > 3.8 && x.high < 4.4, "{x:?}");
+
+    // Constant samples give a degenerate interval at the exact value.
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let d = stats::bootstrap_two_sample(4, 3, 500, 0.95, &mut rng, |_, _| Some(2.0)).unwrap();
+    assert_eq!((d.low, d.high), (2.0, 2.0));
+
+    // Undefined resamples are counted and left out.
+    let mut rng = ChaCha8Rng::seed_from_u64(2);
+    let u = stats::bootstrap_two_sample(3, 3, 400, 0.95, &mut rng, |ia, _| {
+        (!ia.iter().all(|&i| i == 0)).then_some(1.0)
+    })
+    .unwrap();
+    assert!(u.defined < 400 && u.defined > 350, "{u:?}");
+}
+
+/// A run whose returns and steps per episode are given.
+fn run(method: &str, seed: u64, returns: &[f64], steps: &[u64]) -> RunData {
+    let mut cum = 0;
+    let cumulative_steps = steps
+        .iter()
+        .map(|s| {
+            cum += s;
+            cum
+        })
+        .collect();
+    RunData {
+        method: method.into(),
+        seed,
+        returns: returns.to_vec(),
+        steps: steps.to_vec(),
+        cumulative_steps,
+        success: returns.iter().map(|&r| r > 50.0).collect(),
+        final_dfa_state: vec!["q".into(); returns.len()],
+        intrinsic_return: vec![0.0; returns.len()],
+        mean_trust: vec![None; returns.len()],
+        manifest: None,
+    }
+}
+
+fn env_of(runs: Vec<RunData>) -> EnvResults {
+    let mut methods: BTreeMap<String, Vec<RunData>> = BTreeMap::new();
+    for r in runs {
+        methods.entry(r.method.clone()).or_default().push(r);
+    }
+    EnvResults {
+        env: "hand".into(),
+        methods,
+        teacher: None,
+        dfa_dot: None,
+    }
+}
+
+/// No smoothing (window 1), 10-episode segments of 1 episode, few resamples.
+fn cfg() -> StatsConfig {
+    StatsConfig {
+        smoothing_fraction: 0.1,
+        bootstrap_resamples: 200,
+        ..StatsConfig::default()
+    }
+}
+
+#[test]
+fn jumpstart_asymptotic_gain_and_steps_reduction() {
+    // 10 episodes: segments are 1 episode, window is 1 episode.
+    let nt = |seed, start: f64| {
+        let mut r = vec![start; 10];
+        r[9] = 80.0;
+        run("no_transfer", seed, &r, &[100; 10])
+    };
+    let ca = |seed, start: f64| {
+        let mut r = vec![start; 10];
+        r[9] = 90.0;
+        let mut s = vec![100; 10];
+        s[9] = 60;
+        run("cadent", seed, &r, &s)
+    };
+    let env = env_of(vec![nt(0, -10.0), nt(1, -20.0), ca(0, 5.0), ca(1, 15.0)]);
+    let s = summarize_env(&env, &cfg()).unwrap();
+    let c = s.comparison("cadent", "no_transfer").unwrap();
+    // initial: cadent 10, no_transfer −15.
+    assert_eq!(c.jumpstart.unwrap().estimate, 25.0);
+    assert_eq!(c.asymptotic_gain.unwrap().estimate, 10.0);
+    // Final steps 60 vs 100.
+    assert!(close(c.steps_per_episode_reduction.unwrap().estimate, 0.4));
+    let m = s.method("cadent").unwrap();
+    assert_eq!(m.initial_return.mean, 10.0);
+    assert_eq!(m.initial_return.se, 5.0);
+    assert_eq!(m.final_return.mean, 90.0);
+    // Bootstrap interval of the jumpstart: cadent ∈ {5, 10, 15}, nt ∈ {−10, −15, −20}.
+    let j = c.jumpstart.unwrap();
+    assert!(j.low >= 15.0 && j.high <= 35.0 && j.low < j.high, "{j:?}");
+}
+
+#[test]
+fn sample_efficiency_ratio_on_hand_made_curves() {
+    // Both rise from 0 to 100; cadent after 5 episodes of 10 steps (50
+    // steps), no_transfer after 5 episodes of 20 steps (100 steps).
+    let curve = |steps_before: u64| -> (Vec<f64>, Vec<u64>) {
+        let r: Vec<f64> = (0..10).map(|e| if e < 5 { 0.0 } else { 100.0 }).collect();
+        let s: Vec<u64> = (0..10)
+            .map(|e| if e < 5 { steps_before } else { 10 })
+            .collect();
+        (r, s)
+    };
+    let (rc, sc) = curve(10);
+    let (rn, sn) = curve(20);
+    let env = env_of(vec![
+        run("cadent", 0, &rc, &sc),
+        run("cadent", 1, &rc, &sc),
+        run("no_transfer", 0, &rn, &sn),
+        run("no_transfer", 1, &rn, &sn),
+    ]);
+    let s = summarize_env(&env, &cfg()).unwrap();
+    // Threshold: 0 + 0.8·100 = 80.
+    assert_eq!(s.threshold.value, Some(80.0));
+    let m = s.method("cadent").unwrap();
+    // Episode 5 is the first at 100; it ends at 5·10 + 10 = 60 steps.
+    assert_eq!(m.steps_to_threshold, Some(Crossing::Reached(60)));
+    assert_eq!(m.episodes_to_threshold, Some(5));
+    assert_eq!(
+        s.method("no_transfer").unwrap().steps_to_threshold,
+        Some(Crossing::Reached(110))
+    );
+    let c = s.comparison("cadent", "no_transfer").unwrap();
+    let r = c.sample_efficiency_ratio.unwrap();
+    assert!(close(r.estimate, 60.0 / 110.0));
+    assert_eq!((r.low, r.high), (r.estimate, r.estimate), "identical seeds");
+    assert!(close(c.fewer_samples.unwrap().estimate, 50.0 / 110.0));
+    assert_eq!(
+        c.resamples_method_censored + c.resamples_baseline_censored,
+        0
+    );
+    let claim = s
+        .claims
+        .iter()
+        .find(|c| c.claim.contains("fewer samples") && c.baseline == "no_transfer")
+        .unwrap();
+    assert_eq!(claim.verdict, Verdict::Supported);
+}
+
+#[test]
+fn a_curve_that_never_crosses_is_censored_at_its_end() {
+    let up: Vec<f64> = (0..10).map(|e| if e < 3 { 0.0 } else { 100.0 }).collect();
+    let flat = vec![0.0; 10];
+    let env = env_of(vec![
+        run("cadent", 0, &up, &[10; 10]),
+        run("cadent", 1, &up, &[10; 10]),
+        run("no_transfer", 0, &flat, &[30; 10]),
+        run("no_transfer", 1, &flat, &[30; 10]),
+    ]);
+    let s = summarize_env(&env, &cfg()).unwrap();
+    assert_eq!(
+        s.method("no_transfer").unwrap().steps_to_threshold,
+        Some(Crossing::Censored(300))
+    );
+    let c = s.comparison("cadent", "no_transfer").unwrap();
+    assert!(c.baseline_censored && !c.method_censored);
+    assert_eq!(c.resamples_baseline_censored, 200);
+    // cadent reaches at 40 steps; the ratio is a bound: ≤ 40/300.
+    assert!(close(
+        c.sample_efficiency_ratio.unwrap().estimate,
+        40.0 / 300.0
+    ));
+    let claim = s
+        .claims
+        .iter()
+        .find(|c| c.claim.contains("fewer samples"))
+        .unwrap();
+    assert!(claim.notes.iter().any(|n| n.contains("never reached")));
+}
+
+#[test]
+fn flat_results_have_no_threshold_and_no_ratio() {
+    let flat = vec![1.0; 10];
+    let env = env_of(vec![
+        run("cadent", 0, &flat, &[10; 10]),
+        run("no_transfer", 0, &flat, &[10; 10]),
+    ]);
+    let s = summarize_env(&env, &cfg()).unwrap();
+    assert_eq!(s.threshold.value, None);
+    assert!(s.warnings.iter().any(|w| w.contains("undefined")));
+    let c = s.comparison("cadent", "no_transfer").unwrap();
+    assert_eq!(c.sample_efficiency_ratio, None);
+    let claim = s
+        .claims
+        .iter()
+        .find(|c| c.claim.contains("fewer samples"))
+        .unwrap();
+    assert_eq!(claim.verdict, Verdict::NotMeasurable);
+}
+
+#[test]
+fn seeds_of_different_length_are_truncated_with_a_warning() {
+    let env = env_of(vec![
+        run("no_transfer", 0, &[0.0; 12], &[5; 12]),
+        run("no_transfer", 1, &[0.0; 10], &[5; 10]),
+    ]);
+    let s = summarize_env(&env, &cfg()).unwrap();
+    assert_eq!(s.method("no_transfer").unwrap().episodes, 10);
+    assert!(s.warnings.iter().any(|w| w.contains("first 10")));
+}
+
+#[test]
+fn q_out_of_range_is_reported_not_hidden() {
+    let mut bad = run("cadent", 1, &[0.0, 100.0], &[5, 5]);
+    bad.manifest = Some(RunManifest {
+        q_out_of_range: Some(true),
+        q_max_abs: Some(2000.0),
+        ..RunManifest::default()
+    });
+    let env = env_of(vec![
+        run("cadent", 0, &[0.0, 100.0], &[5, 5]),
+        bad,
+        run("no_transfer", 0, &[0.0, 50.0], &[5, 5]),
+    ]);
+    let s = summarize_env(&env, &cfg()).unwrap();
+    let m = s.method("cadent").unwrap();
+    assert_eq!(m.q_out_of_range_seeds, [1]);
+    assert_eq!(m.q_max_abs, Some(2000.0));
+    assert!(m.legend_label().contains("Q out of range: 1/2"));
+    assert!(s
+        .warnings
+        .iter()
+        .any(|w| w.contains("Q-table left the range")));
+    assert!(s
+        .claims
+        .iter()
+        .all(|c| c.notes.iter().any(|n| n.contains("Q out of range"))));
+}
+
+#[test]
+fn invalid_options_are_rejected_by_name() {
+    let bad = StatsConfig {
+        threshold_fraction: 1.5,
+        ..StatsConfig::default()
+    };
+    let e = bad.validate().unwrap_err();
+    assert!(e.is_input() && e.to_string().contains("threshold_fraction"));
+    let bad = StatsConfig {
+        bootstrap_resamples: 0,
+        ..StatsConfig::default()
+    };
+    assert!(bad
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("bootstrap_resamples"));
+}
+
+fn synthetic(dir: &std::path::Path) {
+    let mut cadent = SyntheticMethod::new("cadent", 0.2);
+    cadent.final_steps = 30.0;
+    cadent.q_out_of_range_seeds = vec![2];
+    let spec = SyntheticEnv {
+        env: "synthetic_quest".into(),
+        episodes: 200,
+        seeds: vec![0, 1, 2],
+        seed_jitter: 0.03,
+        methods: vec![
+            SyntheticMethod::new("no_transfer", 0.5),
+            SyntheticMethod::new("ad", 0.35),
+            SyntheticMethod::new("pd", 0.4),
+            cadent,
+            SyntheticMethod::new("cadent_ad_only", 0.3),
+        ],
+        seed: 11,
+    };
+    write_env(dir, &spec).unwrap();
+}
+
+fn summary_only() -> ReportOptions {
+    ReportOptions {
+        stats: StatsConfig {
+            bootstrap_resamples: 300,
+            ..StatsConfig::default()
+        },
+        figures: false,
+        ..ReportOptions::default()
+    }
+}
+
+#[test]
+fn synthetic_tree_summary_and_claims() {
+    let dir = tempfile::tempdir().unwrap();
+    synthetic(dir.path());
+    let tree = load_results(dir.path()).unwrap();
+    assert_eq!(tree.envs.len(), 1);
+    assert_eq!(tree.envs[0].methods.len(), 5);
+    let report = write_report_with(dir.path(), &summary_only()).unwrap();
+    let s = &report.summaries[0];
+    assert_eq!(s.smoothing_window, 20);
+    let nt = s.method("no_transfer").unwrap();
+    let ca = s.method("cadent").unwrap();
+    assert!((nt.final_return.mean - 100.0).abs() < 2.0);
+    // Learns half-way at 20% of the episodes instead of 50%: it needs far
+    // fewer episodes and steps to reach the threshold.
+    let (ec, en) = (
+        ca.episodes_to_threshold.unwrap(),
+        nt.episodes_to_threshold.unwrap(),
+    );
+    assert!(ec < en && en - ec > 40, "{ec} vs {en}");
+    let c = s.comparison("cadent", "no_transfer").unwrap();
+    let fewer = c.fewer_samples.unwrap();
+    assert!(fewer.low > 0.4 && fewer.estimate < 0.9, "{fewer:?}");
+    let steps = c.steps_per_episode_reduction.unwrap();
+    // Final steps per episode 30 vs 50.
+    assert!((steps.estimate - 0.4).abs() < 0.03, "{steps:?}");
+    // Every comparison against no_transfer exists, and cadent against all.
+    for b in ["no_transfer", "ad", "pd", "cadent_ad_only"] {
+        assert!(s.comparison("cadent", b).is_some(), "{b}");
+    }
+    assert!(s.comparison("ad", "no_transfer").is_some());
+
+    let md = std::fs::read_to_string(dir.path().join("summary.md")).unwrap();
+    for needle in [
+        "\"40–60% fewer samples\"",
+        "\"20–40% fewer steps per episode than No Transfer\"",
+        "Q-tables out of range",
+        "synthetic_quest / cadent: 1/3 seeds (seed 2)",
+        "Smoothing window: 20 episodes",
+    ] {
+        assert!(md.contains(needle), "summary.md lacks {needle}:\n{md}");
+    }
+    let json: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("synthetic_quest/summary.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(json["env"], "synthetic_quest");
+    assert_eq!(json["methods"][0]["method"], "no_transfer");
+    assert_eq!(
+        json["methods"][0]["curves"]["return_mean"]
+            .as_array()
+            .unwrap()
+            .len(),
+        200
+    );
+}
+
+#[test]
+fn same_inputs_give_byte_identical_summaries() {
+    let a = tempfile::tempdir().unwrap();
+    let b = tempfile::tempdir().unwrap();
+    synthetic(a.path());
+    synthetic(b.path());
+    write_report_with(a.path(), &summary_only()).unwrap();
+    write_report_with(b.path(), &summary_only()).unwrap();
+    for f in ["summary.md", "synthetic_quest/summary.json"] {
+        let x = std::fs::read(a.path().join(f)).unwrap();
+        let y = std::fs::read(b.path().join(f)).unwrap();
+        assert!(x == y, "{f} differs between identical inputs");
+    }
+    // Re-running on the same directory reproduces the same bytes too.
+    let before = std::fs::read(a.path().join("summary.md")).unwrap();
+    write_report_with(a.path(), &summary_only()).unwrap();
+    assert_eq!(before, std::fs::read(a.path().join("summary.md")).unwrap());
+}
+
+#[test]
+fn corrupted_and_missing_results_are_input_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let e = write_report_with(dir.path(), &summary_only()).unwrap_err();
+    assert!(
+        e.is_input() && e.to_string().contains("no results found"),
+        "{e}"
+    );
+
+    synthetic(dir.path());
+    let csv = dir.path().join("synthetic_quest/pd/seed-1.csv");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    std::fs::write(&csv, text.replacen("\n1,", "\n7,", 1)).unwrap();
+    let e = write_report_with(dir.path(), &summary_only()).unwrap_err();
+    assert!(e.is_input(), "{e}");
+    let msg = e.to_string();
+    assert!(
+        msg.contains("seed-1.csv:3") && msg.contains("episode"),
+        "{msg}"
+    );
+    // No summary was written for the corrupted tree.
+    assert!(!dir.path().join("summary.md").exists());
+}
