@@ -304,9 +304,10 @@ impl EnvConfig {
         hash_json(&self.file)
     }
 
-    /// SHA-256 of everything the teacher depends on: kind, rewards, DFA,
-    /// learning rate and discount, teacher settings and the source variant.
-    /// A `--set target.…` override does not change it.
+    /// SHA-256 of everything a teacher's knowledge depends on: kind, rewards,
+    /// DFA, learning rate and discount, teacher settings (except its episode
+    /// budget and default seed, which the artifact records) and the source
+    /// variant. A `--set target.…` override does not change it.
     pub fn teacher_hash(&self) -> String {
         #[derive(Serialize)]
         struct TeacherKey<'a> {
@@ -319,13 +320,18 @@ impl EnvConfig {
             source: &'a toml::Table,
         }
         let f = &self.file;
+        let teacher = TeacherCfg {
+            episodes: 0,
+            seed: 0,
+            ..f.teacher
+        };
         hash_json(&TeacherKey {
             kind: f.env.kind,
             rewards: &f.rewards,
             dfa: &f.dfa,
             alpha: f.learning.alpha,
             gamma: f.learning.gamma,
-            teacher: &f.teacher,
+            teacher: &teacher,
             source: &f.source,
         })
     }
@@ -408,10 +414,8 @@ pub fn apply_override(table: &mut toml::Table, o: &str, file: &str) -> Result<()
                         ),
                     ))
                 }
-                Some(toml::Value::String(_)) => {
-                    if !value.is_str() {
-                        value = toml::Value::String(raw.to_string());
-                    }
+                Some(toml::Value::String(_)) if !value.is_str() => {
+                    value = toml::Value::String(raw.to_string());
                 }
                 _ => {}
             }

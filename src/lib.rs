@@ -10,6 +10,9 @@ pub mod dfa;
 pub mod discretize;
 pub mod env;
 pub mod error;
+pub mod learn;
+pub mod runner;
+pub mod store;
 
 pub use config::EnvConfig;
 pub use dfa::Dfa;

@@ -1,1 +1,7 @@
-fn main() {}
+//! The `cadent` binary: see `cadent --help`.
+
+mod cli;
+
+fn main() -> std::process::ExitCode {
+    cli::main()
+}

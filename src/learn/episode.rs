@@ -1,0 +1,228 @@
+//! The episode loop on the product MDP, shared by teacher and students.
+//!
+//! Per step: ε-greedy over `Q(s, q, ·)` (ties broken uniformly at random),
+//! `env.step`, `s' = state_index(obs')`, `q' = δ*(q, labels)` in the reported
+//! label order, then the method's update. An episode ends when the
+//! environment terminates or truncates; success means the final DFA state is
+//! accepting.
+
+use crate::dfa::Dfa;
+use crate::env::Env;
+use crate::error::{EnvError, Error, Result};
+use crate::learn::methods::{Learner, Transition, UpdateInfo};
+use crate::learn::qtable::QTable;
+use rand_chacha::ChaCha8Rng;
+
+/// Seed streams: the environment's starts are independent of the method, so
+/// every method of one seed sees the same sequence of episode seeds.
+pub mod streams {
+    pub const ENV: u64 = 0x0e17;
+    pub const AGENT: u64 = 0xa9e7;
+    pub const EVAL: u64 = 0xe7a1;
+}
+
+/// SplitMix64 finaliser.
+fn mix(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// A seed derived from a run seed, a stream and an index (platform-independent).
+pub fn derive_seed(seed: u64, stream: u64, index: u64) -> u64 {
+    mix(mix(mix(seed) ^ stream) ^ index)
+}
+
+/// ε schedule: linear from `start` to `end` over `decay` episodes, then `end`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Epsilon {
+    pub start: f64,
+    pub end: f64,
+    pub decay: u64,
+}
+
+impl Epsilon {
+    pub fn at(&self, episode: u64) -> f64 {
+        if self.decay == 0 {
+            return self.end;
+        }
+        let f = (episode as f64 / self.decay as f64).min(1.0);
+        self.start + (self.end - self.start) * f
+    }
+}
+
+/// What one episode did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EpisodeStats {
+    /// Extrinsic return (undiscounted sum of the environment's rewards).
+    pub ret: f64,
+    pub steps: u64,
+    pub success: bool,
+    pub final_q: usize,
+    /// Sum of the teacher-guidance terms (see [`UpdateInfo::intrinsic`]).
+    pub intrinsic: f64,
+    /// Sum of ω over updates (gated methods).
+    pub trust_sum: f64,
+    /// Updates with ω < 0.5 (teacher-dominated).
+    pub low_trust: u64,
+    pub terminated: bool,
+    pub truncated: bool,
+}
+
+impl EpisodeStats {
+    /// Mean trust over the episode's updates.
+    pub fn mean_trust(&self) -> f64 {
+        if self.steps == 0 {
+            f64::NAN
+        } else {
+            self.trust_sum / self.steps as f64
+        }
+    }
+}
+
+fn index(env: &dyn Env, obs: &crate::env::Obs) -> Result<usize> {
+    let s = env.state_index(obs)?;
+    debug_assert!(s < env.spec().n_states);
+    Ok(s)
+}
+
+fn check_reward(r: f64) -> Result<()> {
+    if r.is_finite() {
+        Ok(())
+    } else {
+        Err(Error::Env(EnvError::NonFinite {
+            what: "reward".into(),
+            value: r,
+        }))
+    }
+}
+
+/// Runs one learning episode. `on_update(t, transition, info)` sees every update.
+pub fn learn_episode(
+    env: &mut dyn Env,
+    dfa: &Dfa,
+    learner: &mut Learner,
+    epsilon: f64,
+    env_seed: u64,
+    rng: &mut ChaCha8Rng,
+    mut on_update: impl FnMut(u64, &Transition, &UpdateInfo),
+) -> Result<EpisodeStats> {
+    let obs = env.reset(env_seed);
+    let mut s = index(env, &obs)?;
+    let mut q = dfa.initial();
+    let mut st = EpisodeStats::default();
+    loop {
+        let a = learner.q.epsilon_greedy(s, q, epsilon, rng);
+        let step = env.step(a)?;
+        check_reward(step.reward)?;
+        let s_next = index(env, &step.obs)?;
+        let q_next = dfa.advance(q, &step.labels);
+        let tr = Transition {
+            s,
+            q,
+            a,
+            r: step.reward,
+            s_next,
+            q_next,
+            terminated: step.terminated,
+        };
+        let info = learner.update(&tr);
+        if !info.q_after.is_finite() {
+            return Err(Error::Other(format!(
+                "non-finite Q-value {} after update at s={s}, q={q}, a={a} ({}); check the hyperparameters",
+                info.q_after, learner.method
+            )));
+        }
+        on_update(st.steps, &tr, &info);
+        st.ret += step.reward;
+        st.intrinsic += info.intrinsic;
+        st.trust_sum += info.trust;
+        if info.trust < 0.5 {
+            st.low_trust += 1;
+        }
+        st.steps += 1;
+        s = s_next;
+        q = q_next;
+        if step.terminated || step.truncated {
+            st.terminated = step.terminated;
+            st.truncated = step.truncated;
+            break;
+        }
+    }
+    st.final_q = q;
+    st.success = dfa.is_accepting(q);
+    Ok(st)
+}
+
+/// Runs one greedy episode (no learning). `visit(s, q)` sees every state
+/// before its action; `on_step(s, q, a, q')` every transition.
+pub fn greedy_episode(
+    env: &mut dyn Env,
+    dfa: &Dfa,
+    table: &QTable,
+    env_seed: u64,
+    rng: &mut ChaCha8Rng,
+    mut on_step: impl FnMut(usize, usize, usize, usize),
+) -> Result<EpisodeStats> {
+    let obs = env.reset(env_seed);
+    let mut s = index(env, &obs)?;
+    let mut q = dfa.initial();
+    let mut st = EpisodeStats::default();
+    loop {
+        let a = table.greedy(s, q, rng);
+        let step = env.step(a)?;
+        check_reward(step.reward)?;
+        let s_next = index(env, &step.obs)?;
+        let q_next = dfa.advance(q, &step.labels);
+        on_step(s, q, a, q_next);
+        st.ret += step.reward;
+        st.steps += 1;
+        s = s_next;
+        q = q_next;
+        if step.terminated || step.truncated {
+            st.terminated = step.terminated;
+            st.truncated = step.truncated;
+            break;
+        }
+    }
+    st.final_q = q;
+    st.success = dfa.is_accepting(q);
+    Ok(st)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn epsilon_decays_linearly_then_holds() {
+        let e = Epsilon {
+            start: 1.0,
+            end: 0.1,
+            decay: 10,
+        };
+        assert_eq!(e.at(0), 1.0);
+        assert!((e.at(5) - 0.55).abs() < 1e-12);
+        assert!((e.at(10) - 0.1).abs() < 1e-12);
+        assert!((e.at(1000) - 0.1).abs() < 1e-12);
+        assert_eq!(
+            Epsilon {
+                start: 1.0,
+                end: 0.2,
+                decay: 0
+            }
+            .at(0),
+            0.2
+        );
+    }
+
+    #[test]
+    fn derived_seeds_differ_by_stream_and_index() {
+        let a = derive_seed(1, streams::ENV, 0);
+        assert_ne!(a, derive_seed(1, streams::ENV, 1));
+        assert_ne!(a, derive_seed(1, streams::AGENT, 0));
+        assert_ne!(a, derive_seed(2, streams::ENV, 0));
+        assert_eq!(a, derive_seed(1, streams::ENV, 0));
+    }
+}

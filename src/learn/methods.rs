@@ -1,0 +1,364 @@
+//! The eight student update rules (SPEC §2), each exactly its formula.
+//!
+//! For a transition `(s, q, a, r, s', q')` with TD error
+//! `δ = r + γ·max_a' Q(s', q', a') − Q(s, q, a)` (no bootstrap when terminated):
+//!
+//! | method | update |
+//! |---|---|
+//! | `no_transfer` | `Q += α δ` (eq. 2) |
+//! | `ad` | `Q += α (r + r_AD + γ max Q(s') − Q)`, `r_AD = λ_AD Q_AD(q,q')` if `q ≠ q'` (eq. 5) |
+//! | `ad_blend` | `Q += α (w Q_AD(q,q') + (1−w)(r + γ max Q(s')) − Q)` if `q ≠ q'`, `w = w0 ρ^n` |
+//! | `pd` | `Q += α (δ + λ_PD (π_T(a∣q) − π_S(a∣s)))`, `π_S = softmax(Q(s,·)/τ_S)` (eq. 6) |
+//! | `cadent` | Algorithm 1: `V ← (1−η)V + η|δ|` (eq. 7), `ω = σ(−k(V−θ))` (eq. 8), `ΔQ = ω δ + (1−ω)(r_AD + g_PD[a])` (eq. 9), `Q += α ΔQ` (eq. 10) |
+//! | `cadent_fixed_trust` | as `cadent` with `ω ≡ fixed_trust` (0.5) |
+//! | `cadent_ad_only` | as `cadent` with `λ_PD = 0` |
+//! | `cadent_pd_only` | as `cadent` with `λ_AD = 0` |
+//!
+//! Every update touches only `(s, q, a)` (and, for gated methods, its volatility).
+
+use crate::config::{Learning, Transfer};
+use crate::learn::qtable::{softmax, QTable, MAX_ACTIONS};
+use crate::learn::teacher::TeacherKnowledge;
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+
+/// A student learning method (the names are the command-line interface).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    NoTransfer,
+    Ad,
+    AdBlend,
+    Pd,
+    Cadent,
+    CadentFixedTrust,
+    CadentAdOnly,
+    CadentPdOnly,
+}
+
+impl Method {
+    pub const ALL: [Method; 8] = [
+        Method::NoTransfer,
+        Method::Ad,
+        Method::AdBlend,
+        Method::Pd,
+        Method::Cadent,
+        Method::CadentFixedTrust,
+        Method::CadentAdOnly,
+        Method::CadentPdOnly,
+    ];
+
+    /// The ablation set of the paper (Figure 6).
+    pub const ABLATION: [Method; 4] = [
+        Method::Cadent,
+        Method::CadentFixedTrust,
+        Method::CadentAdOnly,
+        Method::CadentPdOnly,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::NoTransfer => "no_transfer",
+            Method::Ad => "ad",
+            Method::AdBlend => "ad_blend",
+            Method::Pd => "pd",
+            Method::Cadent => "cadent",
+            Method::CadentFixedTrust => "cadent_fixed_trust",
+            Method::CadentAdOnly => "cadent_ad_only",
+            Method::CadentPdOnly => "cadent_pd_only",
+        }
+    }
+
+    pub fn from_name(s: &str) -> Option<Method> {
+        Method::ALL.into_iter().find(|m| m.name() == s)
+    }
+
+    /// Uses the volatility tracker and trust gate.
+    pub fn is_gated(self) -> bool {
+        matches!(
+            self,
+            Method::Cadent | Method::CadentFixedTrust | Method::CadentAdOnly | Method::CadentPdOnly
+        )
+    }
+
+    /// Needs a trained teacher.
+    pub fn needs_teacher(self) -> bool {
+        self != Method::NoTransfer
+    }
+
+    /// One-line description for `--help` and the README.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Method::NoTransfer => "Q-learning from scratch (No Transfer baseline)",
+            Method::Ad => "Q-learning with intrinsic reward λ_AD·Q_AD(q,q') on automaton progress (AD baseline)",
+            Method::AdBlend => "original Automaton Distillation: target blends Q_AD with weight w0·ρ^n",
+            Method::Pd => "Q-learning plus λ_PD(π_T(a|q) − π_S(a|s)) (Policy Distillation baseline)",
+            Method::Cadent => "CADENT, Algorithm 1: trust-gated mix of TD error and teacher guidance",
+            Method::CadentFixedTrust => "ablation: CADENT with fixed trust ω = 0.5 (No Trust Gate)",
+            Method::CadentAdOnly => "ablation: CADENT with λ_PD = 0 (AD Only)",
+            Method::CadentPdOnly => "ablation: CADENT with λ_AD = 0 (PD Only)",
+        }
+    }
+}
+
+impl std::fmt::Display for Method {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// One product-MDP transition.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Transition {
+    pub s: usize,
+    pub q: usize,
+    pub a: usize,
+    /// Extrinsic reward.
+    pub r: f64,
+    pub s_next: usize,
+    pub q_next: usize,
+    /// Task over: the target does not bootstrap.
+    pub terminated: bool,
+}
+
+/// Every term of one update, for traces and telemetry.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct UpdateInfo {
+    /// The TD error of the rule (for `ad`, on the shaped reward; for
+    /// `ad_blend`, target minus Q).
+    pub td_error: f64,
+    /// `max_a' Q(s', q', a')` as used in the target (0 when terminated).
+    pub max_next_q: f64,
+    /// Volatility after this update's tracker step (gated methods only).
+    pub volatility: Option<f64>,
+    /// Trust ω used (1 for methods without a gate).
+    pub trust: f64,
+    /// Automaton reward r_AD (0 when q = q').
+    pub r_ad: f64,
+    /// Policy term g_PD[a].
+    pub g_pd: f64,
+    /// `ad_blend` weight w (None for other methods or when q = q').
+    pub blend_w: Option<f64>,
+    /// The increment before α: `Q_after = Q_before + α·delta_q`.
+    pub delta_q: f64,
+    pub q_before: f64,
+    pub q_after: f64,
+    /// The teacher-guidance term of this update before gating (logged as
+    /// intrinsic return): `r_AD` for `ad`, `g_PD` for `pd`, `r_AD + g_PD`
+    /// for CADENT variants, `w(Q_AD − (r + γ max Q))` for `ad_blend`.
+    pub intrinsic: f64,
+}
+
+/// Hyperparameters a learner uses (copied from the environment file).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Hyper {
+    pub alpha: f64,
+    pub gamma: f64,
+    pub transfer: Transfer,
+}
+
+impl Hyper {
+    pub fn new(l: &Learning, t: &Transfer) -> Self {
+        Hyper {
+            alpha: l.alpha,
+            gamma: l.gamma,
+            transfer: *t,
+        }
+    }
+}
+
+/// A student: its Q-table, volatility tracker and transition counts.
+#[derive(Clone, Debug)]
+pub struct Learner {
+    pub method: Method,
+    pub hp: Hyper,
+    pub q: QTable,
+    /// `V(s, q, a)`, same layout as `q` (empty unless gated).
+    volatility: Vec<f64>,
+    /// Student counts of automaton transitions `n(q, q')` (`ad_blend`).
+    counts: Vec<u64>,
+    teacher: Option<Arc<TeacherKnowledge>>,
+    lambda_ad: f64,
+    lambda_pd: f64,
+}
+
+impl Learner {
+    /// A fresh student. `teacher` is required by every method but `no_transfer`.
+    pub fn new(
+        method: Method,
+        hp: Hyper,
+        n_states: usize,
+        n_q: usize,
+        n_actions: usize,
+        teacher: Option<Arc<TeacherKnowledge>>,
+    ) -> Self {
+        assert!(
+            !method.needs_teacher() || teacher.is_some(),
+            "method {method} needs a teacher"
+        );
+        if let Some(t) = &teacher {
+            assert_eq!(t.n_q, n_q, "teacher DFA size differs");
+            assert_eq!(t.n_actions, n_actions, "teacher action count differs");
+        }
+        let q = QTable::new(n_states, n_q, n_actions, 0.0);
+        let volatility = if method.is_gated() {
+            vec![hp.transfer.v_init; q.values().len()]
+        } else {
+            Vec::new()
+        };
+        let (lambda_ad, lambda_pd) = match method {
+            Method::CadentAdOnly => (hp.transfer.lambda_ad, 0.0),
+            Method::CadentPdOnly => (0.0, hp.transfer.lambda_pd),
+            _ => (hp.transfer.lambda_ad, hp.transfer.lambda_pd),
+        };
+        Learner {
+            method,
+            hp,
+            q,
+            volatility,
+            counts: vec![0; n_q * n_q],
+            teacher,
+            lambda_ad,
+            lambda_pd,
+        }
+    }
+
+    /// The volatility table (empty unless gated).
+    pub fn volatility(&self) -> &[f64] {
+        &self.volatility
+    }
+
+    /// `λ_AD·Q_AD(q, q')` when `q ≠ q'` (eq. 5), else 0.
+    #[inline]
+    fn r_ad(&self, q: usize, q_next: usize, lambda_ad: f64) -> f64 {
+        if q == q_next || lambda_ad == 0.0 {
+            return 0.0;
+        }
+        match &self.teacher {
+            Some(t) => lambda_ad * t.q_ad(q, q_next),
+            None => 0.0,
+        }
+    }
+
+    /// `g_PD[a] = λ_PD (π_T(a|q) − π_S(a|s))` (eq. 6); 0 when `q` is outside
+    /// the teacher policy's domain.
+    #[inline]
+    fn g_pd(&self, s: usize, q: usize, a: usize, lambda_pd: f64) -> f64 {
+        if lambda_pd == 0.0 {
+            return 0.0;
+        }
+        let t = match &self.teacher {
+            Some(t) => t,
+            None => return 0.0,
+        };
+        let pi_t = match t.policy(q) {
+            Some(p) => p[a],
+            None => return 0.0,
+        };
+        let row = self.q.row(s, q);
+        let mut pi_s = [0.0; MAX_ACTIONS];
+        softmax(row, self.hp.transfer.tau_s, &mut pi_s[..row.len()]);
+        lambda_pd * (pi_t - pi_s[a])
+    }
+
+    /// Applies the method's update for one transition and returns every term.
+    #[inline]
+    pub fn update(&mut self, t: &Transition) -> UpdateInfo {
+        let Hyper {
+            alpha,
+            gamma,
+            transfer,
+        } = self.hp;
+        let off = self.q.offset(t.s, t.q) + t.a;
+        let q_before = self.q.values()[off];
+        let max_next_q = if t.terminated {
+            0.0
+        } else {
+            self.q.max(t.s_next, t.q_next)
+        };
+        let bootstrap = gamma * max_next_q;
+        let mut info = UpdateInfo {
+            max_next_q,
+            trust: 1.0,
+            q_before,
+            ..UpdateInfo::default()
+        };
+        match self.method {
+            Method::NoTransfer => {
+                let delta = t.r + bootstrap - q_before;
+                info.td_error = delta;
+                info.delta_q = delta;
+            }
+            Method::Ad => {
+                let r_ad = self.r_ad(t.q, t.q_next, self.lambda_ad);
+                let delta = t.r + r_ad + bootstrap - q_before;
+                info.td_error = delta;
+                info.r_ad = r_ad;
+                info.delta_q = delta;
+                info.intrinsic = r_ad;
+            }
+            Method::AdBlend => {
+                let plain = t.r + bootstrap;
+                let target = if t.q != t.q_next {
+                    let k = t.q * self.q.n_q() + t.q_next;
+                    let n = self.counts[k];
+                    self.counts[k] += 1;
+                    let w = transfer.w0 * transfer.rho.powi(n.min(i32::MAX as u64) as i32);
+                    let q_ad = self
+                        .teacher
+                        .as_ref()
+                        .map_or(0.0, |tk| tk.q_ad(t.q, t.q_next));
+                    info.blend_w = Some(w);
+                    info.intrinsic = w * (q_ad - plain);
+                    w * q_ad + (1.0 - w) * plain
+                } else {
+                    plain
+                };
+                let delta = target - q_before;
+                info.td_error = delta;
+                info.delta_q = delta;
+            }
+            Method::Pd => {
+                let delta = t.r + bootstrap - q_before;
+                let g = self.g_pd(t.s, t.q, t.a, self.lambda_pd);
+                info.td_error = delta;
+                info.g_pd = g;
+                info.delta_q = delta + g;
+                info.intrinsic = g;
+            }
+            Method::Cadent
+            | Method::CadentFixedTrust
+            | Method::CadentAdOnly
+            | Method::CadentPdOnly => {
+                // Algorithm 1, line by line.
+                let delta = t.r + bootstrap - q_before;
+                let v = (1.0 - transfer.eta) * self.volatility[off] + transfer.eta * delta.abs();
+                self.volatility[off] = v;
+                let omega = if self.method == Method::CadentFixedTrust {
+                    transfer.fixed_trust
+                } else {
+                    trust_gate(v, transfer.k, transfer.theta)
+                };
+                let r_ad = self.r_ad(t.q, t.q_next, self.lambda_ad);
+                let g = self.g_pd(t.s, t.q, t.a, self.lambda_pd);
+                info.td_error = delta;
+                info.volatility = Some(v);
+                info.trust = omega;
+                info.r_ad = r_ad;
+                info.g_pd = g;
+                info.delta_q = omega * delta + (1.0 - omega) * (r_ad + g);
+                info.intrinsic = r_ad + g;
+            }
+        }
+        let q_after = q_before + alpha * info.delta_q;
+        self.q.set(t.s, t.q, t.a, q_after);
+        info.q_after = q_after;
+        info
+    }
+}
+
+/// The experience gate `ω = σ(−k(V − θ)) = 1 / (1 + exp(k(V − θ)))` (eq. 8).
+#[inline]
+pub fn trust_gate(volatility: f64, k: f64, theta: f64) -> f64 {
+    1.0 / (1.0 + (k * (volatility - theta)).exp())
+}

@@ -1,0 +1,14 @@
+//! Tabular learning on the product MDP: Q-table, episode loop, the eight
+//! student methods, the teacher pipeline and one student run.
+
+pub mod episode;
+pub mod methods;
+pub mod qtable;
+pub mod student;
+pub mod teacher;
+
+pub use methods::{Hyper, Learner, Method, Transition, UpdateInfo};
+pub use qtable::QTable;
+pub use teacher::{
+    train_teacher, TeacherArtifact, TeacherKnowledge, TeacherOptions, TrainedTeacher,
+};

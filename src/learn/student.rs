@@ -1,0 +1,324 @@
+//! One student run: (environment, method, seed) on the target variant.
+
+use crate::config::EnvConfig;
+use crate::env::Variant;
+use crate::error::{Error, Result};
+use crate::learn::episode::{derive_seed, learn_episode, streams, Epsilon};
+use crate::learn::methods::{Hyper, Learner, Method, Transition, UpdateInfo};
+use crate::learn::teacher::TeacherKnowledge;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use std::io::Write;
+use std::sync::Arc;
+
+/// One row of a run's CSV.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeRow {
+    pub episode: u64,
+    /// Extrinsic return.
+    #[serde(rename = "return")]
+    pub ret: f64,
+    pub steps: u64,
+    pub cumulative_steps: u64,
+    /// 1 if the final DFA state is accepting.
+    pub success: u8,
+    pub final_dfa_state: String,
+    /// Sum of the teacher-guidance terms received (before gating).
+    pub intrinsic_return: f64,
+    /// Mean trust ω over the episode's updates (gated methods only).
+    pub mean_trust: Option<f64>,
+}
+
+/// CSV header of a run file.
+pub const CSV_HEADER: &str =
+    "episode,return,steps,cumulative_steps,success,final_dfa_state,intrinsic_return,mean_trust";
+
+impl EpisodeRow {
+    /// The CSV line (no newline). Floats use the shortest exact representation.
+    pub fn csv(&self) -> String {
+        format!(
+            "{},{},{},{},{},{},{},{}",
+            self.episode,
+            self.ret,
+            self.steps,
+            self.cumulative_steps,
+            self.success,
+            self.final_dfa_state,
+            self.intrinsic_return,
+            self.mean_trust.map(|t| t.to_string()).unwrap_or_default()
+        )
+    }
+}
+
+/// Diagnostics of a whole run (written to its manifest).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunDiagnostics {
+    pub updates: u64,
+    /// Largest |Q| in the final table.
+    pub q_max_abs: f64,
+    pub q_min: f64,
+    pub q_max: f64,
+    /// The range a correct learner's Q-values can reach given the rewards
+    /// (and, for shaped methods, the intrinsic terms), see [`q_allowed_range`].
+    pub q_allowed: (f64, f64),
+    /// The final table left `q_allowed`: its curves must not be trusted.
+    pub q_out_of_range: bool,
+    /// Share of updates with ω < 0.5 (gated methods; 0 otherwise).
+    pub teacher_dominated_share: f64,
+    /// Mean ω over all updates (gated methods).
+    pub mean_trust: Option<f64>,
+    /// First episode whose final DFA state was accepting.
+    pub first_success_episode: Option<u64>,
+    /// Cumulative environment steps at the end of that episode.
+    pub first_success_steps: Option<u64>,
+    /// Success rate over the last 10% of episodes.
+    pub final_success_rate: f64,
+    /// Mean extrinsic return over the last 10% of episodes.
+    pub final_mean_return: f64,
+}
+
+/// Result of one run.
+#[derive(Clone, Debug)]
+pub struct RunOutcome {
+    pub rows: Vec<EpisodeRow>,
+    pub diagnostics: RunDiagnostics,
+    pub learner: Learner,
+}
+
+/// One line of `--trace` (one per Q update), enough to check Algorithm 1 line by line.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TraceRecord {
+    pub method: Method,
+    pub seed: u64,
+    pub episode: u64,
+    pub t: u64,
+    pub s: usize,
+    pub q: usize,
+    pub a: usize,
+    pub r: f64,
+    pub s_next: usize,
+    pub q_next: usize,
+    pub terminated: bool,
+    pub td_error: f64,
+    pub max_next_q: f64,
+    /// After this update's tracker step (`null` for methods without a gate).
+    pub volatility: Option<f64>,
+    /// The ω this update used (1 for methods without a gate).
+    pub trust: f64,
+    pub r_ad: f64,
+    pub g_pd: f64,
+    /// `ad_blend` weight `w0·ρ^n` (`null` otherwise).
+    pub blend_w: Option<f64>,
+    pub delta_q: f64,
+    pub q_before: f64,
+    pub q_after: f64,
+}
+
+impl TraceRecord {
+    pub fn new(
+        method: Method,
+        seed: u64,
+        episode: u64,
+        t: u64,
+        tr: &Transition,
+        u: &UpdateInfo,
+    ) -> Self {
+        TraceRecord {
+            method,
+            seed,
+            episode,
+            t,
+            s: tr.s,
+            q: tr.q,
+            a: tr.a,
+            r: tr.r,
+            s_next: tr.s_next,
+            q_next: tr.q_next,
+            terminated: tr.terminated,
+            td_error: u.td_error,
+            max_next_q: u.max_next_q,
+            volatility: u.volatility,
+            trust: u.trust,
+            r_ad: u.r_ad,
+            g_pd: u.g_pd,
+            blend_w: u.blend_w,
+            delta_q: u.delta_q,
+            q_before: u.q_before,
+            q_after: u.q_after,
+        }
+    }
+}
+
+/// The Q range the rewards allow: extrinsic bounds of the environment
+/// (extended to `min(step,0)/(1−γ)` since truncation bootstraps), widened by
+/// the largest total intrinsic term the method can add (λ_AD·Σ|Q_AD| over
+/// automaton transitions, |λ_PD|/(1−γ) for the policy term; the bounded-update
+/// proposition of the paper).
+pub fn q_allowed_range(
+    cfg: &EnvConfig,
+    method: Method,
+    teacher: Option<&TeacherKnowledge>,
+    lo: f64,
+    hi: f64,
+) -> (f64, f64) {
+    let f = &cfg.file;
+    let g = f.learning.gamma;
+    let step_min = f.rewards.step.min(0.0) + f.rewards.failure.min(0.0);
+    let mut lo = lo.min(step_min / (1.0 - g));
+    let mut hi = hi;
+    let sum_ad: f64 = teacher
+        .map(|t| t.q_ad.iter().flatten().map(|v| v.abs()).sum())
+        .unwrap_or(0.0);
+    let max_ad: f64 = teacher
+        .map(|t| t.q_ad.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs())))
+        .unwrap_or(0.0);
+    let x = f.transfer;
+    let (lad, lpd) = match method {
+        Method::NoTransfer => (0.0, 0.0),
+        Method::Ad => (x.lambda_ad.abs(), 0.0),
+        Method::AdBlend => (0.0, 0.0),
+        Method::Pd => (0.0, x.lambda_pd.abs()),
+        Method::Cadent | Method::CadentFixedTrust => (x.lambda_ad.abs(), x.lambda_pd.abs()),
+        Method::CadentAdOnly => (x.lambda_ad.abs(), 0.0),
+        Method::CadentPdOnly => (0.0, x.lambda_pd.abs()),
+    };
+    let widen = lad * sum_ad
+        + lpd / (1.0 - g)
+        + if method == Method::AdBlend {
+            max_ad
+        } else {
+            0.0
+        };
+    lo -= widen;
+    hi += widen;
+    let tol = 1e-6 * (1.0 + lo.abs().max(hi.abs()));
+    (lo - tol, hi + tol)
+}
+
+/// Runs `method` with `seed` for `episodes` episodes on the target variant.
+/// `trace` receives one JSON line per update; `progress(episode)` is called
+/// after each episode.
+pub fn run_student(
+    cfg: &EnvConfig,
+    method: Method,
+    seed: u64,
+    episodes: u64,
+    teacher: Option<Arc<TeacherKnowledge>>,
+    mut trace: Option<&mut dyn Write>,
+    mut progress: impl FnMut(u64),
+) -> Result<RunOutcome> {
+    if method.needs_teacher() && teacher.is_none() {
+        return Err(Error::Other(format!("method {method} needs a teacher")));
+    }
+    let f = &cfg.file;
+    let mut env = cfg.build(Variant::Target)?;
+    let spec = env.spec().clone();
+    let hp = Hyper::new(&f.learning, &f.transfer);
+    let (lo, hi) = spec.return_bounds;
+    let q_allowed = q_allowed_range(cfg, method, teacher.as_deref(), lo, hi);
+    let mut learner = Learner::new(
+        method,
+        hp,
+        spec.n_states,
+        cfg.dfa.n_states(),
+        spec.n_actions(),
+        teacher,
+    );
+    let eps = Epsilon {
+        start: f.learning.epsilon_start,
+        end: f.learning.epsilon_end,
+        decay: f.learning.epsilon_decay_episodes,
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(derive_seed(seed, streams::AGENT, 0));
+    let mut rows = Vec::with_capacity(episodes as usize);
+    let mut cumulative = 0u64;
+    let (mut updates, mut low, mut trust_sum) = (0u64, 0u64, 0.0f64);
+    let mut trace_err: Option<std::io::Error> = None;
+    let mut first_success = None;
+    for ep in 0..episodes {
+        let st = learn_episode(
+            &mut *env,
+            &cfg.dfa,
+            &mut learner,
+            eps.at(ep),
+            derive_seed(seed, streams::ENV, ep),
+            &mut rng,
+            |t, tr, u| {
+                if let Some(w) = trace.as_deref_mut() {
+                    if trace_err.is_none() {
+                        let rec = TraceRecord::new(method, seed, ep, t, tr, u);
+                        let r = serde_json::to_writer(&mut *w, &rec)
+                            .map_err(std::io::Error::other)
+                            .and_then(|_| w.write_all(b"\n"));
+                        if let Err(e) = r {
+                            trace_err = Some(e);
+                        }
+                    }
+                }
+            },
+        )?;
+        if let Some(e) = trace_err.take() {
+            return Err(Error::io("writing the trace", e));
+        }
+        cumulative += st.steps;
+        updates += st.steps;
+        low += st.low_trust;
+        trust_sum += st.trust_sum;
+        if st.success && first_success.is_none() {
+            first_success = Some((ep, cumulative));
+        }
+        rows.push(EpisodeRow {
+            episode: ep,
+            ret: st.ret,
+            steps: st.steps,
+            cumulative_steps: cumulative,
+            success: st.success as u8,
+            final_dfa_state: cfg.dfa.state_name(st.final_q).to_string(),
+            intrinsic_return: st.intrinsic,
+            mean_trust: method.is_gated().then(|| st.mean_trust()),
+        });
+        progress(ep);
+    }
+    let (q_min, q_max) = learner.q.min_max();
+    let tail = (rows.len() / 10).max(1);
+    let last = &rows[rows.len() - tail..];
+    let final_success_rate = last.iter().map(|r| r.success as f64).sum::<f64>() / tail as f64;
+    let final_mean_return = last.iter().map(|r| r.ret).sum::<f64>() / tail as f64;
+    let gated = method.is_gated();
+    let diagnostics = RunDiagnostics {
+        updates,
+        q_max_abs: learner.q.max_abs(),
+        q_min,
+        q_max,
+        q_allowed,
+        q_out_of_range: q_min < q_allowed.0 || q_max > q_allowed.1,
+        teacher_dominated_share: if gated && updates > 0 {
+            low as f64 / updates as f64
+        } else {
+            0.0
+        },
+        mean_trust: (gated && updates > 0).then(|| trust_sum / updates as f64),
+        first_success_episode: first_success.map(|x| x.0),
+        first_success_steps: first_success.map(|x| x.1),
+        final_success_rate,
+        final_mean_return,
+    };
+    Ok(RunOutcome {
+        rows,
+        diagnostics,
+        learner,
+    })
+}
+
+/// The whole CSV text of a run.
+pub fn csv_text(rows: &[EpisodeRow]) -> String {
+    let mut s = String::with_capacity(rows.len() * 48 + 100);
+    s.push_str(CSV_HEADER);
+    s.push('\n');
+    for r in rows {
+        s.push_str(&r.csv());
+        s.push('\n');
+    }
+    s
+}

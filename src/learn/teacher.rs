@@ -1,0 +1,369 @@
+//! The teacher pipeline: Q-learning on the source variant until the greedy
+//! policy completes the task reliably, then distillation into the two kinds of
+//! transferable knowledge (SPEC §2):
+//!
+//! - `Q_AD(q, q')` (eq. 4): the mean of `Q_teacher(s, a)` over the distinct
+//!   `(s, a)` pairs, with `s` in automaton state `q`, that the teacher was seen
+//!   to take (during training and the final greedy rollouts) and that moved
+//!   the DFA from `q` to `q' ≠ q`. The count is recorded; unseen transitions give 0.
+//! - `π_teacher(a | q)` (eq. 3): the average, over the distinct states visited
+//!   in automaton state `q` during the final greedy rollouts, of
+//!   `softmax(Q_teacher(s, ·)/τ)`. It is indexed by `q` only, which makes it
+//!   transferable between different state spaces. Automaton states the greedy
+//!   teacher never visits are outside its domain (no policy term there).
+
+use crate::config::EnvConfig;
+use crate::env::{EnvKind, Variant};
+use crate::error::{Error, Result};
+use crate::learn::episode::{derive_seed, greedy_episode, learn_episode, streams, Epsilon};
+use crate::learn::methods::{Hyper, Learner, Method};
+use crate::learn::qtable::{softmax, QTable, MAX_ACTIONS};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use std::collections::{BTreeMap, BTreeSet};
+
+/// The distilled, transferable part of a teacher.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TeacherKnowledge {
+    pub n_q: usize,
+    pub n_actions: usize,
+    /// `Q_AD[q][q']` (eq. 4), 0 where unseen.
+    pub q_ad: Vec<Vec<f64>>,
+    /// Number of distinct `(s, a)` pairs averaged into each `Q_AD[q][q']`.
+    pub q_ad_count: Vec<Vec<u64>>,
+    /// `π_teacher(· | q)`, `None` outside the teacher's domain.
+    pub policy: Vec<Option<Vec<f64>>>,
+    /// Number of distinct states averaged into each `π_teacher(· | q)`.
+    pub policy_count: Vec<u64>,
+}
+
+impl TeacherKnowledge {
+    #[inline]
+    pub fn q_ad(&self, q: usize, q_next: usize) -> f64 {
+        self.q_ad[q][q_next]
+    }
+
+    #[inline]
+    pub fn policy(&self, q: usize) -> Option<&[f64]> {
+        self.policy[q].as_deref()
+    }
+
+    /// Distils knowledge from a teacher table (eqs. 3–4). `transitions` are
+    /// the observed `(s, q, a, q')` with `q ≠ q'`; `visited` the `(s, q)` of
+    /// greedy rollouts.
+    pub fn distil(
+        table: &QTable,
+        transitions: &BTreeSet<(usize, usize, usize, usize)>,
+        visited: &BTreeSet<(usize, usize)>,
+        tau: f64,
+    ) -> Self {
+        let n_q = table.n_q();
+        let n_a = table.n_actions();
+        let mut sum = vec![vec![0.0; n_q]; n_q];
+        let mut count = vec![vec![0u64; n_q]; n_q];
+        for &(s, q, a, q2) in transitions {
+            debug_assert_ne!(q, q2);
+            sum[q][q2] += table.get(s, q, a);
+            count[q][q2] += 1;
+        }
+        let q_ad = sum
+            .iter()
+            .zip(&count)
+            .map(|(row, c)| {
+                row.iter()
+                    .zip(c)
+                    .map(|(&v, &n)| if n > 0 { v / n as f64 } else { 0.0 })
+                    .collect()
+            })
+            .collect();
+        let mut pol = vec![vec![0.0; n_a]; n_q];
+        let mut pcount = vec![0u64; n_q];
+        let mut buf = [0.0; MAX_ACTIONS];
+        for &(s, q) in visited {
+            softmax(table.row(s, q), tau, &mut buf[..n_a]);
+            for (p, b) in pol[q].iter_mut().zip(&buf[..n_a]) {
+                *p += b;
+            }
+            pcount[q] += 1;
+        }
+        let policy = pol
+            .into_iter()
+            .zip(&pcount)
+            .map(|(p, &n)| (n > 0).then(|| p.into_iter().map(|v| v / n as f64).collect()))
+            .collect();
+        TeacherKnowledge {
+            n_q,
+            n_actions: n_a,
+            q_ad,
+            q_ad_count: count,
+            policy,
+            policy_count: pcount,
+        }
+    }
+}
+
+/// One greedy evaluation during teacher training.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Evaluation {
+    /// Training episodes completed before this evaluation.
+    pub episode: u64,
+    pub success_rate: f64,
+    pub mean_return: f64,
+    pub mean_steps: f64,
+}
+
+/// One training episode of the teacher.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CurvePoint {
+    pub episode: u64,
+    #[serde(rename = "return")]
+    pub ret: f64,
+    pub steps: u64,
+    pub success: bool,
+}
+
+/// The saved teacher (`DIR/<env>/teacher.json`), self-describing.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TeacherArtifact {
+    /// `cadent-teacher/1`.
+    pub format: String,
+    pub crate_version: String,
+    pub env: String,
+    pub kind: EnvKind,
+    /// [`EnvConfig::teacher_hash`]: what this teacher depends on.
+    pub teacher_hash: String,
+    /// Hash of the whole resolved environment file it was trained from.
+    pub env_file_hash: String,
+    pub seed: u64,
+    /// The training budget (episodes); training stops earlier once solved.
+    pub budget: u64,
+    pub episodes_trained: u64,
+    pub total_steps: u64,
+    /// Greedy success rate at the last evaluation.
+    pub greedy_success: f64,
+    /// Whether `greedy_success >= teacher.target_success`.
+    pub solved: bool,
+    pub target_success: f64,
+    pub tau: f64,
+    pub dfa_states: Vec<String>,
+    pub actions: Vec<String>,
+    pub evaluations: Vec<Evaluation>,
+    pub knowledge: TeacherKnowledge,
+    pub curve: Vec<CurvePoint>,
+    pub wall_time_s: f64,
+}
+
+/// Options of one teacher training.
+#[derive(Clone, Copy, Debug)]
+pub struct TeacherOptions {
+    pub seed: u64,
+    /// Overrides `teacher.episodes`.
+    pub episodes: Option<u64>,
+}
+
+/// Greedy evaluation on fixed seeds; returns (success rate, mean return, mean steps).
+fn evaluate(
+    env: &mut dyn crate::env::Env,
+    cfg: &EnvConfig,
+    table: &QTable,
+    seed: u64,
+    n: u64,
+    mut on_step: impl FnMut(usize, usize, usize, usize),
+) -> Result<Evaluation> {
+    let mut rng = ChaCha8Rng::seed_from_u64(derive_seed(seed, streams::EVAL, u64::MAX));
+    let (mut succ, mut ret, mut steps) = (0u64, 0.0, 0u64);
+    for i in 0..n {
+        let st = greedy_episode(
+            env,
+            &cfg.dfa,
+            table,
+            derive_seed(seed, streams::EVAL, i),
+            &mut rng,
+            &mut on_step,
+        )?;
+        succ += st.success as u64;
+        ret += st.ret;
+        steps += st.steps;
+    }
+    Ok(Evaluation {
+        episode: 0,
+        success_rate: succ as f64 / n as f64,
+        mean_return: ret / n as f64,
+        mean_steps: steps as f64 / n as f64,
+    })
+}
+
+/// A trained teacher: the artifact and its Q-table.
+#[derive(Clone, Debug)]
+pub struct TrainedTeacher {
+    pub artifact: TeacherArtifact,
+    pub q: QTable,
+}
+
+/// Trains a teacher on the source variant and distils it.
+/// `progress(episode)` is called after each training episode.
+pub fn train_teacher(
+    cfg: &EnvConfig,
+    opts: TeacherOptions,
+    mut progress: impl FnMut(u64),
+) -> Result<TrainedTeacher> {
+    let start = std::time::Instant::now();
+    let f = &cfg.file;
+    let tc = f.teacher;
+    let mut env = cfg.build(Variant::Source)?;
+    let spec = env.spec().clone();
+    let n_q = cfg.dfa.n_states();
+    let hp = Hyper::new(&f.learning, &f.transfer);
+    let mut learner = Learner::new(
+        Method::NoTransfer,
+        hp,
+        spec.n_states,
+        n_q,
+        spec.n_actions(),
+        None,
+    );
+    let eps = Epsilon {
+        start: tc.epsilon_start,
+        end: tc.epsilon_end,
+        decay: tc.epsilon_decay_episodes,
+    };
+    let budget = opts.episodes.unwrap_or(tc.episodes);
+    if budget == 0 {
+        return Err(Error::Input("teacher episodes must be at least 1".into()));
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(derive_seed(opts.seed, streams::AGENT, 0));
+    let mut transitions = BTreeSet::new();
+    let mut curve = Vec::new();
+    let mut evaluations = Vec::new();
+    let mut total_steps = 0;
+    let mut episodes_trained = 0;
+    for ep in 0..budget {
+        let st = learn_episode(
+            &mut *env,
+            &cfg.dfa,
+            &mut learner,
+            eps.at(ep),
+            derive_seed(opts.seed, streams::ENV, ep),
+            &mut rng,
+            |_, tr, _| {
+                if tr.q != tr.q_next {
+                    transitions.insert((tr.s, tr.q, tr.a, tr.q_next));
+                }
+            },
+        )?;
+        total_steps += st.steps;
+        episodes_trained = ep + 1;
+        curve.push(CurvePoint {
+            episode: ep,
+            ret: st.ret,
+            steps: st.steps,
+            success: st.success,
+        });
+        progress(ep);
+        if episodes_trained % tc.eval_every == 0 || episodes_trained == budget {
+            let mut e = evaluate(
+                &mut *env,
+                cfg,
+                &learner.q,
+                opts.seed,
+                tc.eval_episodes,
+                |_, _, _, _| {},
+            )?;
+            e.episode = episodes_trained;
+            let done = e.success_rate >= tc.target_success;
+            evaluations.push(e);
+            if done {
+                break;
+            }
+        }
+    }
+    // Final greedy rollouts: the states π_teacher is averaged over, and more
+    // observed automaton transitions for Q_AD.
+    let mut visited = BTreeSet::new();
+    let last = evaluate(
+        &mut *env,
+        cfg,
+        &learner.q,
+        opts.seed,
+        tc.eval_episodes,
+        |s, q, a, q2| {
+            visited.insert((s, q));
+            if q != q2 {
+                transitions.insert((s, q, a, q2));
+            }
+        },
+    )?;
+    let knowledge = TeacherKnowledge::distil(&learner.q, &transitions, &visited, tc.tau);
+    let artifact = TeacherArtifact {
+        format: "cadent-teacher/1".into(),
+        crate_version: env!("CARGO_PKG_VERSION").into(),
+        env: cfg.name().to_string(),
+        kind: f.env.kind,
+        teacher_hash: cfg.teacher_hash(),
+        env_file_hash: cfg.hash(),
+        seed: opts.seed,
+        budget,
+        episodes_trained,
+        total_steps,
+        greedy_success: last.success_rate,
+        solved: last.success_rate >= tc.target_success,
+        target_success: tc.target_success,
+        tau: tc.tau,
+        dfa_states: cfg.dfa.state_names().to_vec(),
+        actions: spec.actions.clone(),
+        evaluations,
+        knowledge,
+        curve,
+        wall_time_s: start.elapsed().as_secs_f64(),
+    };
+    Ok(TrainedTeacher {
+        artifact,
+        q: learner.q,
+    })
+}
+
+/// A readable summary of `Q_AD` for the CLI.
+pub fn describe_knowledge(a: &TeacherArtifact) -> String {
+    let k = &a.knowledge;
+    let mut out = String::new();
+    let mut rows: BTreeMap<(usize, usize), (f64, u64)> = BTreeMap::new();
+    for q in 0..k.n_q {
+        for q2 in 0..k.n_q {
+            if k.q_ad_count[q][q2] > 0 {
+                rows.insert((q, q2), (k.q_ad[q][q2], k.q_ad_count[q][q2]));
+            }
+        }
+    }
+    out.push_str("Q_AD(q, q') (mean teacher Q over distinct triggering (s,a); count):\n");
+    for ((q, q2), (v, n)) in rows {
+        out.push_str(&format!(
+            "  {:>12} -> {:<12} {:>10.3}  ({n})\n",
+            a.dfa_states[q], a.dfa_states[q2], v
+        ));
+    }
+    out.push_str("π_teacher(a | q):\n");
+    for q in 0..k.n_q {
+        match &k.policy[q] {
+            Some(p) => {
+                let cells: Vec<String> = a
+                    .actions
+                    .iter()
+                    .zip(p)
+                    .map(|(n, v)| format!("{n}={v:.3}"))
+                    .collect();
+                out.push_str(&format!(
+                    "  {:>12}: {}  ({} states)\n",
+                    a.dfa_states[q],
+                    cells.join(" "),
+                    k.policy_count[q]
+                ));
+            }
+            None => out.push_str(&format!(
+                "  {:>12}: (not visited by the greedy teacher)\n",
+                a.dfa_states[q]
+            )),
+        }
+    }
+    out
+}

@@ -1,0 +1,315 @@
+//! Orchestration used by the command line: reuse or train a teacher, and run
+//! (method × seed) students in parallel, writing results atomically and
+//! skipping finished runs.
+//!
+//! Parallelism never changes results: each run owns its environment, its
+//! generators (seeded from the run seed) and its output files, so the bytes
+//! written are the same for any number of threads.
+
+use crate::config::EnvConfig;
+use crate::env::Variant;
+use crate::error::{Error, Result};
+use crate::learn::student::{csv_text, run_student};
+use crate::learn::teacher::{train_teacher, TeacherArtifact, TeacherOptions};
+use crate::learn::Method;
+use crate::store::{
+    self, atomic_write, run_hash, sha256_hex, Layout, RunManifest, RunState, TeacherRef,
+};
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use std::io::Write;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+/// How to obtain the teacher.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct TeacherRequest {
+    /// Teacher seed (default: the file's `teacher.seed`).
+    pub seed: Option<u64>,
+    /// Training budget (default: the file's `teacher.episodes`).
+    pub episodes: Option<u64>,
+    /// Replace an existing teacher even if it matches.
+    pub retrain: bool,
+}
+
+/// A progress bar for `total` units (hidden when stderr is not a terminal).
+pub fn progress_bar(total: u64, what: &str) -> ProgressBar {
+    let pb = ProgressBar::new(total);
+    pb.set_style(
+        ProgressStyle::with_template(
+            "{msg:>12} [{elapsed_precise}] {wide_bar} {pos}/{len} episodes (eta {eta})",
+        )
+        .expect("valid template"),
+    );
+    pb.set_message(what.to_string());
+    pb
+}
+
+/// Reuses `DIR/<env>/teacher.json` when it was trained for this
+/// configuration (and the requested seed and budget), else trains and saves
+/// one. Returns the artifact and whether it was trained now.
+pub fn ensure_teacher(
+    cfg: &EnvConfig,
+    layout: &Layout,
+    req: TeacherRequest,
+    quiet: bool,
+) -> Result<(TeacherArtifact, bool)> {
+    let path = layout.teacher(cfg.name());
+    let seed = req.seed.unwrap_or(cfg.file.teacher.seed);
+    if !req.retrain {
+        if let Some(old) = store::read_teacher(&path)? {
+            let same_cfg = old.teacher_hash == cfg.teacher_hash();
+            let same_seed = req.seed.is_none() || old.seed == seed;
+            let same_budget = req.episodes.is_none() || req.episodes == Some(old.budget);
+            if same_cfg && same_seed && same_budget {
+                return Ok((old, false));
+            }
+            let why = if !same_cfg {
+                "a different configuration of the source task or teacher".to_string()
+            } else if !same_seed {
+                format!("seed {} (requested {seed})", old.seed)
+            } else {
+                "a different episode budget".to_string()
+            };
+            return Err(Error::Input(format!(
+                "{} holds a teacher trained with {why}; pass --retrain-teacher to replace it, or use another --out",
+                path.display()
+            )));
+        }
+    }
+    let budget = req.episodes.unwrap_or(cfg.file.teacher.episodes);
+    let pb = if quiet {
+        ProgressBar::hidden()
+    } else {
+        progress_bar(budget, "teacher")
+    };
+    let trained = train_teacher(
+        cfg,
+        TeacherOptions {
+            seed,
+            episodes: req.episodes,
+        },
+        |_| pb.inc(1),
+    )?;
+    pb.finish_and_clear();
+    let artifact = trained.artifact;
+    store::write_teacher(layout, &artifact, &trained.q)?;
+    atomic_write(
+        &layout.dfa_dot(cfg.name()),
+        cfg.dfa.to_dot(cfg.name()).as_bytes(),
+    )?;
+    Ok((artifact, true))
+}
+
+/// What to run.
+#[derive(Clone, Debug, Default)]
+pub struct RunRequest {
+    pub methods: Vec<Method>,
+    pub seeds: Vec<u64>,
+    /// Recompute and overwrite finished runs, and runs with another configuration.
+    pub force: bool,
+    /// Worker threads (default: all cores).
+    pub threads: Option<usize>,
+    /// Write one JSON line per Q update of every run to this file.
+    pub trace: Option<PathBuf>,
+    pub quiet: bool,
+}
+
+/// What happened to one run.
+#[derive(Clone, Debug)]
+pub struct RunReport {
+    pub method: Method,
+    pub seed: u64,
+    /// False when a finished run was reused.
+    pub computed: bool,
+    pub manifest: RunManifest,
+}
+
+/// Runs every (method, seed) of `req` on the target variant.
+pub fn run_methods(
+    cfg: &EnvConfig,
+    layout: &Layout,
+    teacher: Option<&TeacherArtifact>,
+    req: &RunRequest,
+) -> Result<Vec<RunReport>> {
+    let env = cfg.name().to_string();
+    let spec = cfg.build(Variant::Target)?.spec().clone();
+    let knowledge = match teacher {
+        Some(t) => {
+            let k = &t.knowledge;
+            if k.n_q != cfg.dfa.n_states() || k.n_actions != spec.n_actions() {
+                return Err(Error::Input(format!(
+                    "the teacher artifact has {} automaton states and {} actions, but this environment has {} and {}",
+                    k.n_q,
+                    k.n_actions,
+                    cfg.dfa.n_states(),
+                    spec.n_actions()
+                )));
+            }
+            Some(Arc::new(k.clone()))
+        }
+        None => None,
+    };
+    let teacher_ref = teacher.map(TeacherRef::of);
+    struct Job {
+        method: Method,
+        seed: u64,
+        hash: String,
+        reuse: Option<RunManifest>,
+    }
+    let mut jobs = Vec::new();
+    for &method in &req.methods {
+        if method.needs_teacher() && knowledge.is_none() {
+            return Err(Error::Other(format!("method {method} needs a teacher")));
+        }
+        let tref = if method.needs_teacher() {
+            teacher_ref.clone()
+        } else {
+            None
+        };
+        for &seed in &req.seeds {
+            let hash = run_hash(cfg, method, seed, tref.as_ref());
+            let reuse = match store::run_state(layout, &env, method, seed, &hash) {
+                RunState::Finished(m) if !req.force => Some(*m),
+                RunState::Different(m) if !req.force => {
+                    return Err(Error::Input(format!(
+                        "{} holds a finished run of {method} seed {seed} with a different configuration (hash {}…); pass --force to overwrite it, or use another --out",
+                        layout.run_manifest(&env, method, seed).display(),
+                        &m.run_hash[..12]
+                    )))
+                }
+                _ => None,
+            };
+            jobs.push(Job {
+                method,
+                seed,
+                hash,
+                reuse,
+            });
+        }
+    }
+    let episodes = cfg.file.learning.episodes;
+    let to_compute = jobs
+        .iter()
+        .filter(|j| j.reuse.is_none() || req.trace.is_some())
+        .count() as u64;
+    let pb = if req.quiet {
+        ProgressBar::hidden()
+    } else {
+        progress_bar(to_compute * episodes, &env)
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(req.threads.unwrap_or(0))
+        .build()
+        .map_err(|e| Error::Other(format!("thread pool: {e}")))?;
+    let trace_part = |i: usize| -> Option<PathBuf> {
+        req.trace.as_ref().map(|p| {
+            let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("trace");
+            p.with_file_name(format!(".{name}.part-{i}-{}", std::process::id()))
+        })
+    };
+    let results: Vec<Result<RunReport>> = pool.install(|| {
+        jobs.par_iter()
+            .enumerate()
+            .map(|(i, job)| -> Result<RunReport> {
+                if job.reuse.is_some() && req.trace.is_none() {
+                    return Ok(RunReport {
+                        method: job.method,
+                        seed: job.seed,
+                        computed: false,
+                        manifest: job.reuse.clone().unwrap(),
+                    });
+                }
+                let start = std::time::Instant::now();
+                let mut trace_file = match trace_part(i) {
+                    Some(p) => Some(std::io::BufWriter::new(
+                        std::fs::File::create(&p).map_err(|e| Error::io(format!("creating {}", p.display()), e))?,
+                    )),
+                    None => None,
+                };
+                let k = if job.method.needs_teacher() { knowledge.clone() } else { None };
+                let out = run_student(
+                    cfg,
+                    job.method,
+                    job.seed,
+                    episodes,
+                    k,
+                    trace_file.as_mut().map(|w| w as &mut dyn Write),
+                    |_| pb.inc(1),
+                )?;
+                if let Some(mut w) = trace_file {
+                    w.flush().map_err(|e| Error::io("writing the trace", e))?;
+                }
+                let csv = csv_text(&out.rows);
+                let csv_sha256 = sha256_hex(csv.as_bytes());
+                if let Some(old) = &job.reuse {
+                    // Traced again only: the finished files stay as they are,
+                    // and the recomputation must agree with them.
+                    if old.csv_sha256 != csv_sha256 {
+                        return Err(Error::Other(format!(
+                            "recomputing {} seed {} for the trace gave a different CSV than the finished run: results are not reproducible",
+                            job.method, job.seed
+                        )));
+                    }
+                    return Ok(RunReport {
+                        method: job.method,
+                        seed: job.seed,
+                        computed: false,
+                        manifest: old.clone(),
+                    });
+                }
+                let manifest = RunManifest {
+                    format: "cadent-run/1".into(),
+                    crate_version: env!("CARGO_PKG_VERSION").into(),
+                    env: env.clone(),
+                    method: job.method,
+                    seed: job.seed,
+                    episodes,
+                    run_hash: job.hash.clone(),
+                    config_hash: cfg.hash(),
+                    teacher: if job.method.needs_teacher() { teacher_ref.clone() } else { None },
+                    csv_sha256,
+                    wall_time_s: start.elapsed().as_secs_f64(),
+                    diagnostics: out.diagnostics,
+                    config: cfg.file.clone(),
+                };
+                atomic_write(&layout.run_csv(&env, job.method, job.seed), csv.as_bytes())?;
+                let json = serde_json::to_string_pretty(&manifest).expect("serializable");
+                atomic_write(&layout.run_manifest(&env, job.method, job.seed), json.as_bytes())?;
+                Ok(RunReport {
+                    method: job.method,
+                    seed: job.seed,
+                    computed: true,
+                    manifest,
+                })
+            })
+            .collect()
+    });
+    pb.finish_and_clear();
+    let mut reports = Vec::with_capacity(results.len());
+    let mut first_err = None;
+    for r in results {
+        match r {
+            Ok(r) => reports.push(r),
+            Err(e) if first_err.is_none() => first_err = Some(e),
+            Err(_) => {}
+        }
+    }
+    if let Some(path) = &req.trace {
+        let mut all = Vec::new();
+        for i in 0..jobs.len() {
+            let p = trace_part(i).expect("trace requested");
+            if let Ok(b) = std::fs::read(&p) {
+                all.extend_from_slice(&b);
+            }
+            let _ = std::fs::remove_file(&p);
+        }
+        if first_err.is_none() {
+            atomic_write(path, &all)?;
+        }
+    }
+    match first_err {
+        Some(e) => Err(e),
+        None => Ok(reports),
+    }
+}

@@ -1,0 +1,302 @@
+//! Results on disk: layout, atomic writes, teacher reuse, run manifests.
+//!
+//! ```text
+//! DIR/<env>/teacher.json            the teacher artifact (TeacherArtifact)
+//! DIR/<env>/teacher-q.bin           its Q-table (little-endian f64, see QTableFile)
+//! DIR/<env>/dfa.dot                 the task automaton
+//! DIR/<env>/<method>/seed-<n>.csv   one row per episode
+//! DIR/<env>/<method>/seed-<n>.json  the run's manifest (RunManifest)
+//! ```
+//!
+//! Every file is written to a temporary name in the same directory and then
+//! renamed, so an interrupted command never leaves a half-written file that
+//! later counts as finished. A finished run (CSV and manifest present, the
+//! manifest's configuration hash equal to the requested one and its CSV hash
+//! equal to the CSV's) is never recomputed or overwritten unless asked.
+
+use crate::config::{hash_json, EnvConfig, EnvFile};
+use crate::error::{Error, Result};
+use crate::learn::student::RunDiagnostics;
+use crate::learn::teacher::TeacherArtifact;
+use crate::learn::{Method, QTable};
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+use std::path::{Path, PathBuf};
+
+/// Writes `bytes` to `path` atomically (temporary file in the same directory, then rename).
+pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<()> {
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir)
+        .map_err(|e| Error::io(format!("creating {}", dir.display()), e))?;
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
+    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    std::fs::write(&tmp, bytes).map_err(|e| Error::io(format!("writing {}", tmp.display()), e))?;
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        Error::io(
+            format!("renaming {} to {}", tmp.display(), path.display()),
+            e,
+        )
+    })
+}
+
+/// SHA-256 hex digest of bytes.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+/// Paths of one results directory.
+#[derive(Clone, Debug)]
+pub struct Layout {
+    pub root: PathBuf,
+}
+
+impl Layout {
+    pub fn new(root: impl Into<PathBuf>) -> Self {
+        Layout { root: root.into() }
+    }
+
+    pub fn env_dir(&self, env: &str) -> PathBuf {
+        self.root.join(env)
+    }
+
+    pub fn teacher(&self, env: &str) -> PathBuf {
+        self.env_dir(env).join("teacher.json")
+    }
+
+    pub fn teacher_q(&self, env: &str) -> PathBuf {
+        self.env_dir(env).join("teacher-q.bin")
+    }
+
+    pub fn dfa_dot(&self, env: &str) -> PathBuf {
+        self.env_dir(env).join("dfa.dot")
+    }
+
+    pub fn run_csv(&self, env: &str, method: Method, seed: u64) -> PathBuf {
+        self.env_dir(env)
+            .join(method.name())
+            .join(format!("seed-{seed}.csv"))
+    }
+
+    pub fn run_manifest(&self, env: &str, method: Method, seed: u64) -> PathBuf {
+        self.env_dir(env)
+            .join(method.name())
+            .join(format!("seed-{seed}.json"))
+    }
+}
+
+/// The manifest written beside each run's CSV.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunManifest {
+    /// `cadent-run/1`.
+    pub format: String,
+    pub crate_version: String,
+    pub env: String,
+    pub method: Method,
+    pub seed: u64,
+    pub episodes: u64,
+    /// Identity of the run: hash of (resolved configuration, method, seed, teacher).
+    pub run_hash: String,
+    /// Hash of the resolved environment file.
+    pub config_hash: String,
+    /// The teacher used (None for `no_transfer`).
+    pub teacher: Option<TeacherRef>,
+    /// SHA-256 of the CSV file.
+    pub csv_sha256: String,
+    pub wall_time_s: f64,
+    pub diagnostics: RunDiagnostics,
+    /// The fully resolved environment file.
+    pub config: EnvFile,
+}
+
+/// Which teacher a run used.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TeacherRef {
+    pub teacher_hash: String,
+    pub seed: u64,
+    pub episodes_trained: u64,
+    pub greedy_success: f64,
+    pub solved: bool,
+}
+
+impl TeacherRef {
+    pub fn of(a: &TeacherArtifact) -> Self {
+        TeacherRef {
+            teacher_hash: a.teacher_hash.clone(),
+            seed: a.seed,
+            episodes_trained: a.episodes_trained,
+            greedy_success: a.greedy_success,
+            solved: a.solved,
+        }
+    }
+}
+
+/// Identity of a run (what must match for a finished run to be reused).
+pub fn run_hash(
+    cfg: &EnvConfig,
+    method: Method,
+    seed: u64,
+    teacher: Option<&TeacherRef>,
+) -> String {
+    #[derive(Serialize)]
+    struct Key<'a> {
+        config: String,
+        method: Method,
+        seed: u64,
+        teacher: Option<&'a TeacherRef>,
+    }
+    hash_json(&Key {
+        config: cfg.hash(),
+        method,
+        seed,
+        teacher,
+    })
+}
+
+/// State of a run on disk.
+#[derive(Clone, Debug, PartialEq)]
+pub enum RunState {
+    /// Nothing (or only a stray CSV without manifest) is there.
+    Missing,
+    /// Finished with the same identity and an intact CSV.
+    Finished(Box<RunManifest>),
+    /// Finished, but with a different configuration, method, seed or teacher.
+    Different(Box<RunManifest>),
+    /// A manifest is there but the CSV is missing or does not match it.
+    Corrupt(String),
+}
+
+/// Looks at a run's files.
+pub fn run_state(layout: &Layout, env: &str, method: Method, seed: u64, hash: &str) -> RunState {
+    let mp = layout.run_manifest(env, method, seed);
+    let text = match std::fs::read_to_string(&mp) {
+        Ok(t) => t,
+        Err(_) => return RunState::Missing,
+    };
+    let m: RunManifest = match serde_json::from_str(&text) {
+        Ok(m) => m,
+        Err(e) => return RunState::Corrupt(format!("{}: unreadable manifest: {e}", mp.display())),
+    };
+    let csv = match std::fs::read(layout.run_csv(env, method, seed)) {
+        Ok(b) => b,
+        Err(_) => return RunState::Corrupt(format!("{}: manifest without CSV", mp.display())),
+    };
+    if sha256_hex(&csv) != m.csv_sha256 {
+        return RunState::Corrupt(format!(
+            "{}: the CSV does not match its manifest",
+            mp.display()
+        ));
+    }
+    if m.run_hash == hash {
+        RunState::Finished(Box::new(m))
+    } else {
+        RunState::Different(Box::new(m))
+    }
+}
+
+/// Binary Q-table file: magic `CADENTQ1`, then `n_states, n_q, n_actions` as
+/// u64 LE, then the values as f64 LE in table order.
+pub struct QTableFile;
+
+impl QTableFile {
+    pub fn encode(q: &QTable) -> Vec<u8> {
+        let mut out = Vec::with_capacity(32 + q.values().len() * 8);
+        out.extend_from_slice(b"CADENTQ1");
+        for n in [q.n_states(), q.n_q(), q.n_actions()] {
+            out.extend_from_slice(&(n as u64).to_le_bytes());
+        }
+        for v in q.values() {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+        out
+    }
+
+    pub fn decode(bytes: &[u8]) -> std::result::Result<QTable, String> {
+        if bytes.len() < 32 || &bytes[..8] != b"CADENTQ1" {
+            return Err("not a cadent Q-table file".into());
+        }
+        let rd = |i: usize| {
+            u64::from_le_bytes(bytes[8 + 8 * i..16 + 8 * i].try_into().unwrap()) as usize
+        };
+        let (ns, nq, na) = (rd(0), rd(1), rd(2));
+        let n = ns
+            .checked_mul(nq)
+            .and_then(|x| x.checked_mul(na))
+            .ok_or("bad dimensions")?;
+        if na == 0 || na > crate::learn::qtable::MAX_ACTIONS || bytes.len() != 32 + 8 * n {
+            return Err("truncated or inconsistent Q-table file".into());
+        }
+        let mut q = QTable::new(ns, nq, na, 0.0);
+        for s in 0..ns {
+            for qq in 0..nq {
+                for a in 0..na {
+                    let i = (s * nq + qq) * na + a;
+                    let o = 32 + 8 * i;
+                    q.set(
+                        s,
+                        qq,
+                        a,
+                        f64::from_le_bytes(bytes[o..o + 8].try_into().unwrap()),
+                    );
+                }
+            }
+        }
+        Ok(q)
+    }
+}
+
+/// Reads a teacher artifact, if present and readable.
+pub fn read_teacher(path: &Path) -> Result<Option<TeacherArtifact>> {
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(Error::io(format!("reading {}", path.display()), e)),
+    };
+    serde_json::from_str(&text).map(Some).map_err(|e| {
+        Error::Input(format!(
+            "{} is not a valid teacher artifact: {e}",
+            path.display()
+        ))
+    })
+}
+
+/// Saves a teacher artifact and its Q-table atomically.
+pub fn write_teacher(layout: &Layout, a: &TeacherArtifact, q: &QTable) -> Result<()> {
+    atomic_write(&layout.teacher_q(&a.env), &QTableFile::encode(q))?;
+    let json = serde_json::to_string_pretty(a).expect("serializable");
+    atomic_write(&layout.teacher(&a.env), json.as_bytes())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn qtable_file_round_trips() {
+        let mut q = QTable::new(3, 2, 4, 0.0);
+        q.set(2, 1, 3, -1.25);
+        q.set(0, 0, 0, 1e-300);
+        let back = QTableFile::decode(&QTableFile::encode(&q)).unwrap();
+        assert_eq!(back, q);
+        assert!(QTableFile::decode(b"CADENTQ1").is_err());
+    }
+
+    #[test]
+    fn atomic_write_leaves_no_temporary_file() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("a/b.txt");
+        atomic_write(&p, b"hello").unwrap();
+        assert_eq!(std::fs::read(&p).unwrap(), b"hello");
+        let names: Vec<_> = std::fs::read_dir(p.parent().unwrap())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names.len(), 1);
+    }
+}
