@@ -49,6 +49,25 @@ impl TeacherKnowledge {
         self.policy[q].as_deref()
     }
 
+    /// Made-up knowledge for benchmarks and tests: `Q_AD(q, q+1) = 10`, and a
+    /// policy preferring action 0 in every automaton state.
+    pub fn synthetic(n_q: usize, n_actions: usize) -> Self {
+        let mut q_ad = vec![vec![0.0; n_q]; n_q];
+        for (q, row) in q_ad.iter_mut().enumerate().take(n_q.saturating_sub(1)) {
+            row[q + 1] = 10.0;
+        }
+        let mut p = vec![0.5 / n_actions as f64; n_actions];
+        p[0] += 0.5;
+        TeacherKnowledge {
+            n_q,
+            n_actions,
+            q_ad,
+            q_ad_count: vec![vec![1; n_q]; n_q],
+            policy: vec![Some(p); n_q],
+            policy_count: vec![1; n_q],
+        }
+    }
+
     /// Distils knowledge from a teacher table (eqs. 3–4). `transitions` are
     /// the observed `(s, q, a, q')` with `q ≠ q'`; `visited` the `(s, q)` of
     /// greedy rollouts.
