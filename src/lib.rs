@@ -11,6 +11,7 @@ pub mod discretize;
 pub mod env;
 pub mod error;
 pub mod learn;
+pub mod render;
 pub mod runner;
 pub mod store;
 

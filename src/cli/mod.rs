@@ -39,6 +39,8 @@ pub enum Command {
     Run(RunArgs),
     /// Roll out a policy or an action list and print one CSV row per step.
     Rollout(rollout::RolloutArgs),
+    /// Draw a variant's layout or terrain (and optionally one rollout) to SVG or PNG.
+    Render(rollout::RenderArgs),
 }
 
 /// Options shared by every command that loads an environment.
@@ -179,6 +181,7 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Teacher(a) => teacher(a),
         Command::Run(a) => run(a),
         Command::Rollout(a) => rollout::rollout(a),
+        Command::Render(a) => rollout::render(a),
     }
 }
 

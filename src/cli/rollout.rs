@@ -2,6 +2,7 @@
 
 use super::{input_error, EnvArgs};
 use anyhow::{Context, Result};
+use cadent::config::EnvConfig;
 use cadent::env::Variant;
 use cadent::learn::episode::{derive_seed, streams};
 use cadent::store::{self, Layout, QTableFile};
@@ -9,7 +10,7 @@ use clap::{Args, ValueEnum};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum VariantArg {
@@ -59,16 +60,31 @@ enum Actor {
     Distilled(cadent::learn::TeacherKnowledge, ChaCha8Rng),
 }
 
-pub fn rollout(a: RolloutArgs) -> Result<()> {
-    let cfg = a.env.load(&[])?;
-    let variant = match a.variant {
-        VariantArg::Source => Variant::Source,
-        VariantArg::Target => Variant::Target,
-    };
-    let mut env = cfg.build(variant)?;
-    let spec = env.spec().clone();
-    let rng = ChaCha8Rng::seed_from_u64(derive_seed(a.seed, streams::AGENT, 0));
-    let mut actor = match (&a.actions, a.policy) {
+/// One step of a played episode.
+pub struct Row {
+    pub t: u64,
+    pub action: usize,
+    pub obs: cadent::Obs,
+    pub s: usize,
+    pub reward: f64,
+    pub labels: cadent::Labels,
+    pub q: usize,
+    pub terminated: bool,
+    pub truncated: bool,
+}
+
+/// The actor for `--actions` / `--policy`, validated against the environment.
+fn actor(
+    cfg: &EnvConfig,
+    variant: Variant,
+    spec: &cadent::env::EnvSpec,
+    seed: u64,
+    actions: Option<&Vec<usize>>,
+    policy: Policy,
+    results: &Path,
+) -> Result<Actor> {
+    let rng = ChaCha8Rng::seed_from_u64(derive_seed(seed, streams::AGENT, 0));
+    Ok(match (actions, policy) {
         (Some(list), _) => {
             if list.is_empty() {
                 return Err(input_error("--actions: give at least one action"));
@@ -89,13 +105,16 @@ pub fn rollout(a: RolloutArgs) -> Result<()> {
         }
         (None, Policy::Random) => Actor::Random(rng),
         (None, Policy::Teacher) => {
-            let layout = Layout::new(&a.results);
+            let layout = Layout::new(results);
             let path = layout.teacher(cfg.name());
             let t = store::read_teacher(&path)?.ok_or_else(|| {
                 input_error(format!(
                     "no teacher at {}; train one with `cadent teacher {}` (or pass --results DIR)",
                     path.display(),
-                    a.env.env
+                    match &cfg.origin {
+                        cadent::config::Origin::Builtin(n) => n.to_string(),
+                        cadent::config::Origin::Path(p) => p.display().to_string(),
+                    }
                 ))
             })?;
             if t.teacher_hash != cfg.teacher_hash() {
@@ -116,20 +135,26 @@ pub fn rollout(a: RolloutArgs) -> Result<()> {
                 Variant::Target => Actor::Distilled(t.knowledge, rng),
             }
         }
-    };
-    let limit = a.steps.unwrap_or(match &actor {
+    })
+}
+
+/// Plays one episode (at most `limit` steps, or the action list's length).
+fn play(
+    cfg: &EnvConfig,
+    env: &mut dyn cadent::Env,
+    seed: u64,
+    mut actor: Actor,
+    limit: Option<u64>,
+) -> Result<(cadent::Obs, Vec<Row>)> {
+    let spec = env.spec().clone();
+    let limit = limit.unwrap_or(match &actor {
         Actor::List(l) => l.len() as u64,
         _ => spec.max_steps as u64,
     });
-    let mut out = String::new();
-    out.push_str("t,action");
-    for d in &spec.obs {
-        out.push_str(&format!(",{}", d.name));
-    }
-    out.push_str(",state_index,reward,labels,dfa_state,terminated,truncated\n");
-    let mut obs = env.reset(a.seed);
-    let mut s = env.state_index(&obs)?;
+    let start = env.reset(seed);
+    let mut s = env.state_index(&start)?;
     let mut q = cfg.dfa.initial();
+    let mut rows = Vec::new();
     for t in 0..limit {
         let action = match &mut actor {
             Actor::List(l) => match l.get(t as usize) {
@@ -144,29 +169,124 @@ pub fn rollout(a: RolloutArgs) -> Result<()> {
             },
         };
         let step = env.step(action)?;
-        obs = step.obs;
-        s = env.state_index(&obs)?;
+        s = env.state_index(&step.obs)?;
         q = cfg.dfa.advance(q, &step.labels);
-        out.push_str(&format!("{t},{action}"));
-        for v in obs.as_slice() {
-            out.push_str(&format!(",{v}"));
-        }
-        out.push_str(&format!(
-            ",{s},{},{},{},{},{}\n",
-            step.reward,
-            spec.label_names(&step.labels).join("|"),
-            cfg.dfa.state_name(q),
-            step.terminated as u8,
-            step.truncated as u8
-        ));
+        rows.push(Row {
+            t,
+            action,
+            obs: step.obs,
+            s,
+            reward: step.reward,
+            labels: step.labels,
+            q,
+            terminated: step.terminated,
+            truncated: step.truncated,
+        });
         if step.terminated || step.truncated {
             break;
         }
+    }
+    Ok((start, rows))
+}
+
+fn variant_of(v: VariantArg) -> Variant {
+    match v {
+        VariantArg::Source => Variant::Source,
+        VariantArg::Target => Variant::Target,
+    }
+}
+
+pub fn rollout(a: RolloutArgs) -> Result<()> {
+    let cfg = a.env.load(&[])?;
+    let variant = variant_of(a.variant);
+    let mut env = cfg.build(variant)?;
+    let spec = env.spec().clone();
+    let act = actor(
+        &cfg,
+        variant,
+        &spec,
+        a.seed,
+        a.actions.as_ref(),
+        a.policy,
+        &a.results,
+    )?;
+    let (_, rows) = play(&cfg, &mut *env, a.seed, act, a.steps)?;
+    let mut out = String::new();
+    out.push_str("t,action");
+    for d in &spec.obs {
+        out.push_str(&format!(",{}", d.name));
+    }
+    out.push_str(",state_index,reward,labels,dfa_state,terminated,truncated\n");
+    for r in &rows {
+        out.push_str(&format!("{},{}", r.t, r.action));
+        for v in r.obs.as_slice() {
+            out.push_str(&format!(",{v}"));
+        }
+        out.push_str(&format!(
+            ",{},{},{},{},{},{}\n",
+            r.s,
+            r.reward,
+            spec.label_names(&r.labels).join("|"),
+            cfg.dfa.state_name(r.q),
+            r.terminated as u8,
+            r.truncated as u8
+        ));
     }
     match &a.out {
         Some(p) => store::atomic_write(p, out.as_bytes())?,
         None => std::io::stdout().write_all(out.as_bytes())?,
     }
+    Ok(())
+}
+
+#[derive(Args, Debug)]
+pub struct RenderArgs {
+    #[command(flatten)]
+    pub env: EnvArgs,
+    #[arg(long, value_enum, default_value = "target")]
+    pub variant: VariantArg,
+    /// Draw one rollout's path with this policy.
+    #[arg(long, value_enum)]
+    pub rollout_policy: Option<Policy>,
+    /// Seed of the rollout.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Results directory holding the teacher (for --rollout-policy teacher).
+    #[arg(long, default_value = "results")]
+    pub results: PathBuf,
+    /// Output image (.svg or .png).
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+}
+
+pub fn render(a: RenderArgs) -> Result<()> {
+    cadent::render::ImageFormat::from_path(&a.out)?;
+    let cfg = a.env.load(&[])?;
+    let variant = variant_of(a.variant);
+    let mut env = cfg.build(variant)?;
+    let spec = env.spec().clone();
+    let scene = env.scene();
+    let mut path = Vec::new();
+    let mut title = format!("{} ({}, {})", cfg.name(), variant, spec.size);
+    if let Some(p) = a.rollout_policy {
+        let act = actor(&cfg, variant, &spec, a.seed, None, p, &a.results)?;
+        let (start, rows) = play(&cfg, &mut *env, a.seed, act, None)?;
+        let (ix, iy) = scene.position_dims;
+        path.push((start[ix], start[iy]));
+        path.extend(rows.iter().map(|r| (r.obs[ix], r.obs[iy])));
+        let last = rows.last().map(|r| cfg.dfa.state_name(r.q)).unwrap_or("-");
+        title.push_str(
+            &format!(
+                " — {:?} rollout, seed {}: {} steps, final DFA state {last}",
+                p,
+                a.seed,
+                rows.len()
+            )
+            .to_lowercase(),
+        );
+    }
+    cadent::render::render_scene(&scene, &path, &title, &a.out)?;
+    println!("wrote {}", a.out.display());
     Ok(())
 }
 

@@ -1,0 +1,195 @@
+//! Pictures of an environment variant's world ([`Scene`]) with an optional
+//! rollout path, as SVG or PNG (by the output's extension), for `cadent render`.
+
+use crate::env::Scene;
+use crate::error::{Error, Result};
+use crate::store::atomic_write;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+
+/// Image formats `render` writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ImageFormat {
+    Svg,
+    Png,
+}
+
+impl ImageFormat {
+    /// From a file extension; anything else is an input error naming the allowed ones.
+    pub fn from_path(p: &Path) -> Result<Self> {
+        match p
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .as_deref()
+        {
+            Some("svg") => Ok(ImageFormat::Svg),
+            Some("png") => Ok(ImageFormat::Png),
+            _ => Err(Error::Input(format!(
+                "{}: unsupported image type; use a file name ending in .svg or .png",
+                p.display()
+            ))),
+        }
+    }
+}
+
+fn color_of(kind: &str) -> RGBColor {
+    match kind {
+        "wall" => RGBColor(60, 60, 60),
+        "water" | "river" => RGBColor(110, 160, 230),
+        "shelf" => RGBColor(170, 120, 70),
+        "ground" | "terrain" => RGBColor(120, 100, 70),
+        _ => RGBColor(150, 150, 150),
+    }
+}
+
+fn marker_color(i: usize) -> RGBColor {
+    const P: [RGBColor; 8] = [
+        RGBColor(228, 26, 28),
+        RGBColor(55, 126, 184),
+        RGBColor(77, 175, 74),
+        RGBColor(152, 78, 163),
+        RGBColor(255, 127, 0),
+        RGBColor(166, 86, 40),
+        RGBColor(247, 129, 191),
+        RGBColor(0, 150, 150),
+    ];
+    P[i % P.len()]
+}
+
+fn draw<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    scene: &Scene,
+    path: &[(f64, f64)],
+    title: &str,
+) -> std::result::Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+    root.fill(&WHITE).map_err(e)?;
+    let (x0, y0, x1, y1) = scene.bounds;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 18))
+        .margin(12)
+        .x_label_area_size(30)
+        .y_label_area_size(40)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc("x")
+        .y_desc("y")
+        .draw()
+        .map_err(e)?;
+    chart
+        .draw_series(
+            scene
+                .boxes
+                .iter()
+                .map(|(a, b, c, d, k)| Rectangle::new([(*a, *b), (*c, *d)], color_of(k).filled())),
+        )
+        .map_err(e)?;
+    for line in &scene.polylines {
+        chart
+            .draw_series(LineSeries::new(
+                line.iter().copied(),
+                color_of("terrain").stroke_width(3),
+            ))
+            .map_err(e)?;
+    }
+    if path.len() > 1 {
+        chart
+            .draw_series(LineSeries::new(
+                path.iter().copied(),
+                RGBColor(220, 20, 60).stroke_width(2),
+            ))
+            .map_err(e)?
+            .label("rollout")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RGBColor(220, 20, 60)));
+    }
+    let mut names: Vec<&str> = Vec::new();
+    for (_, _, n) in &scene.markers {
+        if !names.contains(&n.as_str()) {
+            names.push(n);
+        }
+    }
+    for (i, name) in names.iter().enumerate() {
+        let c = marker_color(i);
+        let pts: Vec<(f64, f64)> = scene
+            .markers
+            .iter()
+            .filter(|m| m.2 == *name)
+            .map(|m| (m.0, m.1))
+            .collect();
+        chart
+            .draw_series(pts.iter().map(|&p| Circle::new(p, 6, c.filled())))
+            .map_err(e)?
+            .label(name.to_string())
+            .legend(move |(x, y)| Circle::new((x + 10, y), 5, c.filled()));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(e)?;
+    root.present().map_err(e)?;
+    Ok(())
+}
+
+/// Pixel size keeping the world's aspect ratio.
+fn size_for(scene: &Scene) -> (u32, u32) {
+    let (x0, y0, x1, y1) = scene.bounds;
+    let (w, h) = ((x1 - x0).abs().max(1e-9), (y1 - y0).abs().max(1e-9));
+    let width = 900.0;
+    let height = (width * h / w).clamp(320.0, 1100.0);
+    (width as u32, height as u32 + 60)
+}
+
+/// Draws `scene` (and `path`, the agent's positions) to `out` (.svg or .png), atomically.
+pub fn render_scene(scene: &Scene, path: &[(f64, f64)], title: &str, out: &Path) -> Result<()> {
+    let (x0, y0, x1, y1) = scene.bounds;
+    if !(x0.is_finite() && y0.is_finite() && x1.is_finite() && y1.is_finite() && x1 > x0 && y1 > y0)
+    {
+        return Err(Error::Other(format!(
+            "scene bounds {:?} are not a valid rectangle",
+            scene.bounds
+        )));
+    }
+    let size = size_for(scene);
+    match ImageFormat::from_path(out)? {
+        ImageFormat::Svg => {
+            let mut svg = String::new();
+            draw(
+                SVGBackend::with_string(&mut svg, size).into_drawing_area(),
+                scene,
+                path,
+                title,
+            )
+            .map_err(Error::Other)?;
+            atomic_write(out, svg.as_bytes())
+        }
+        ImageFormat::Png => {
+            let dir = out
+                .parent()
+                .filter(|p| !p.as_os_str().is_empty())
+                .unwrap_or(Path::new("."));
+            std::fs::create_dir_all(dir)
+                .map_err(|e| Error::io(format!("creating {}", dir.display()), e))?;
+            let tmp = dir.join(format!(".render-{}.png", std::process::id()));
+            draw(
+                BitMapBackend::new(&tmp, size).into_drawing_area(),
+                scene,
+                path,
+                title,
+            )
+            .map_err(Error::Other)?;
+            std::fs::rename(&tmp, out)
+                .map_err(|e| Error::io(format!("renaming to {}", out.display()), e))
+        }
+    }
+}
