@@ -10,7 +10,7 @@ use crate::config::EnvConfig;
 use crate::env::Variant;
 use crate::error::{Error, Result};
 use crate::learn::student::{csv_text, run_student};
-use crate::learn::teacher::{train_teacher, TeacherArtifact, TeacherOptions};
+use crate::learn::teacher::{train_teacher, TeacherArtifact, TeacherKnowledge, TeacherOptions};
 use crate::learn::Method;
 use crate::store::{
     self, atomic_write, run_hash, sha256_hex, Layout, RunManifest, RunState, TeacherRef,
@@ -118,6 +118,7 @@ pub struct RunRequest {
 /// What happened to one run.
 #[derive(Clone, Debug)]
 pub struct RunReport {
+    pub env: String,
     pub method: Method,
     pub seed: u64,
     /// False when a finished run was reused.
@@ -125,13 +126,29 @@ pub struct RunReport {
     pub manifest: RunManifest,
 }
 
-/// Runs every (method, seed) of `req` on the target variant.
-pub fn run_methods(
-    cfg: &EnvConfig,
+/// One planned (environment, method, seed) run.
+pub struct Job {
+    cfg: Arc<EnvConfig>,
+    knowledge: Option<Arc<TeacherKnowledge>>,
+    teacher: Option<TeacherRef>,
+    method: Method,
+    seed: u64,
+    hash: String,
+    /// A finished run with the same identity, reused unless forced.
+    reuse: Option<RunManifest>,
+}
+
+/// Plans every (method, seed) of one environment: checks the teacher fits,
+/// and looks at what is on disk. Errors (a finished run with another
+/// configuration, without `force`) happen here, before anything runs.
+pub fn plan(
+    cfg: &Arc<EnvConfig>,
     layout: &Layout,
     teacher: Option<&TeacherArtifact>,
-    req: &RunRequest,
-) -> Result<Vec<RunReport>> {
+    methods: &[Method],
+    seeds: &[u64],
+    force: bool,
+) -> Result<Vec<Job>> {
     let env = cfg.name().to_string();
     let spec = cfg.build(Variant::Target)?.spec().clone();
     let knowledge = match teacher {
@@ -139,7 +156,7 @@ pub fn run_methods(
             let k = &t.knowledge;
             if k.n_q != cfg.dfa.n_states() || k.n_actions != spec.n_actions() {
                 return Err(Error::Input(format!(
-                    "the teacher artifact has {} automaton states and {} actions, but this environment has {} and {}",
+                    "the teacher artifact has {} automaton states and {} actions, but {env} has {} and {}",
                     k.n_q,
                     k.n_actions,
                     cfg.dfa.n_states(),
@@ -151,14 +168,8 @@ pub fn run_methods(
         None => None,
     };
     let teacher_ref = teacher.map(TeacherRef::of);
-    struct Job {
-        method: Method,
-        seed: u64,
-        hash: String,
-        reuse: Option<RunManifest>,
-    }
     let mut jobs = Vec::new();
-    for &method in &req.methods {
+    for &method in methods {
         if method.needs_teacher() && knowledge.is_none() {
             return Err(Error::Other(format!("method {method} needs a teacher")));
         }
@@ -167,11 +178,11 @@ pub fn run_methods(
         } else {
             None
         };
-        for &seed in &req.seeds {
+        for &seed in seeds {
             let hash = run_hash(cfg, method, seed, tref.as_ref());
             let reuse = match store::run_state(layout, &env, method, seed, &hash) {
-                RunState::Finished(m) if !req.force => Some(*m),
-                RunState::Different(m) if !req.force => {
+                RunState::Finished(m) if !force => Some(*m),
+                RunState::Different(m) if !force => {
                     return Err(Error::Input(format!(
                         "{} holds a finished run of {method} seed {seed} with a different configuration (hash {}…); pass --force to overwrite it, or use another --out",
                         layout.run_manifest(&env, method, seed).display(),
@@ -181,6 +192,13 @@ pub fn run_methods(
                 _ => None,
             };
             jobs.push(Job {
+                cfg: cfg.clone(),
+                knowledge: if method.needs_teacher() {
+                    knowledge.clone()
+                } else {
+                    None
+                },
+                teacher: tref.clone(),
                 method,
                 seed,
                 hash,
@@ -188,16 +206,39 @@ pub fn run_methods(
             });
         }
     }
-    let episodes = cfg.file.learning.episodes;
-    let to_compute = jobs
+    Ok(jobs)
+}
+
+/// Runs every (method, seed) of `req` on the target variant of one environment.
+pub fn run_methods(
+    cfg: &EnvConfig,
+    layout: &Layout,
+    teacher: Option<&TeacherArtifact>,
+    req: &RunRequest,
+) -> Result<Vec<RunReport>> {
+    let cfg = Arc::new(cfg.clone());
+    let jobs = plan(&cfg, layout, teacher, &req.methods, &req.seeds, req.force)?;
+    execute(&jobs, layout, req)
+}
+
+/// Runs planned jobs over a thread pool (`req.threads`), writing each run's
+/// CSV and manifest atomically. Finished runs are reused (with `req.trace`,
+/// recomputed for the trace only and checked against the files). The first
+/// error is returned after the other runs finish.
+pub fn execute(jobs: &[Job], layout: &Layout, req: &RunRequest) -> Result<Vec<RunReport>> {
+    let todo: Vec<&Job> = jobs
         .iter()
         .filter(|j| j.reuse.is_none() || req.trace.is_some())
-        .count() as u64;
+        .collect();
+    let episodes_todo: u64 = todo.iter().map(|j| j.cfg.file.learning.episodes).sum();
     let pb = if req.quiet {
         ProgressBar::hidden()
     } else {
-        progress_bar(to_compute * episodes, &env)
+        progress_bar(episodes_todo, "runs")
     };
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let n_todo = todo.len();
+    pb.set_message(format!("0/{n_todo} runs"));
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(req.threads.unwrap_or(0))
         .build()
@@ -212,76 +253,12 @@ pub fn run_methods(
         jobs.par_iter()
             .enumerate()
             .map(|(i, job)| -> Result<RunReport> {
-                if job.reuse.is_some() && req.trace.is_none() {
-                    return Ok(RunReport {
-                        method: job.method,
-                        seed: job.seed,
-                        computed: false,
-                        manifest: job.reuse.clone().unwrap(),
-                    });
+                let r = run_job(job, layout, trace_part(i), &pb);
+                if job.reuse.is_none() || req.trace.is_some() {
+                    let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                    pb.set_message(format!("{d}/{n_todo} runs"));
                 }
-                let start = std::time::Instant::now();
-                let mut trace_file = match trace_part(i) {
-                    Some(p) => Some(std::io::BufWriter::new(
-                        std::fs::File::create(&p).map_err(|e| Error::io(format!("creating {}", p.display()), e))?,
-                    )),
-                    None => None,
-                };
-                let k = if job.method.needs_teacher() { knowledge.clone() } else { None };
-                let out = run_student(
-                    cfg,
-                    job.method,
-                    job.seed,
-                    episodes,
-                    k,
-                    trace_file.as_mut().map(|w| w as &mut dyn Write),
-                    |_| pb.inc(1),
-                )?;
-                if let Some(mut w) = trace_file {
-                    w.flush().map_err(|e| Error::io("writing the trace", e))?;
-                }
-                let csv = csv_text(&out.rows);
-                let csv_sha256 = sha256_hex(csv.as_bytes());
-                if let Some(old) = &job.reuse {
-                    // Traced again only: the finished files stay as they are,
-                    // and the recomputation must agree with them.
-                    if old.csv_sha256 != csv_sha256 {
-                        return Err(Error::Other(format!(
-                            "recomputing {} seed {} for the trace gave a different CSV than the finished run: results are not reproducible",
-                            job.method, job.seed
-                        )));
-                    }
-                    return Ok(RunReport {
-                        method: job.method,
-                        seed: job.seed,
-                        computed: false,
-                        manifest: old.clone(),
-                    });
-                }
-                let manifest = RunManifest {
-                    format: "cadent-run/1".into(),
-                    crate_version: env!("CARGO_PKG_VERSION").into(),
-                    env: env.clone(),
-                    method: job.method,
-                    seed: job.seed,
-                    episodes,
-                    run_hash: job.hash.clone(),
-                    config_hash: cfg.hash(),
-                    teacher: if job.method.needs_teacher() { teacher_ref.clone() } else { None },
-                    csv_sha256,
-                    wall_time_s: start.elapsed().as_secs_f64(),
-                    diagnostics: out.diagnostics,
-                    config: cfg.file.clone(),
-                };
-                atomic_write(&layout.run_csv(&env, job.method, job.seed), csv.as_bytes())?;
-                let json = serde_json::to_string_pretty(&manifest).expect("serializable");
-                atomic_write(&layout.run_manifest(&env, job.method, job.seed), json.as_bytes())?;
-                Ok(RunReport {
-                    method: job.method,
-                    seed: job.seed,
-                    computed: true,
-                    manifest,
-                })
+                r
             })
             .collect()
     });
@@ -312,4 +289,80 @@ pub fn run_methods(
         Some(e) => Err(e),
         None => Ok(reports),
     }
+}
+
+fn run_job(
+    job: &Job,
+    layout: &Layout,
+    trace: Option<PathBuf>,
+    pb: &ProgressBar,
+) -> Result<RunReport> {
+    let cfg = &job.cfg;
+    let env = cfg.name().to_string();
+    let report = |computed, manifest| RunReport {
+        env: env.clone(),
+        method: job.method,
+        seed: job.seed,
+        computed,
+        manifest,
+    };
+    if let (Some(old), None) = (&job.reuse, &trace) {
+        return Ok(report(false, old.clone()));
+    }
+    let start = std::time::Instant::now();
+    let mut trace_file = match &trace {
+        Some(p) => Some(std::io::BufWriter::new(
+            std::fs::File::create(p)
+                .map_err(|e| Error::io(format!("creating {}", p.display()), e))?,
+        )),
+        None => None,
+    };
+    let episodes = cfg.file.learning.episodes;
+    let out = run_student(
+        cfg,
+        job.method,
+        job.seed,
+        episodes,
+        job.knowledge.clone(),
+        trace_file.as_mut().map(|w| w as &mut dyn Write),
+        |_| pb.inc(1),
+    )?;
+    if let Some(mut w) = trace_file {
+        w.flush().map_err(|e| Error::io("writing the trace", e))?;
+    }
+    let csv = csv_text(&out.rows);
+    let csv_sha256 = sha256_hex(csv.as_bytes());
+    if let Some(old) = &job.reuse {
+        // Traced again only: the finished files stay as they are, and the
+        // recomputation must agree with them.
+        if old.csv_sha256 != csv_sha256 {
+            return Err(Error::Other(format!(
+                "recomputing {} seed {} for the trace gave a different CSV than the finished run: results are not reproducible",
+                job.method, job.seed
+            )));
+        }
+        return Ok(report(false, old.clone()));
+    }
+    let manifest = RunManifest {
+        format: "cadent-run/1".into(),
+        crate_version: env!("CARGO_PKG_VERSION").into(),
+        env: env.clone(),
+        method: job.method,
+        seed: job.seed,
+        episodes,
+        run_hash: job.hash.clone(),
+        config_hash: cfg.hash(),
+        teacher: job.teacher.clone(),
+        csv_sha256,
+        wall_time_s: start.elapsed().as_secs_f64(),
+        diagnostics: out.diagnostics,
+        config: cfg.file.clone(),
+    };
+    atomic_write(&layout.run_csv(&env, job.method, job.seed), csv.as_bytes())?;
+    let json = serde_json::to_string_pretty(&manifest).expect("serializable");
+    atomic_write(
+        &layout.run_manifest(&env, job.method, job.seed),
+        json.as_bytes(),
+    )?;
+    Ok(report(true, manifest))
 }
