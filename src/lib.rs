@@ -11,7 +11,11 @@ pub mod discretize;
 pub mod env;
 pub mod error;
 pub mod experiment;
+pub mod learn;
 pub mod plot;
+pub mod render;
+pub mod runner;
+pub mod store;
 
 pub use config::EnvConfig;
 pub use dfa::Dfa;
