@@ -527,3 +527,97 @@ fn corrupted_and_missing_results_are_input_errors() {
     // No summary was written for the corrupted tree.
     assert!(!dir.path().join("summary.md").exists());
 }
+
+/// Files written with the runner's own types (`EpisodeRow`, `csv_text`,
+/// `RunDiagnostics`, diagnostics nested in the manifest) are read as
+/// intended: a drift in the writer's format fails here.
+#[test]
+fn reads_what_the_runner_writes() {
+    use cadent::learn::student::{csv_text, EpisodeRow, RunDiagnostics};
+    let dir = tempfile::tempdir().unwrap();
+    for (method, gated, oor) in [("no_transfer", false, false), ("cadent", true, true)] {
+        let mut cum = 0;
+        let rows: Vec<EpisodeRow> = (0..20u64)
+            .map(|e| {
+                let steps = 30 - e;
+                cum += steps;
+                EpisodeRow {
+                    episode: e,
+                    ret: -0.1 * steps as f64 + if e > 10 { 101.0 } else { 0.0 },
+                    steps,
+                    cumulative_steps: cum,
+                    success: (e > 10) as u8,
+                    final_dfa_state: if e > 10 { "done" } else { "start" }.into(),
+                    intrinsic_return: 0.5,
+                    mean_trust: gated.then_some(0.1 + e as f64 / 40.0),
+                }
+            })
+            .collect();
+        let diagnostics = RunDiagnostics {
+            updates: cum,
+            q_max_abs: if oor { 2500.0 } else { 90.0 },
+            q_min: -3.0,
+            q_max: if oor { 2500.0 } else { 90.0 },
+            q_allowed: (-30.0, 103.0),
+            q_out_of_range: oor,
+            teacher_dominated_share: if gated { 0.4 } else { 0.0 },
+            mean_trust: gated.then_some(0.3),
+            first_success_episode: Some(11),
+            first_success_steps: Some(300),
+            final_success_rate: 1.0,
+            final_mean_return: 99.0,
+        };
+        let mdir = dir.path().join("runner_env").join(method);
+        std::fs::create_dir_all(&mdir).unwrap();
+        std::fs::write(mdir.join("seed-0.csv"), csv_text(&rows)).unwrap();
+        let manifest = serde_json::json!({
+            "format": "cadent-run/1", "env": "runner_env", "method": method, "seed": 0,
+            "episodes": 20, "diagnostics": diagnostics, "config": {"opaque": true},
+        });
+        std::fs::write(mdir.join("seed-0.json"), manifest.to_string()).unwrap();
+    }
+    let tree = load_results(dir.path()).unwrap();
+    let env = &tree.envs[0];
+    let cadent = &env.methods["cadent"][0];
+    assert_eq!(cadent.len(), 20);
+    assert_eq!(cadent.mean_trust[19], Some(0.1 + 19.0 / 40.0));
+    assert_eq!(env.methods["no_transfer"][0].mean_trust[0], None);
+    let m = cadent.manifest.as_ref().unwrap();
+    assert_eq!(m.q_out_of_range, Some(true));
+    assert_eq!(m.q_allowed, Some((-30.0, 103.0)));
+    assert_eq!(m.teacher_dominated_share, Some(0.4));
+    let s = summarize_env(env, &cfg()).unwrap();
+    let c = s.method("cadent").unwrap();
+    assert_eq!(c.q_out_of_range_seeds, [0]);
+    assert!(c.curves.trust_smoothed_mean.is_some());
+    assert_eq!(c.teacher_dominated_share.unwrap().mean, 0.4);
+    // The ungated method's 0 share is not reported as a share.
+    assert!(s
+        .method("no_transfer")
+        .unwrap()
+        .teacher_dominated_share
+        .is_none());
+    assert!(s
+        .warnings
+        .iter()
+        .any(|w| w.contains("Q in [-3, 2500], allowed [-30, 103]")));
+}
+
+#[test]
+fn an_unsolved_teacher_is_a_warning() {
+    let mut env = env_of(vec![
+        run("cadent", 0, &[0.0, 100.0], &[5, 5]),
+        run("no_transfer", 0, &[0.0, 50.0], &[5, 5]),
+    ]);
+    env.teacher = Some(serde_json::json!({
+        "greedy_success": 0.4, "target_success": 0.95, "solved": false, "episodes_trained": 3000
+    }));
+    let s = summarize_env(&env, &cfg()).unwrap();
+    assert_eq!(s.teacher.as_ref().unwrap().solved, Some(false));
+    assert!(s
+        .warnings
+        .iter()
+        .any(|w| w.contains("greedy success 0.4 < target 0.95")));
+    let md = cadent::experiment::report::markdown(&[s], &[None], false);
+    assert!(md.contains("greedy success 40%, target 95%, **not solved**, 3,000 training episodes"));
+}

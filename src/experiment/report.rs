@@ -284,17 +284,38 @@ fn env_section(s: &mut String, e: &EnvSummary, dfa: Option<&DfaFigures>, figures
             methods::display_name(&t.low_method)
         ),
     };
+    let teacher = match &e.teacher {
+        None => "no `teacher.json` in the results".to_string(),
+        Some(t) => {
+            let mut parts = Vec::new();
+            if let Some(g) = t.greedy_success {
+                parts.push(format!("greedy success {}", pct(g)));
+            }
+            if let Some(x) = t.target_success {
+                parts.push(format!("target {}", pct(x)));
+            }
+            match t.solved {
+                Some(true) => parts.push("solved".into()),
+                Some(false) => parts.push("**not solved**".into()),
+                None => {}
+            }
+            if let Some(n) = t.episodes_trained {
+                parts.push(format!("{} training episodes", group(n as i64)));
+            }
+            if parts.is_empty() {
+                "present".to_string()
+            } else {
+                parts.join(", ")
+            }
+        }
+    };
     let _ = writeln!(
         s,
-        "Smoothing window: {} episodes. Threshold ({}%): {}. Teacher artifact: {}.\n",
+        "Smoothing window: {} episodes. Threshold ({}%): {}. Teacher: {}.\n",
         e.smoothing_window,
         (t.fraction * 100.0).round(),
         threshold,
-        if e.teacher_present {
-            "present"
-        } else {
-            "missing"
-        }
+        teacher
     );
     for w in &e.warnings {
         let _ = writeln!(s, "- **Warning:** {w}");

@@ -24,8 +24,13 @@
 //! | `mean_trust` | mean gate value ω over the episode's updates | finite float in [0, 1], or empty |
 //!
 //! Manifest fields read (all optional, others ignored): `method`, `seed`,
-//! `env` (checked against the path when present), `q_max_abs`,
-//! `q_out_of_range` (bool), `teacher_dominated_share`.
+//! `env` (checked against the path when present), and the diagnostics
+//! `q_max_abs`, `q_min`, `q_max`, `q_allowed` (`[lo, hi]`), `q_out_of_range`
+//! (bool), `teacher_dominated_share`, each either at the top level or inside
+//! a `diagnostics` object (as `cadent run` writes them, see `store::RunManifest`).
+//!
+//! From `teacher.json`: `greedy_success`, `target_success`, `solved`,
+//! `episodes_trained` (all optional; the rest is opaque).
 //!
 //! Files that do not match `seed-<n>.csv` (for example temporary files of an
 //! interrupted run, or `figures/`) are ignored. A malformed CSV is an input
@@ -58,6 +63,11 @@ pub struct RunManifest {
     pub env: Option<String>,
     /// Largest |Q| over the run's Q-table.
     pub q_max_abs: Option<f64>,
+    /// Smallest and largest Q-value of the final table.
+    pub q_min: Option<f64>,
+    pub q_max: Option<f64>,
+    /// The range the rewards allow.
+    pub q_allowed: Option<(f64, f64)>,
     /// The Q-table left the range the rewards allow (SPEC §2): the run is
     /// flagged in the summary and in figure legends.
     pub q_out_of_range: Option<bool>,
@@ -482,49 +492,86 @@ pub fn manifest_from_json(v: &serde_json::Value, file: &str) -> Result<RunManife
     let obj = v
         .as_object()
         .ok_or_else(|| Error::Input(format!("{file}: a manifest must be a JSON object")))?;
-    let wrong = |key: &str, want: &str| {
+    let diagnostics = obj.get("diagnostics").and_then(|d| d.as_object());
+    // A field at the top level, else inside `diagnostics`.
+    let get = |key: &str| -> Option<(String, &serde_json::Value)> {
+        if let Some(x) = obj.get(key).filter(|x| !x.is_null()) {
+            return Some((key.to_string(), x));
+        }
+        diagnostics
+            .and_then(|d| d.get(key))
+            .filter(|x| !x.is_null())
+            .map(|x| (format!("diagnostics.{key}"), x))
+    };
+    let wrong = |key: &str, want: &str, found: &serde_json::Value| {
         Error::Input(format!(
-            "{file}: field `{key}` must be {want}, found {}",
-            obj[key]
+            "{file}: field `{key}` must be {want}, found {found}"
         ))
     };
-    let get = |key: &str| obj.get(key).filter(|x| !x.is_null());
     let string = |key: &str| -> Result<Option<String>> {
         get(key)
-            .map(|x| {
+            .map(|(k, x)| {
                 x.as_str()
                     .map(str::to_string)
-                    .ok_or_else(|| wrong(key, "a string"))
+                    .ok_or_else(|| wrong(&k, "a string", x))
             })
             .transpose()
     };
-    let float = |key: &str| -> Result<Option<f64>> {
-        get(key)
-            .map(|x| {
-                x.as_f64()
-                    .filter(|f| f.is_finite())
-                    .ok_or_else(|| wrong(key, "a finite number"))
-            })
-            .transpose()
+    let finite = |k: &str, x: &serde_json::Value| {
+        x.as_f64()
+            .filter(|f| f.is_finite())
+            .ok_or_else(|| wrong(k, "a finite number", x))
     };
+    let float =
+        |key: &str| -> Result<Option<f64>> { get(key).map(|(k, x)| finite(&k, x)).transpose() };
+    let q_allowed = get("q_allowed")
+        .map(|(k, x)| match x.as_array().map(Vec::as_slice) {
+            Some([lo, hi]) => Ok((finite(&k, lo)?, finite(&k, hi)?)),
+            _ => Err(wrong(&k, "a pair [lo, hi]", x)),
+        })
+        .transpose()?;
     Ok(RunManifest {
         method: string("method")?,
         seed: get("seed")
-            .map(|x| {
+            .map(|(k, x)| {
                 x.as_u64()
-                    .ok_or_else(|| wrong("seed", "a non-negative integer"))
+                    .ok_or_else(|| wrong(&k, "a non-negative integer", x))
             })
             .transpose()?,
         env: string("env")?,
         q_max_abs: float("q_max_abs")?,
+        q_min: float("q_min")?,
+        q_max: float("q_max")?,
+        q_allowed,
         q_out_of_range: get("q_out_of_range")
-            .map(|x| {
-                x.as_bool()
-                    .ok_or_else(|| wrong("q_out_of_range", "true or false"))
-            })
+            .map(|(k, x)| x.as_bool().ok_or_else(|| wrong(&k, "true or false", x)))
             .transpose()?,
         teacher_dominated_share: float("teacher_dominated_share")?,
     })
+}
+
+/// What the report shows about the teacher (from `teacher.json`).
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TeacherInfo {
+    /// Greedy success rate at its last evaluation.
+    pub greedy_success: Option<f64>,
+    /// The success rate it had to reach.
+    pub target_success: Option<f64>,
+    pub solved: Option<bool>,
+    pub episodes_trained: Option<u64>,
+}
+
+impl TeacherInfo {
+    /// Reads the fields from a teacher artifact's JSON (missing or mistyped
+    /// fields are `None`: the artifact is otherwise opaque here).
+    pub fn from_json(v: &serde_json::Value) -> TeacherInfo {
+        TeacherInfo {
+            greedy_success: v.get("greedy_success").and_then(|x| x.as_f64()),
+            target_success: v.get("target_success").and_then(|x| x.as_f64()),
+            solved: v.get("solved").and_then(|x| x.as_bool()),
+            episodes_trained: v.get("episodes_trained").and_then(|x| x.as_u64()),
+        }
+    }
 }
 
 fn check_manifest(m: &RunManifest, path: &Path, env: &str, method: &str, seed: u64) -> Result<()> {
@@ -663,5 +710,18 @@ mod tests {
         assert_eq!(m.teacher_dominated_share, None);
         let bad = serde_json::json!({"q_out_of_range": "yes"});
         assert!(manifest_from_json(&bad, "m.json").is_err());
+        // As `cadent run` writes it: diagnostics nested.
+        let v = serde_json::json!({
+            "method": "pd", "seed": 0,
+            "diagnostics": {"q_max_abs": 3.5, "q_min": -3.5, "q_max": 1.0,
+                            "q_allowed": [-20.0, 110.0], "q_out_of_range": false,
+                            "teacher_dominated_share": 0.0}
+        });
+        let m = manifest_from_json(&v, "m.json").unwrap();
+        assert_eq!(m.q_out_of_range, Some(false));
+        assert_eq!(m.q_allowed, Some((-20.0, 110.0)));
+        let bad = serde_json::json!({"diagnostics": {"q_allowed": [1.0]}});
+        let e = manifest_from_json(&bad, "m.json").unwrap_err().to_string();
+        assert!(e.contains("diagnostics.q_allowed"), "{e}");
     }
 }

@@ -283,16 +283,32 @@ pub fn mean_at(curves: &[&StepCurve], x: u64) -> Option<f64> {
 /// the end of that domain. `None` when the curves have no common domain.
 pub fn mean_crossing(curves: &[&StepCurve], threshold: f64) -> Option<Crossing> {
     let (start, end) = common_domain(curves)?;
+    // The mean cannot reach the threshold before some run does: start the
+    // exact scan at the earliest single-run crossing (a cheap pass over the
+    // values), or stop at once if no run ever reaches it.
+    let earliest = curves
+        .iter()
+        .filter_map(|c| {
+            c.values
+                .iter()
+                .position(|&v| v >= threshold)
+                .map(|i| c.ends[i])
+        })
+        .min();
+    let from = match earliest {
+        Some(x) if x <= end => x.max(start),
+        _ => return Some(Crossing::Censored(end)),
+    };
     let n = curves.len() as f64;
     // idx[r] = last episode of run r finished by the current step x.
     let mut idx: Vec<usize> = curves
         .iter()
         .map(|c| {
-            c.index_at(start)
-                .expect("start is at or after every first end")
+            c.index_at(from)
+                .expect("from is at or after every first end")
         })
         .collect();
-    let mut x = start;
+    let mut x = from;
     loop {
         let sum: f64 = curves.iter().zip(&idx).map(|(c, &i)| c.values[i]).sum();
         if sum / n >= threshold {
@@ -397,6 +413,39 @@ pub fn bootstrap_two_sample(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn mean_crossing_agrees_with_brute_force_on_random_curves() {
+        use rand::SeedableRng;
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        for _ in 0..300 {
+            let n_runs = rng.random_range(1..5);
+            let curves: Vec<StepCurve> = (0..n_runs)
+                .map(|_| {
+                    let n = rng.random_range(1..12);
+                    let mut end = 0;
+                    let ends = (0..n)
+                        .map(|_| {
+                            end += rng.random_range(0..6);
+                            end
+                        })
+                        .collect();
+                    let values = (0..n).map(|_| rng.random_range(0..5) as f64).collect();
+                    StepCurve::new(ends, values)
+                })
+                .collect();
+            let refs: Vec<&StepCurve> = curves.iter().collect();
+            let t = rng.random_range(0..6) as f64 * 0.75;
+            let Some((s, e)) = common_domain(&refs) else {
+                assert_eq!(mean_crossing(&refs, t), None);
+                continue;
+            };
+            let brute = (s..=e)
+                .find(|&x| mean_at(&refs, x).unwrap() >= t)
+                .map_or(Crossing::Censored(e), Crossing::Reached);
+            assert_eq!(mean_crossing(&refs, t), Some(brute), "{curves:?} t={t}");
+        }
+    }
 
     #[test]
     fn mean_crossing_agrees_with_brute_force() {

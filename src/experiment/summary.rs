@@ -44,18 +44,20 @@
 //!   `no_transfer`, and every metric for `cadent` against every other method.
 //! - **Generator.** Each comparison has its own `ChaCha8Rng`, seeded with
 //!   `bootstrap_seed` XOR a 64-bit FNV-1a hash of `env/method/baseline`, so a
-//!   comparison's interval does not depend on which other methods are present.
+//!   comparison's interval does not depend on which other methods are present,
+//!   nor on the number of threads the comparisons run on (rayon).
 //! - **Q out of range.** Runs whose manifest sets `q_out_of_range` stay in
 //!   the statistics (dropping them would flatter the method) and are listed
 //!   per method, in the warnings, and in the notes of every claim that
 //!   involves the method; figure legends mark them.
 
 use super::methods::{self, CADENT, NO_TRANSFER};
-use super::results::{EnvResults, RunData};
+use super::results::{EnvResults, RunData, TeacherInfo};
 use super::stats::{self, Crossing, Interval, MeanSe, StepCurve};
 use crate::error::{Error, Result};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// How statistics are computed (all documented in the module doc). Written
@@ -191,6 +193,10 @@ pub struct MethodSummary {
     pub seeds_without_manifest: Vec<u64>,
     /// Largest |Q| over seeds (from the manifests).
     pub q_max_abs: Option<f64>,
+    /// Smallest / largest Q-value over seeds, and the range the rewards allow.
+    pub q_min: Option<f64>,
+    pub q_max: Option<f64>,
+    pub q_allowed: Option<(f64, f64)>,
     /// Share of updates with ω < 0.5 (from the manifests).
     pub teacher_dominated_share: Option<MeanSe>,
     pub curves: MethodCurves,
@@ -362,8 +368,9 @@ pub struct EnvSummary {
     /// Smoothing window in episodes.
     pub smoothing_window: usize,
     pub threshold: Threshold,
-    /// `teacher.json` / `dfa.dot` found beside the runs.
-    pub teacher_present: bool,
+    /// From `teacher.json`, when it is beside the runs.
+    pub teacher: Option<TeacherInfo>,
+    /// `dfa.dot` found beside the runs.
     pub dfa_present: bool,
     pub warnings: Vec<String>,
     pub claims: Vec<ClaimCheck>,
@@ -532,8 +539,16 @@ pub fn summarize_env(env: &EnvResults, cfg: &StatsConfig) -> Result<EnvSummary> 
 
     for m in &methods {
         if !m.q_out_of_range_seeds.is_empty() {
+            let range = match (m.q_min, m.q_max, m.q_allowed) {
+                (Some(lo), Some(hi), Some((alo, ahi))) => {
+                    format!(" (Q in [{lo}, {hi}], allowed [{alo}, {ahi}])")
+                }
+                _ => m
+                    .q_max_abs
+                    .map_or(String::new(), |x| format!(" (max |Q| = {x})")),
+            };
             warnings.push(format!(
-                "{}: the Q-table left the range the rewards allow in {}/{} seeds ({}); these runs are kept in every statistic and marked in figure legends",
+                "{}: the Q-table left the range the rewards allow in {}/{} seeds (seed {}){range}; these runs are kept in every statistic and marked in figure legends",
                 m.method,
                 m.q_out_of_range_seeds.len(),
                 m.seeds.len(),
@@ -566,12 +581,23 @@ pub fn summarize_env(env: &EnvResults, cfg: &StatsConfig) -> Result<EnvSummary> 
             pairs.push((p, nt));
         }
     }
+    // In parallel: each comparison has its own generator, so the result does
+    // not depend on the number of threads (collect keeps the order).
     let comparisons: Vec<Comparison> = pairs
-        .iter()
+        .par_iter()
         .map(|(m, b)| compare(&env.env, m, b, threshold_value, cfg))
         .collect();
 
     let claims = check_claims(&methods, &comparisons, &threshold);
+    if let Some(t) = env.teacher.as_ref().map(TeacherInfo::from_json) {
+        if t.solved == Some(false) {
+            warnings.push(format!(
+                "the teacher did not reach its target success (greedy success {} < target {}): every transfer method learns from an unsolved teacher",
+                t.greedy_success.map_or("?".into(), |x| x.to_string()),
+                t.target_success.map_or("?".into(), |x| x.to_string())
+            ));
+        }
+    }
     if find(CADENT).is_none() {
         warnings.push("no `cadent` runs: the paper's claims cannot be checked".to_string());
     }
@@ -582,7 +608,7 @@ pub fn summarize_env(env: &EnvResults, cfg: &StatsConfig) -> Result<EnvSummary> 
         config: cfg.clone(),
         smoothing_window: window,
         threshold,
-        teacher_present: env.teacher.is_some(),
+        teacher: env.teacher.as_ref().map(TeacherInfo::from_json),
         dfa_present: env.dfa_dot.is_some(),
         warnings,
         claims,
@@ -685,17 +711,26 @@ fn summarize_method(
     }
 
     let manifests: Vec<_> = runs.iter().map(|r| r.manifest.as_ref()).collect();
-    let q_max_abs = manifests
-        .iter()
-        .flatten()
-        .filter_map(|m| m.q_max_abs)
-        .fold(None, |acc: Option<f64>, x| {
-            Some(acc.map_or(x, |a| a.max(x)))
-        });
+    let fold = |f: fn(&super::results::RunManifest) -> Option<f64>, pick: fn(f64, f64) -> f64| {
+        manifests
+            .iter()
+            .flatten()
+            .filter_map(|m| f(m))
+            .fold(None, |acc: Option<f64>, x| {
+                Some(acc.map_or(x, |a| pick(a, x)))
+            })
+    };
+    let q_max_abs = fold(|m| m.q_max_abs, f64::max);
+    let q_min = fold(|m| m.q_min, f64::min);
+    let q_max = fold(|m| m.q_max, f64::max);
+    let q_allowed = manifests.iter().flatten().find_map(|m| m.q_allowed);
+    // `cadent run` writes 0 for ungated methods: only gated ones have a share.
+    let gated = methods::info(&p.name).is_some_and(|m| m.gated) || has_any_trust;
     let shares: Vec<f64> = manifests
         .iter()
         .flatten()
         .filter_map(|m| m.teacher_dominated_share)
+        .filter(|_| gated)
         .collect();
 
     MethodSummary {
@@ -738,6 +773,9 @@ fn summarize_method(
             .map(|r| r.seed)
             .collect(),
         q_max_abs,
+        q_min,
+        q_max,
+        q_allowed,
         teacher_dominated_share: (!shares.is_empty()).then(|| MeanSe::of(&shares)),
         curves: MethodCurves {
             return_mean,

@@ -115,14 +115,22 @@ pub fn write_env(root: &Path, spec: &SyntheticEnv) -> Result<()> {
             let mdir = dir.join(&m.name);
             write_atomic(&mdir.join(format!("seed-{seed}.csv")), csv.as_bytes())?;
             let oor = m.q_out_of_range_seeds.contains(&seed);
+            // The diagnostics nested as `cadent run` writes them.
+            let q_max = if oor { 2000.0 } else { m.final_return.abs() };
             let manifest = serde_json::json!({
+                "format": "synthetic",
                 "env": spec.env,
                 "method": m.name,
                 "seed": seed,
-                "q_max_abs": if oor { 2000.0 } else { m.final_return.abs() },
-                "q_out_of_range": oor,
-                "teacher_dominated_share": if m.gated { Some(0.25) } else { None },
-                "synthetic": true,
+                "episodes": spec.episodes,
+                "diagnostics": {
+                    "q_max_abs": q_max,
+                    "q_min": m.initial_return.min(0.0),
+                    "q_max": q_max,
+                    "q_allowed": [m.initial_return.min(0.0) * 10.0, m.final_return.abs() * 1.1],
+                    "q_out_of_range": oor,
+                    "teacher_dominated_share": if m.gated { 0.25 } else { 0.0 },
+                },
             });
             write_atomic(
                 &mdir.join(format!("seed-{seed}.json")),
@@ -130,7 +138,13 @@ pub fn write_env(root: &Path, spec: &SyntheticEnv) -> Result<()> {
             )?;
         }
     }
-    let teacher = serde_json::json!({ "synthetic": true, "success_rate": 1.0 });
+    let teacher = serde_json::json!({
+        "format": "synthetic",
+        "greedy_success": 1.0,
+        "target_success": 0.95,
+        "solved": true,
+        "episodes_trained": 1200,
+    });
     write_atomic(
         &dir.join("teacher.json"),
         serde_json::to_string_pretty(&teacher).unwrap().as_bytes(),
