@@ -19,6 +19,10 @@ const STEMS: [&str; 5] = [
 ];
 
 fn synthetic(dir: &Path, methods: &[(&str, f64)]) {
+    synthetic_named(dir, "plot_env", methods);
+}
+
+fn synthetic_named(dir: &Path, env: &str, methods: &[(&str, f64)]) {
     let methods = methods
         .iter()
         .map(|&(name, mid)| {
@@ -31,7 +35,7 @@ fn synthetic(dir: &Path, methods: &[(&str, f64)]) {
         })
         .collect();
     let spec = SyntheticEnv {
-        env: "plot_env".into(),
+        env: env.into(),
         episodes: 60,
         seeds: vec![0, 1, 2],
         seed_jitter: 0.05,
@@ -295,6 +299,7 @@ fn degenerate_series_still_draw() {
             ],
             hlines: Vec::new(),
         }],
+        columns: 1,
     };
     let svg = fig.to_svg().unwrap();
     assert_well_formed_xml(&svg, "degenerate");
@@ -304,4 +309,42 @@ fn degenerate_series_still_draw() {
     let png = dir.path().join("sub/d.png");
     fig.write_png(&png).unwrap();
     assert_eq!(image::open(&png).unwrap().width(), 1200);
+}
+
+#[test]
+fn several_environments_also_get_one_figure_per_quantity_with_a_panel_each() {
+    let dir = tempfile::tempdir().unwrap();
+    synthetic_named(dir.path(), "env_a", &ALL);
+    synthetic_named(
+        dir.path(),
+        "env_b",
+        &[("no_transfer", 0.5), ("cadent", 0.3)],
+    );
+    write_report_with(dir.path(), &options(&no_graphviz())).unwrap();
+    for stem in &STEMS[..3] {
+        let svg = std::fs::read_to_string(dir.path().join(format!("figures/{stem}.svg"))).unwrap();
+        assert_well_formed_xml(&svg, stem);
+        let texts = svg_texts(&svg);
+        for env in ["env_a", "env_b"] {
+            let title = format!("{env} (window 6 episodes)");
+            assert!(texts.contains(&title), "{stem}: no panel {title}");
+        }
+        assert!(
+            !texts.iter().any(|t| t == "AD Only"),
+            "{stem}: ablations are per environment"
+        );
+        let png = image::open(dir.path().join(format!("figures/{stem}.png"))).unwrap();
+        assert_eq!(
+            (png.width(), png.height()),
+            (2400, 670),
+            "{stem}: two panels side by side"
+        );
+    }
+    let md = std::fs::read_to_string(dir.path().join("summary.md")).unwrap();
+    assert!(md.contains("(figures/reward_per_episode.svg)"));
+    // One environment: no cross-environment figures.
+    let one = tempfile::tempdir().unwrap();
+    synthetic(one.path(), &ALL);
+    write_report_with(one.path(), &options(&no_graphviz())).unwrap();
+    assert!(!one.path().join("figures").exists());
 }

@@ -6,6 +6,7 @@
 //! DIR/<env>/summary.json              every statistic and curve (serde of EnvSummary)
 //! DIR/<env>/figures/*.svg, *.png      the figures of crate::plot::figures
 //! DIR/<env>/figures/dfa.dot (+ .svg, .png with Graphviz)
+//! DIR/figures/*.svg, *.png            with two or more environments: one panel per environment
 //! ```
 //!
 //! Every file is written atomically, and the same inputs give byte-identical
@@ -18,7 +19,7 @@ use super::stats::{Crossing, Interval, MeanSe};
 use super::summary::{seeds_text, summarize_env, ClaimUnit, EnvSummary, StatsConfig};
 use crate::error::{Error, Result};
 use crate::plot::dfa::{write_dfa_figures, DfaFigures};
-use crate::plot::figures::write_env_figures;
+use crate::plot::figures::{suite_figures, write_env_figures, write_figures};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -90,6 +91,12 @@ pub fn write_report_with(dir: &Path, opts: &ReportOptions) -> Result<Report> {
         }
         report.summaries.push(summary);
         report.dfa.push(dfa);
+    }
+    if opts.figures {
+        let suite = suite_figures(&report.summaries);
+        report
+            .files
+            .extend(write_figures(&dir.join("figures"), suite)?);
     }
     let md_path = dir.join("summary.md");
     let md = markdown(&report.summaries, &report.dfa, opts.figures);
@@ -254,6 +261,19 @@ pub fn markdown(summaries: &[EnvSummary], dfa: &[Option<DfaFigures>], figures: b
         let _ = writeln!(s);
     }
 
+    if figures && summaries.len() >= 2 {
+        let _ = writeln!(
+            s,
+            "## Figures across environments\n\nOne panel per environment, as in the paper's Figures 5–7 (ablations are in each environment's own figures):\n"
+        );
+        for (stem, title) in &FIGURES[..3] {
+            let _ = writeln!(
+                s,
+                "[{title}](figures/{stem}.svg) ([PNG](figures/{stem}.png))\n"
+            );
+        }
+    }
+
     let _ = writeln!(s, "## Environments\n");
     for (e, d) in summaries.iter().zip(dfa) {
         env_section(&mut s, e, d.as_ref(), figures);
@@ -395,9 +415,7 @@ fn env_section(s: &mut String, e: &EnvSummary, dfa: Option<&DfaFigures>, figures
                 ),
                 _ => interval(&c.sample_efficiency_ratio, num),
             };
-            let resamples = c
-                .sample_efficiency_ratio
-                .map_or(e.config.bootstrap_resamples, |r| r.resamples);
+            let resamples = c.resamples;
             let _ = writeln!(
                 s,
                 "| {} vs {} | {} | {} | {} / {} / {} of {} | {} | {} | {} |",

@@ -237,6 +237,8 @@ pub struct Threshold {
 pub struct Comparison {
     pub method: String,
     pub baseline: String,
+    /// Bootstrap resamples drawn.
+    pub resamples: usize,
     /// `steps_to_threshold(M) / steps_to_threshold(B)`.
     pub sample_efficiency_ratio: Option<Interval>,
     /// `1 − ratio`: share of samples M saves.
@@ -866,6 +868,7 @@ fn compare(
     Comparison {
         method: m.name.clone(),
         baseline: b.name.clone(),
+        resamples: resamples.len(),
         sample_efficiency_ratio,
         fewer_samples,
         method_censored: full.is_some_and(|(_, a, _)| a),
@@ -966,7 +969,7 @@ fn check_claims(
                     } else if cmp.baseline_censored {
                         notes.push(format!("{} never reached the threshold: the value is a bound (its total steps)", bm.display));
                     }
-                    let n = cmp.sample_efficiency_ratio.map_or(0, |r| r.resamples);
+                    let n = cmp.resamples;
                     if cmp.resamples_method_censored + cmp.resamples_baseline_censored > 0 {
                         notes.push(format!(
                             "censored resamples of {n}: CADENT {}, baseline {}, both {} (excluded)",

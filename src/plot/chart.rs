@@ -46,19 +46,37 @@ pub struct Panel {
     pub hlines: Vec<HLine>,
 }
 
-/// A titled figure of vertically stacked panels.
+/// A titled figure of panels in a grid, filled row by row.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Figure {
     pub title: String,
     /// Second title line: smoothing window, what the band is, seeds.
     pub subtitle: String,
     pub panels: Vec<Panel>,
+    /// Panels per row (1 stacks them vertically).
+    pub columns: usize,
 }
 
 impl Figure {
-    /// Pixel size: [`WIDTH`] × (title + panels × [`PANEL_HEIGHT`]).
+    /// A figure with its panels stacked vertically.
+    pub fn stacked(title: String, subtitle: String, panels: Vec<Panel>) -> Figure {
+        Figure {
+            title,
+            subtitle,
+            panels,
+            columns: 1,
+        }
+    }
+
+    fn grid(&self) -> (usize, usize) {
+        let cols = self.columns.clamp(1, self.panels.len().max(1));
+        (self.panels.len().max(1).div_ceil(cols), cols)
+    }
+
+    /// Pixel size: columns × [`WIDTH`] by title + rows × [`PANEL_HEIGHT`].
     pub fn size(&self) -> (u32, u32) {
-        (WIDTH, 70 + self.panels.len().max(1) as u32 * PANEL_HEIGHT)
+        let (rows, cols) = self.grid();
+        (cols as u32 * WIDTH, 70 + rows as u32 * PANEL_HEIGHT)
     }
 
     /// The figure as SVG text.
@@ -129,7 +147,7 @@ fn draw<DB: DrawingBackend>(fig: &Figure, root: &DrawingArea<DB, Shift>) -> Draw
             (FONT, SUBTITLE_SIZE).into_font().color(&SUBTLE),
         )?
     };
-    let areas = body.split_evenly((fig.panels.len().max(1), 1));
+    let areas = body.split_evenly(fig.grid());
     for (area, panel) in areas.iter().zip(&fig.panels) {
         draw_panel(area, panel)?;
     }

@@ -9,6 +9,10 @@
 //! | `ablation` | CADENT and its three ablations: the three panels above, stacked |
 //! | `trust_per_episode` | smoothed mean trust ω per episode, methods that log it |
 //!
+//! With two or more environments, [`suite_figures`] also gives the paper's
+//! layout (Figures 5–7): `DIR/figures/{reward_per_episode, steps_per_episode,
+//! reward_per_cumulative_steps}` with one panel per environment.
+//!
 //! Lines are the mean over seeds of each seed's trailing moving average, the
 //! band ±1 standard error over seeds; the window and the number of seeds are
 //! in every subtitle. Methods with a Q-table flagged out of range are drawn
@@ -158,11 +162,11 @@ pub fn env_figures(summary: &EnvSummary) -> Vec<(String, Figure)> {
         (!p.series.is_empty()).then(|| {
             (
                 stem.to_string(),
-                Figure {
-                    title: format!("{} — {}", q.title(), summary.env),
-                    subtitle: subtitle(summary, methods),
-                    panels: vec![p],
-                },
+                Figure::stacked(
+                    format!("{} — {}", q.title(), summary.env),
+                    subtitle(summary, methods),
+                    vec![p],
+                ),
             )
         })
     };
@@ -194,11 +198,11 @@ pub fn env_figures(summary: &EnvSummary) -> Vec<(String, Figure)> {
         .collect();
         out.push((
             "ablation".to_string(),
-            Figure {
-                title: format!("Ablation study — {}", summary.env),
-                subtitle: subtitle(summary, &ablation),
+            Figure::stacked(
+                format!("Ablation study — {}", summary.env),
+                subtitle(summary, &ablation),
                 panels,
-            },
+            ),
         ));
     }
     out.extend(single(
@@ -209,11 +213,68 @@ pub fn env_figures(summary: &EnvSummary) -> Vec<(String, Figure)> {
     out
 }
 
-/// Writes every figure of `summary` into `dir` as SVG and PNG; returns the
-/// files written.
-pub fn write_env_figures(dir: &Path, summary: &EnvSummary) -> Result<Vec<PathBuf>> {
+/// The paper's Figures 5–7 over several environments: one panel per
+/// environment (titled with its name and smoothing window), two per row,
+/// every method except the ablations. Empty for fewer than two environments.
+pub fn suite_figures(summaries: &[EnvSummary]) -> Vec<(String, Figure)> {
+    if summaries.len() < 2 {
+        return Vec::new();
+    }
+    let quantities = [
+        ("reward_per_episode", Quantity::RewardPerEpisode),
+        ("steps_per_episode", Quantity::StepsPerEpisode),
+        (
+            "reward_per_cumulative_steps",
+            Quantity::RewardPerCumulativeSteps,
+        ),
+    ];
+    let seeds: Vec<usize> = summaries
+        .iter()
+        .flat_map(|s| s.methods.iter().map(|m| m.seeds.len()))
+        .collect();
+    let (lo, hi) = (
+        seeds.iter().min().copied().unwrap_or(0),
+        seeds.iter().max().copied().unwrap_or(0),
+    );
+    let seeds = if lo == hi {
+        format!("{lo} seeds")
+    } else {
+        format!("{lo}–{hi} seeds")
+    };
+    quantities
+        .iter()
+        .map(|&(stem, q)| {
+            let panels = summaries
+                .iter()
+                .map(|s| {
+                    let main: Vec<&MethodSummary> = s
+                        .methods
+                        .iter()
+                        .filter(|m| !methods::is_ablation(&m.method))
+                        .collect();
+                    let title = format!("{} (window {} episodes)", s.env, s.smoothing_window);
+                    panel(s, &main, q, &title)
+                })
+                .collect();
+            (
+                stem.to_string(),
+                Figure {
+                    title: format!("{} across environments", q.title()),
+                    subtitle: format!(
+                        "trailing moving average over the window in each panel title · line: mean over {seeds}, band: ±1 standard error"
+                    ),
+                    panels,
+                    columns: 2,
+                },
+            )
+        })
+        .collect()
+}
+
+/// Writes `figures` into `dir` as SVG and PNG; returns the files written.
+pub fn write_figures(dir: &Path, figures: Vec<(String, Figure)>) -> Result<Vec<PathBuf>> {
     let mut files = Vec::new();
-    for (stem, fig) in env_figures(summary) {
+    for (stem, fig) in figures {
         let svg = dir.join(format!("{stem}.svg"));
         fig.write_svg(&svg)?;
         files.push(svg);
@@ -222,4 +283,10 @@ pub fn write_env_figures(dir: &Path, summary: &EnvSummary) -> Result<Vec<PathBuf
         files.push(png);
     }
     Ok(files)
+}
+
+/// Writes every figure of `summary` into `dir` as SVG and PNG; returns the
+/// files written.
+pub fn write_env_figures(dir: &Path, summary: &EnvSummary) -> Result<Vec<PathBuf>> {
+    write_figures(dir, env_figures(summary))
 }

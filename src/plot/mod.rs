@@ -16,4 +16,4 @@ pub mod figures;
 pub mod style;
 
 pub use chart::{Figure, HLine, Panel, Series};
-pub use figures::{env_figures, write_env_figures};
+pub use figures::{env_figures, suite_figures, write_env_figures, write_figures};
