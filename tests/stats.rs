@@ -316,6 +316,20 @@ fn a_curve_that_never_crosses_is_censored_at_its_end() {
         .find(|c| c.claim.contains("fewer samples"))
         .unwrap();
     assert!(claim.notes.iter().any(|n| n.contains("never reached")));
+    // Success 100% vs 0%: the steps claim says the step counts are not comparable.
+    let steps_claim = s
+        .claims
+        .iter()
+        .find(|c| c.claim.contains("steps per episode"))
+        .unwrap();
+    assert!(
+        steps_claim
+            .notes
+            .iter()
+            .any(|n| n.contains("final success differs")),
+        "{:?}",
+        steps_claim.notes
+    );
 }
 
 #[test]

@@ -500,7 +500,7 @@ fn definitions(s: &mut String, cfg: Option<&StatsConfig>) {
         "**Sample-efficiency ratio** of M vs B: steps_to_threshold(M) / steps_to_threshold(B); below 1 means M needs fewer samples; **fewer samples** = 1 − ratio. A censored curve counts at its total steps (the ratio is then a bound); resamples where both are censored have no ratio.".to_string(),
         "**Steps/episode reduction**: 1 − final steps per episode of M / of B. **Jumpstart**: initial(M) − initial(B). **Asymptotic gain**: final(M) − final(B).".to_string(),
         format!(
-            "**Intervals**: {:.0}% percentile bootstrap over seeds: the seeds of M and of B are resampled with replacement ({} resamples, ChaCha8 seeded with {} XOR FNV-1a(\"env/M/B\")), all curves and statistics recomputed per resample.",
+            "**Intervals**: {:.0}% percentile bootstrap over seeds: the seeds of M and of B are resampled with replacement ({} resamples, ChaCha8 seeded with {} XOR FNV-1a(\"env/M/B\")), all curves and statistics recomputed per resample. With few seeds (the paper uses 5) a percentile interval is narrower than the true uncertainty: read it as a lower bound on the spread.",
             c.confidence_level * 100.0,
             c.bootstrap_resamples,
             c.bootstrap_seed

@@ -980,10 +980,21 @@ fn check_claims(
                     }
                     (what, cmp.fewer_samples)
                 }
-                Metric::StepsReduction => (
-                    "1 − final_steps(cadent)/final_steps(baseline), final = last 10% of episodes",
-                    cmp.steps_per_episode_reduction,
-                ),
+                Metric::StepsReduction => {
+                    let (sc, sb) = (cadent.final_success.mean, bm.final_success.mean);
+                    if (sc - sb).abs() > 0.1 {
+                        notes.push(format!(
+                            "final success differs (CADENT {:.0}%, {} {:.0}%): episodes that end in failure or at the step limit also change the step count",
+                            sc * 100.0,
+                            bm.display,
+                            sb * 100.0
+                        ));
+                    }
+                    (
+                        "1 − final_steps(cadent)/final_steps(baseline), final = last 10% of episodes",
+                        cmp.steps_per_episode_reduction,
+                    )
+                }
                 Metric::AsymptoticGain => (
                     "asymptotic gain: final_return(cadent) − final_return(baseline)",
                     cmp.asymptotic_gain,
