@@ -1,0 +1,219 @@
+//! `cadent experiment`, `cadent ablation` and `cadent plot`.
+
+use super::input_error;
+use anyhow::{Context, Result};
+use cadent::config::EnvConfig;
+use cadent::env::Variant;
+use cadent::learn::Method;
+use cadent::runner::{self, RunRequest, TeacherRequest};
+use cadent::store::Layout;
+use clap::Args;
+use rayon::prelude::*;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// The four environments of the paper.
+pub const PAPER_ENVS: [&str; 4] = ["blind_craftsman", "dungeon_quest", "mountain_car_collection", "warehouse_robotics"];
+
+/// The methods of the paper's main figures (plus the original AD beside them).
+pub const MAIN_METHODS: [Method; 5] = [Method::Cadent, Method::Ad, Method::Pd, Method::NoTransfer, Method::AdBlend];
+
+#[derive(Args, Debug)]
+pub struct ExperimentArgs {
+    /// Environments (built-in names or files) [default: the paper's four].
+    #[arg(value_name = "ENV")]
+    pub envs: Vec<String>,
+    /// Number of seeds per method: seeds 0..N.
+    #[arg(long, default_value_t = 5)]
+    pub seeds: u64,
+    /// Student episodes per run [default: each file's learning.episodes].
+    #[arg(long)]
+    pub episodes: Option<u64>,
+    /// Worker threads [default: all cores]. Results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Results directory.
+    #[arg(long, default_value = "results")]
+    pub out: PathBuf,
+    /// Environment that also gets the ablation (cadent_fixed_trust, cadent_ad_only, cadent_pd_only).
+    #[arg(long, default_value = "blind_craftsman")]
+    pub ablation_env: String,
+    /// Skip the ablation.
+    #[arg(long)]
+    pub no_ablation: bool,
+    /// Recompute and overwrite finished runs.
+    #[arg(long)]
+    pub force: bool,
+    /// Write summaries only, no figures.
+    #[arg(long)]
+    pub no_figures: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct AblationArgs {
+    #[command(flatten)]
+    pub env: super::EnvArgs,
+    /// Number of seeds per method: seeds 0..N.
+    #[arg(long, default_value_t = 5)]
+    pub seeds: u64,
+    /// Student episodes per run [default: the file's learning.episodes].
+    #[arg(long)]
+    pub episodes: Option<u64>,
+    #[arg(long)]
+    pub threads: Option<usize>,
+    #[arg(long, default_value = "results")]
+    pub out: PathBuf,
+    #[arg(long)]
+    pub force: bool,
+    #[arg(long)]
+    pub no_figures: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct PlotArgs {
+    /// Results directory (as written by run, experiment or ablation).
+    #[arg(value_name = "DIR", default_value = "results")]
+    pub dir: PathBuf,
+    /// Write summaries only, no figures.
+    #[arg(long)]
+    pub no_figures: bool,
+}
+
+fn check_counts(seeds: u64, threads: Option<usize>, episodes: Option<u64>) -> Result<()> {
+    if seeds == 0 {
+        return Err(input_error("--seeds must be at least 1"));
+    }
+    if threads == Some(0) {
+        return Err(input_error("--threads must be at least 1"));
+    }
+    if episodes == Some(0) {
+        return Err(input_error("--episodes must be at least 1"));
+    }
+    Ok(())
+}
+
+/// Layout pictures of both variants in `DIR/<env>/figures/`.
+fn write_layouts(cfg: &EnvConfig, layout: &Layout) -> Result<()> {
+    let dir = layout.env_dir(cfg.name()).join("figures");
+    for v in Variant::ALL {
+        let env = cfg.build(v)?;
+        let scene = env.scene();
+        let title = format!("{} — {} variant ({})", cfg.name(), v, env.spec().size);
+        for ext in ["svg", "png"] {
+            let p = dir.join(format!("layout-{}.{ext}", v.name()));
+            cadent::render::render_scene(&scene, &[], &title, &p)?;
+        }
+    }
+    Ok(())
+}
+
+fn report(dir: &Path, figures: bool) -> Result<()> {
+    let opts = cadent::experiment::ReportOptions {
+        figures,
+        ..Default::default()
+    };
+    let r = cadent::experiment::write_report_with(dir, &opts).context("writing the report")?;
+    println!("report: {} files, summary in {}", r.files.len(), dir.join("summary.md").display());
+    Ok(())
+}
+
+/// Teachers for several environments, in parallel (each is single-threaded).
+fn teachers(cfgs: &[Arc<EnvConfig>], layout: &Layout, threads: Option<usize>) -> Result<Vec<cadent::learn::TeacherArtifact>> {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads.unwrap_or(0)).build()?;
+    println!("teachers: {} environment(s)…", cfgs.len());
+    let out: Vec<cadent::Result<(cadent::learn::TeacherArtifact, bool)>> = pool.install(|| {
+        cfgs.par_iter()
+            .map(|c| runner::ensure_teacher(c, layout, TeacherRequest::default(), true))
+            .collect()
+    });
+    let mut ts = Vec::new();
+    for (c, r) in cfgs.iter().zip(out) {
+        let (t, trained) = r.with_context(|| format!("teacher of {}", c.name()))?;
+        println!(
+            "  {:<26} greedy success {:.2} after {} episodes{}{}",
+            c.name(),
+            t.greedy_success,
+            t.episodes_trained,
+            if trained { format!(" ({:.1}s)", t.wall_time_s) } else { " (reused)".into() },
+            if t.solved { "" } else { "  WARNING: below target success" }
+        );
+        ts.push(t);
+    }
+    Ok(ts)
+}
+
+pub fn experiment(a: ExperimentArgs) -> Result<()> {
+    check_counts(a.seeds, a.threads, a.episodes)?;
+    let start = std::time::Instant::now();
+    let names: Vec<String> = if a.envs.is_empty() { PAPER_ENVS.iter().map(|s| s.to_string()).collect() } else { a.envs.clone() };
+    let extra: Vec<String> = a.episodes.map(|e| vec![format!("learning.episodes={e}")]).unwrap_or_default();
+    let mut cfgs = Vec::new();
+    for n in &names {
+        let c = EnvConfig::load(n, &extra)?;
+        if cfgs.iter().any(|x: &Arc<EnvConfig>| x.name() == c.name()) {
+            return Err(input_error(format!("environment `{}` is listed twice", c.name())));
+        }
+        cfgs.push(Arc::new(c));
+    }
+    if !a.no_ablation && !cfgs.iter().any(|c| c.name() == a.ablation_env) {
+        println!("note: the ablation environment `{}` is not among the environments; no ablation runs", a.ablation_env);
+    }
+    let layout = Layout::new(&a.out);
+    let ts = teachers(&cfgs, &layout, a.threads)?;
+    let seeds: Vec<u64> = (0..a.seeds).collect();
+    let mut jobs = Vec::new();
+    for (c, t) in cfgs.iter().zip(&ts) {
+        let mut methods = MAIN_METHODS.to_vec();
+        if !a.no_ablation && c.name() == a.ablation_env {
+            for m in Method::ABLATION {
+                if !methods.contains(&m) {
+                    methods.push(m);
+                }
+            }
+        }
+        jobs.extend(runner::plan(c, &layout, Some(t), &methods, &seeds, a.force)?);
+    }
+    let req = RunRequest {
+        threads: a.threads,
+        ..Default::default()
+    };
+    let reports = runner::execute(&jobs, &layout, &req)?;
+    let computed = reports.iter().filter(|r| r.computed).count();
+    println!("{} runs ({} computed, {} already finished)", reports.len(), computed, reports.len() - computed);
+    if !a.no_figures {
+        for c in &cfgs {
+            write_layouts(c, &layout)?;
+        }
+    }
+    report(&a.out, !a.no_figures)?;
+    println!("experiment finished in {:.1}s", start.elapsed().as_secs_f64());
+    Ok(())
+}
+
+pub fn ablation(a: AblationArgs) -> Result<()> {
+    check_counts(a.seeds, a.threads, a.episodes)?;
+    let extra: Vec<String> = a.episodes.map(|e| vec![format!("learning.episodes={e}")]).unwrap_or_default();
+    let cfg = a.env.load(&extra)?;
+    let layout = Layout::new(&a.out);
+    let (t, _) = runner::ensure_teacher(&cfg, &layout, TeacherRequest::default(), false)?;
+    let req = RunRequest {
+        methods: Method::ABLATION.to_vec(),
+        seeds: (0..a.seeds).collect(),
+        force: a.force,
+        threads: a.threads,
+        ..Default::default()
+    };
+    let reports = runner::run_methods(&cfg, &layout, Some(&t), &req)?;
+    println!("{} ablation runs on {}", reports.len(), cfg.name());
+    if !a.no_figures {
+        write_layouts(&cfg, &layout)?;
+    }
+    report(&a.out, !a.no_figures)
+}
+
+pub fn plot(a: PlotArgs) -> Result<()> {
+    if !a.dir.is_dir() {
+        return Err(input_error(format!("{} is not a results directory", a.dir.display())));
+    }
+    report(&a.dir, !a.no_figures)
+}
