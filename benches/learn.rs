@@ -13,7 +13,6 @@ use std::sync::Arc;
 
 fn update_only(c: &mut Criterion) {
     let cfg = EnvConfig::load("dungeon_quest", &[]).unwrap();
-    let hp = Hyper::new(&cfg.file.learning, &cfg.file.transfer);
     let (n_s, n_q, n_a) = (4096, cfg.dfa.n_states(), 6);
     let teacher = Arc::new(TeacherKnowledge::synthetic(n_q, n_a));
     let mut rng = ChaCha8Rng::seed_from_u64(1);
@@ -38,6 +37,7 @@ fn update_only(c: &mut Criterion) {
     let mut g = c.benchmark_group("update");
     g.throughput(Throughput::Elements(transitions.len() as u64));
     for m in Method::ALL {
+        let hp = Hyper::new(&cfg.file.learning, &cfg.file.transfer.for_method(m));
         let mut l = Learner::new(m, hp, n_s, n_q, n_a, Some(teacher.clone()));
         g.bench_with_input(BenchmarkId::from_parameter(m.name()), &m, |b, _| {
             b.iter(|| {
@@ -53,7 +53,6 @@ fn update_only(c: &mut Criterion) {
 fn step_plus_update(c: &mut Criterion) {
     for env_name in ["dungeon_quest", "blind_craftsman"] {
         let cfg = EnvConfig::load(env_name, &[]).unwrap();
-        let hp = Hyper::new(&cfg.file.learning, &cfg.file.transfer);
         let mut env = cfg.build(Variant::Target).unwrap();
         let spec = env.spec().clone();
         let n_q = cfg.dfa.n_states();
@@ -63,6 +62,7 @@ fn step_plus_update(c: &mut Criterion) {
         const UNIT: u64 = 1000;
         g.throughput(Throughput::Elements(UNIT));
         for m in Method::ALL {
+            let hp = Hyper::new(&cfg.file.learning, &cfg.file.transfer.for_method(m));
             let mut l = Learner::new(
                 m,
                 hp,

@@ -10,7 +10,7 @@
 //! | `[dfa]` | the task automaton, see [`crate::dfa`] |
 //! | `[learning]` | α, γ, ε schedule and episode budget shared by every student method |
 //! | `[teacher]` | the teacher's budget, evaluation and distillation temperature τ |
-//! | `[transfer]` | method hyperparameters: λ_AD, λ_PD, η, k, θ, V_init, τ_S, w0, ρ |
+//! | `[transfer]` | method hyperparameters: λ_AD, λ_PD, η, k, θ, V_init, τ_S, w0, ρ; optional per-method tables `[transfer.ad]`, `[transfer.ad_blend]`, `[transfer.pd]`, `[transfer.cadent]` |
 //! | `[source]`, `[target]` | the two variants; their keys depend on `env.kind` |
 //!
 //! Parsing goes text → TOML table → overrides → typed structs (unknown keys
@@ -22,6 +22,7 @@ use crate::dfa::{Dfa, DfaSpec};
 use crate::env::registry::{self, EnvFactory, EnvKind};
 use crate::env::{Env, Variant};
 use crate::error::{check::Checker, ConfigError, Error, Result};
+use crate::learn::Method;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
@@ -125,6 +126,117 @@ pub struct Transfer {
     pub fixed_trust: f64,
 }
 
+/// Per-method overrides of [`Transfer`] keys (`[transfer.cadent]`, …):
+/// each method can carry its own tuned values (see `cadent tune`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TransferOverride {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lambda_ad: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lambda_pd: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub eta: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub k: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub theta: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub v_init: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tau_s: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub w0: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rho: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fixed_trust: Option<f64>,
+}
+
+impl TransferOverride {
+    /// `base` with these overrides applied.
+    pub fn apply(&self, base: Transfer) -> Transfer {
+        Transfer {
+            lambda_ad: self.lambda_ad.unwrap_or(base.lambda_ad),
+            lambda_pd: self.lambda_pd.unwrap_or(base.lambda_pd),
+            eta: self.eta.unwrap_or(base.eta),
+            k: self.k.unwrap_or(base.k),
+            theta: self.theta.unwrap_or(base.theta),
+            v_init: self.v_init.unwrap_or(base.v_init),
+            tau_s: self.tau_s.unwrap_or(base.tau_s),
+            w0: self.w0.unwrap_or(base.w0),
+            rho: self.rho.unwrap_or(base.rho),
+            fixed_trust: self.fixed_trust.unwrap_or(base.fixed_trust),
+        }
+    }
+}
+
+/// `[transfer]` as written: shared values plus optional per-method tables.
+/// `[transfer.cadent]` also applies to the three CADENT ablations, so an
+/// ablation differs from `cadent` only in the component it removes.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TransferFile {
+    pub lambda_ad: f64,
+    pub lambda_pd: f64,
+    pub eta: f64,
+    pub k: f64,
+    pub theta: f64,
+    pub v_init: f64,
+    pub tau_s: f64,
+    pub w0: f64,
+    pub rho: f64,
+    pub fixed_trust: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ad: Option<TransferOverride>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ad_blend: Option<TransferOverride>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pd: Option<TransferOverride>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cadent: Option<TransferOverride>,
+}
+
+impl TransferFile {
+    /// The shared values.
+    pub fn base(&self) -> Transfer {
+        Transfer {
+            lambda_ad: self.lambda_ad,
+            lambda_pd: self.lambda_pd,
+            eta: self.eta,
+            k: self.k,
+            theta: self.theta,
+            v_init: self.v_init,
+            tau_s: self.tau_s,
+            w0: self.w0,
+            rho: self.rho,
+            fixed_trust: self.fixed_trust,
+        }
+    }
+
+    /// The override table that applies to `m`, and its name.
+    pub fn override_for(&self, m: Method) -> (Option<&TransferOverride>, &'static str) {
+        match m {
+            Method::NoTransfer => (None, ""),
+            Method::Ad => (self.ad.as_ref(), "ad"),
+            Method::AdBlend => (self.ad_blend.as_ref(), "ad_blend"),
+            Method::Pd => (self.pd.as_ref(), "pd"),
+            Method::Cadent
+            | Method::CadentFixedTrust
+            | Method::CadentAdOnly
+            | Method::CadentPdOnly => (self.cadent.as_ref(), "cadent"),
+        }
+    }
+
+    /// The hyperparameters `m` uses: shared values with its overrides applied.
+    pub fn for_method(&self, m: Method) -> Transfer {
+        match self.override_for(m).0 {
+            Some(o) => o.apply(self.base()),
+            None => self.base(),
+        }
+    }
+}
+
 /// The whole file, after overrides, before kind-specific parsing.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -134,7 +246,7 @@ pub struct EnvFile {
     pub dfa: DfaSpec,
     pub learning: Learning,
     pub teacher: TeacherCfg,
-    pub transfer: Transfer,
+    pub transfer: TransferFile,
     pub source: toml::Table,
     pub target: toml::Table,
 }
@@ -507,17 +619,30 @@ fn validate_common(f: &EnvFile, file: &str) -> Result<(), ConfigError> {
     t.left_open("target_success", f.teacher.target_success, 0.0, 1.0)?;
     t.positive("tau", f.teacher.tau)?;
 
-    let x = Checker::new(file, "transfer");
-    x.finite("lambda_ad", f.transfer.lambda_ad)?;
-    x.finite("lambda_pd", f.transfer.lambda_pd)?;
-    x.left_open("eta", f.transfer.eta, 0.0, 1.0)?;
-    x.positive("k", f.transfer.k)?;
-    x.non_negative("theta", f.transfer.theta)?;
-    x.non_negative("v_init", f.transfer.v_init)?;
-    x.positive("tau_s", f.transfer.tau_s)?;
-    x.closed("w0", f.transfer.w0, 0.0, 1.0)?;
-    x.closed("rho", f.transfer.rho, 0.0, 1.0)?;
-    x.closed("fixed_trust", f.transfer.fixed_trust, 0.0, 1.0)?;
+    validate_transfer(&f.transfer.base(), &Checker::new(file, "transfer"))?;
+    for m in [Method::Ad, Method::AdBlend, Method::Pd, Method::Cadent] {
+        if let (Some(_), name) = f.transfer.override_for(m) {
+            validate_transfer(
+                &f.transfer.for_method(m),
+                &Checker::new(file, format!("transfer.{name}")),
+            )?;
+        }
+    }
+    Ok(())
+}
+
+/// Range checks of transfer hyperparameters.
+fn validate_transfer(t: &Transfer, x: &Checker) -> Result<(), ConfigError> {
+    x.finite("lambda_ad", t.lambda_ad)?;
+    x.finite("lambda_pd", t.lambda_pd)?;
+    x.left_open("eta", t.eta, 0.0, 1.0)?;
+    x.positive("k", t.k)?;
+    x.non_negative("theta", t.theta)?;
+    x.non_negative("v_init", t.v_init)?;
+    x.positive("tau_s", t.tau_s)?;
+    x.closed("w0", t.w0, 0.0, 1.0)?;
+    x.closed("rho", t.rho, 0.0, 1.0)?;
+    x.closed("fixed_trust", t.fixed_trust, 0.0, 1.0)?;
     Ok(())
 }
 

@@ -159,7 +159,10 @@ fn trace_lines_replay_algorithm_1() {
             .unwrap(),
     )
     .unwrap();
-    let x = man.config.transfer;
+    let x = man
+        .config
+        .transfer
+        .for_method(cadent::learn::Method::Cadent);
     let (alpha, gamma) = (man.config.learning.alpha, man.config.learning.gamma);
     let mut table = std::collections::HashMap::new();
     let mut vol = std::collections::HashMap::new();

@@ -173,7 +173,7 @@ pub fn q_allowed_range(
     let max_ad: f64 = teacher
         .map(|t| t.q_ad.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs())))
         .unwrap_or(0.0);
-    let x = f.transfer;
+    let x = f.transfer.for_method(method);
     let (lad, lpd) = match method {
         Method::NoTransfer => (0.0, 0.0),
         Method::Ad => (x.lambda_ad.abs(), 0.0),
@@ -214,7 +214,7 @@ pub fn run_student(
     let f = &cfg.file;
     let mut env = cfg.build(Variant::Target)?;
     let spec = env.spec().clone();
-    let hp = Hyper::new(&f.learning, &f.transfer);
+    let hp = Hyper::new(&f.learning, &f.transfer.for_method(method));
     let (lo, hi) = spec.return_bounds;
     let q_allowed = q_allowed_range(cfg, method, teacher.as_deref(), lo, hi);
     let mut learner = Learner::new(

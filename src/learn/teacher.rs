@@ -233,7 +233,7 @@ pub fn train_teacher(
     let mut env = cfg.build(Variant::Source)?;
     let spec = env.spec().clone();
     let n_q = cfg.dfa.n_states();
-    let hp = Hyper::new(&f.learning, &f.transfer);
+    let hp = Hyper::new(&f.learning, &f.transfer.base());
     let mut learner = Learner::new(
         Method::NoTransfer,
         hp,
