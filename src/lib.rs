@@ -14,6 +14,7 @@ pub mod learn;
 pub mod render;
 pub mod runner;
 pub mod store;
+pub mod tune;
 
 pub use config::EnvConfig;
 pub use dfa::Dfa;

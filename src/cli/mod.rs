@@ -2,6 +2,7 @@
 //! library's validated types here; CLI types stay out of the core.
 
 mod rollout;
+mod tune;
 
 use anyhow::{Context, Result};
 use cadent::config::EnvConfig;
@@ -41,6 +42,8 @@ pub enum Command {
     Rollout(rollout::RolloutArgs),
     /// Draw a variant's layout or terrain (and optionally one rollout) to SVG or PNG.
     Render(rollout::RenderArgs),
+    /// Search transfer hyperparameters with the same budget for every method.
+    Tune(tune::TuneArgs),
 }
 
 /// Options shared by every command that loads an environment.
@@ -94,7 +97,7 @@ pub struct TeacherArgs {
     pub out: PathBuf,
 }
 
-fn method_parser() -> impl TypedValueParser<Value = Method> {
+pub(crate) fn method_parser() -> impl TypedValueParser<Value = Method> {
     PossibleValuesParser::new(Method::ALL.map(|m| m.name()))
         .map(|s| Method::from_name(&s).expect("listed"))
 }
@@ -182,6 +185,7 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Run(a) => run(a),
         Command::Rollout(a) => rollout::rollout(a),
         Command::Render(a) => rollout::render(a),
+        Command::Tune(a) => tune::run(a),
     }
 }
 

@@ -1,0 +1,122 @@
+//! `cadent tune`: equal-budget hyperparameter search (see `cadent::tune`).
+
+use super::{input_error, EnvArgs};
+use anyhow::Result;
+use cadent::learn::Method;
+use cadent::runner::{self, TeacherRequest};
+use cadent::store::{atomic_write, Layout};
+use cadent::tune::{self, TuneOptions, TUNED};
+use clap::Args;
+use std::path::PathBuf;
+
+#[derive(Args, Debug)]
+pub struct TuneArgs {
+    #[command(flatten)]
+    pub env: EnvArgs,
+    /// Methods to tune (ad, ad_blend, pd, cadent) [default: all four].
+    #[arg(long = "method", value_delimiter = ',', value_parser = super::method_parser())]
+    pub methods: Vec<Method>,
+    /// Trials per method (trial 0 is the file's current values): the same budget for every method.
+    #[arg(long, default_value_t = 16)]
+    pub trials: usize,
+    /// Tuning seeds per trial (seeds 10000.., disjoint from evaluation seeds).
+    #[arg(long, default_value_t = 3)]
+    pub seeds: u64,
+    /// Student episodes per run [default: the file's learning.episodes].
+    #[arg(long)]
+    pub episodes: Option<u64>,
+    /// Seed of the random search.
+    #[arg(long, default_value_t = 0)]
+    pub search_seed: u64,
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Results directory (teacher, and DIR/<env>/tune.json).
+    #[arg(long, default_value = "results")]
+    pub out: PathBuf,
+}
+
+pub fn run(a: TuneArgs) -> Result<()> {
+    if a.trials == 0 || a.seeds == 0 || a.threads == Some(0) || a.episodes == Some(0) {
+        return Err(input_error(
+            "--trials, --seeds, --threads and --episodes must be at least 1",
+        ));
+    }
+    let methods = if a.methods.is_empty() {
+        TUNED.to_vec()
+    } else {
+        a.methods.clone()
+    };
+    if let Some(m) = methods.iter().find(|m| !TUNED.contains(m)) {
+        return Err(input_error(format!(
+            "--method {m}: only ad, ad_blend, pd and cadent are tuned (the ablations use cadent's values)"
+        )));
+    }
+    let extra: Vec<String> = a
+        .episodes
+        .map(|e| vec![format!("learning.episodes={e}")])
+        .unwrap_or_default();
+    let cfg = a.env.load(&extra)?;
+    let layout = Layout::new(&a.out);
+    let (teacher, _) = runner::ensure_teacher(&cfg, &layout, TeacherRequest::default(), false)?;
+    let total = (1 + methods.len() * a.trials) as u64 * a.seeds;
+    let pb = runner::progress_bar(total, "tune");
+    pb.set_style(indicatif::ProgressStyle::with_template(
+        "{msg:>12} [{elapsed_precise}] {wide_bar} {pos}/{len} runs (eta {eta})",
+    )?);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.threads.unwrap_or(0))
+        .build()?;
+    let opts = TuneOptions {
+        methods,
+        trials: a.trials,
+        seeds: a.seeds,
+        search_seed: a.search_seed,
+    };
+    let report = pool.install(|| tune::tune(&cfg, &teacher.knowledge, &opts, || pb.inc(1)))?;
+    pb.finish_and_clear();
+    let path = layout.env_dir(cfg.name()).join("tune.json");
+    atomic_write(&path, serde_json::to_string_pretty(&report)?.as_bytes())?;
+    println!(
+        "{}: {} trials per method × {} seeds × {} episodes; score = mean return over all episodes",
+        cfg.name(),
+        a.trials,
+        a.seeds,
+        report.episodes
+    );
+    println!(
+        "{:<12} {:>5} {:>10} {:>8} {:>7}  values",
+        "METHOD", "TRIAL", "SCORE", "±SE", "FINAL_SR"
+    );
+    let nt = &report.no_transfer;
+    println!(
+        "{:<12} {:>5} {:>10.3} {:>8.3} {:>7.2}  (reference)",
+        "no_transfer", "-", nt.mean, nt.standard_error, nt.final_success
+    );
+    for (m, i) in &report.best {
+        let t = &report.trials[*i];
+        let vals: Vec<String> = t
+            .values
+            .iter()
+            .map(|(k, v)| format!("{k}={}", tune::round_sig(*v)))
+            .collect();
+        println!(
+            "{:<12} {:>5} {:>10.3} {:>8.3} {:>7.2}  {}",
+            m.name(),
+            t.trial,
+            t.mean,
+            t.standard_error,
+            t.final_success,
+            vals.join(" ")
+        );
+    }
+    let dq = report.trials.iter().filter(|t| t.disqualified).count();
+    if dq > 0 {
+        println!("{dq} trial(s) disqualified: a Q-table left the range the rewards allow");
+    }
+    println!(
+        "\nall trials in {}; paste into the environment file:\n\n{}",
+        path.display(),
+        tune::toml_snippet(&report)
+    );
+    Ok(())
+}
