@@ -40,7 +40,6 @@
 use crate::error::{Error, Result};
 use std::collections::BTreeMap;
 use std::fs;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// The columns every run CSV must have.
@@ -599,44 +598,7 @@ fn check_manifest(m: &RunManifest, path: &Path, env: &str, method: &str, seed: u
     Ok(())
 }
 
-/// Writes `bytes` to `path` atomically: into a temporary file in the same
-/// directory, then renamed over `path` (SPEC §7: no partial result files).
-/// Creates the parent directory.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let tmp = temp_path_for(path);
-    if let Some(parent) = path.parent() {
-        fs::create_dir_all(parent)
-            .map_err(|e| Error::io(format!("creating {}", parent.display()), e))?;
-    }
-    let result = (|| -> std::io::Result<()> {
-        let mut f = fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        fs::rename(&tmp, path)
-    })();
-    result.map_err(|e| {
-        let _ = fs::remove_file(&tmp);
-        Error::io(format!("writing {}", path.display()), e)
-    })
-}
-
-/// A temporary sibling of `path` that keeps its extension (image encoders
-/// choose the format from it): `dir/.name.tmp-<pid>.ext`.
-pub fn temp_path_for(path: &Path) -> PathBuf {
-    let stem = path
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let name = match path.extension() {
-        Some(ext) => format!(
-            ".{stem}.tmp-{}.{}",
-            std::process::id(),
-            ext.to_string_lossy()
-        ),
-        None => format!(".{stem}.tmp-{}", std::process::id()),
-    };
-    path.with_file_name(name)
-}
+pub use crate::store::{atomic_write as write_atomic, temp_path_for};
 
 #[cfg(test)]
 mod tests {
