@@ -367,10 +367,7 @@ impl Game for BlindCraftsman {
     }
 
     fn size_note(&self) -> String {
-        format!(
-            "{} wood, quota {}, capacity {}",
-            self.n_wood, self.quota, self.capacity
-        )
+        format!("{} wood", self.n_wood)
     }
 
     /// Every schedule of trips: wood×k then factory×k for trip sizes

@@ -245,7 +245,7 @@ impl Game for DungeonQuest {
     }
 
     fn size_note(&self) -> String {
-        "key, chest, shield, dragon".to_string()
+        "4 items".to_string()
     }
 
     /// The three orders of {key → chest} and {shield}, then `dragon`.

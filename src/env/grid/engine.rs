@@ -90,7 +90,7 @@ pub trait Game: Clone + Send + Sync + 'static {
     fn can_fail(&self) -> bool;
     /// Marker name of a tile kind (for `scene`).
     fn tile_name(&self, kind: u8) -> &'static str;
-    /// Extra words for [`EnvSpec::size`], e.g. `5 wood`.
+    /// Extra words for [`EnvSpec::size`] (after `WxH grid, `), e.g. `5 wood`.
     fn size_note(&self) -> String;
     /// Every label word (ignoring steps without labels) with which an episode
     /// can complete the task; the DFA must accept each and no proper prefix.
@@ -204,13 +204,7 @@ impl<G: Game> GridEnv<G> {
             max_steps: settings.max_steps,
             random_start: settings.random_start && map.floor_cells.len() > 1,
             return_bounds: (lo, hi),
-            size: format!(
-                "{}x{} grid, {} cells, {}",
-                map.width,
-                map.height,
-                map.n_cells(),
-                game.size_note()
-            ),
+            size: format!("{}x{} grid, {}", map.width, map.height, game.size_note()),
         };
         let inv = game.start();
         let xy = map
