@@ -98,8 +98,8 @@ fn plan<G: Game>(env: &GridEnv<G>, targets: &[u32]) -> Vec<usize> {
     out
 }
 
-/// Runs `actions`, feeding labels to the DFA; returns (steps, total reward,
-/// last step, final DFA state).
+/// Runs `actions` (stopping at the end of the episode), feeding the labels to
+/// the DFA; returns the steps, the total reward and the final DFA state.
 fn run(env: &mut dyn Env, cfg: &EnvConfig, actions: &[usize]) -> (Vec<Step>, f64, usize) {
     let mut q = cfg.dfa.initial();
     let mut total = 0.0;
@@ -302,7 +302,7 @@ fn scripted_craftsman_episodes_complete_with_the_exact_reward() {
             // Expected reward, step by step, summed in the same order.
             let mut expected = 0.0;
             let mut k = 0;
-            for (t, &a) in actions.iter().enumerate() {
+            for &a in &actions {
                 let mut rew = r.step;
                 if a == INTERACT {
                     if subgoals[k] > 0 {
@@ -313,7 +313,6 @@ fn scripted_craftsman_episodes_complete_with_the_exact_reward() {
                     }
                     k += 1;
                 }
-                let _ = t;
                 expected += rew;
             }
             let (steps, total, q) = run(&mut env, &cfg, &actions);
@@ -354,9 +353,8 @@ fn craftsman_home_without_the_quota_does_nothing() {
     assert!((total + 0.1 * actions.len() as f64).abs() < 1e-9);
     assert_eq!(cfg.dfa.state_name(q), "t0");
     assert_eq!(steps[at_home - 1].obs[2], 0.0);
-    // Wood beyond the quota's needs stays on the map: with 2 carried and 1
-    // tool... here: pick 2, craft, pick 1 (quota 3 reached in wood), the 4th
-    // pickup is refused.
+    // Wood beyond what the quota needs stays on the map: pick 2, craft 2,
+    // pick 1 (tools + carried = quota), then a 4th pickup is refused.
     let mut env = bc_env(&cfg, Variant::Target);
     env.reset(0);
     let w: Vec<u32> = (0..4)

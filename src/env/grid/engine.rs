@@ -38,9 +38,10 @@ pub const ACTIONS: [&str; 6] = ["up", "right", "down", "left", "noop", "interact
 pub const NOOP: usize = 4;
 /// Index of `interact`.
 pub const INTERACT: usize = 5;
-/// Largest tabular state count a grid variant may have (dense Q-tables are
-/// `n_states × |Q| × |A|` f64 values).
-pub const MAX_STATES: usize = 20_000_000;
+/// Largest tabular state count a grid variant may have: dense Q-tables are
+/// `n_states × |Q| × |A|` f64 values, so with the 8-state DFAs and 6 actions
+/// this is already ~1.5 GB per table (the built-in targets have ~34 k).
+pub const MAX_STATES: usize = 4_000_000;
 
 /// How an interaction ended the episode, if it did.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
