@@ -482,8 +482,9 @@ fn read_source(env: &str) -> Result<(String, Origin)> {
 /// Applies one `key.path=value` override to the raw table. The value is read
 /// as TOML (`0.2`, `true`, `"text"`, `[1, 2]`); anything that is not valid
 /// TOML is taken as a string. An integer given for a float key becomes a
-/// float. Unknown intermediate tables are errors listing the keys at that level;
-/// unknown final keys are caught by the typed parse that follows.
+/// float. Missing tables are created (e.g. `transfer.cadent.theta=5` adds a
+/// `[transfer.cadent]` table); unknown keys at any level are then rejected by
+/// the typed parse that follows, which lists the valid keys at that level.
 pub fn apply_override(table: &mut toml::Table, o: &str, file: &str) -> Result<(), ConfigError> {
     let (path, raw) = o.split_once('=').ok_or_else(|| {
         ConfigError::new(
@@ -534,21 +535,16 @@ pub fn apply_override(table: &mut toml::Table, o: &str, file: &str) -> Result<()
             cur.insert(part.to_string(), value);
             return Ok(());
         }
-        let listing = keys_of_table(cur);
-        match cur.get_mut(*part) {
-            Some(toml::Value::Table(t)) => cur = t,
-            Some(_) => {
+        match cur
+            .entry(part.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+        {
+            toml::Value::Table(t) => cur = t,
+            _ => {
                 return Err(ConfigError::new(
                     file,
                     &so_far,
                     "is a value, not a table: cannot set a key inside it",
-                ))
-            }
-            None => {
-                return Err(ConfigError::new(
-                    file,
-                    &so_far,
-                    format!("unknown key `{part}`; valid keys at this level: {listing}"),
                 ))
             }
         }
@@ -662,14 +658,12 @@ mod tests {
     }
 
     #[test]
-    fn override_unknown_table_lists_keys() {
-        let mut t = table("[learning]\nalpha = 0.1\n[env]\nname='x'\n");
-        let e = apply_override(&mut t, "lerning.alpha=1", "f").unwrap_err();
-        assert!(
-            e.message
-                .contains("valid keys at this level: env, learning"),
-            "{e}"
-        );
+    fn override_creates_missing_tables() {
+        let mut t = table("[transfer]\nk = 1.0\n");
+        apply_override(&mut t, "transfer.cadent.theta=5", "f").unwrap();
+        assert_eq!(t["transfer"]["cadent"]["theta"].as_integer(), Some(5));
+        let e = apply_override(&mut t, "transfer.k.x=1", "f").unwrap_err();
+        assert!(e.message.contains("is a value, not a table"), "{e}");
     }
 
     #[test]

@@ -58,19 +58,21 @@ pub enum EnvError {
     NotReset,
     #[error("non-finite value in {what}: {value} (physics diverged; this is a bug or an unstable configuration)")]
     NonFinite { what: String, value: f64 },
+    #[error("observation component `{component}` = {value} is not a state of this environment")]
+    InvalidObservation { component: String, value: f64 },
 }
 
 /// The crate's error type.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// Bad user input (configuration, map, DFA, CLI argument): exit code 2.
-    #[error("{0}")]
+    #[error(transparent)]
     Config(#[from] ConfigError),
     /// Bad user input that is not tied to one file key.
     #[error("{0}")]
     Input(String),
     /// A runtime failure inside an environment.
-    #[error("{0}")]
+    #[error(transparent)]
     Env(#[from] EnvError),
     #[error("{context}: {source}")]
     Io {

@@ -254,7 +254,11 @@ fn bad_input_is_rejected_with_exit_code_2() {
     );
     rejects(
         &["run", "dungeon_quest", "--set", "lerning.alpha=0.1"],
-        "valid keys at this level",
+        "unknown field `lerning`, expected one of `env`",
+    );
+    rejects(
+        &["run", "dungeon_quest", "--set", "transfer.cadnet.k=1"],
+        "unknown field `cadnet`",
     );
     rejects(
         &["run", "dungeon_quest", "--set", "learning.alfa=0.1"],

@@ -350,16 +350,11 @@ fn single_pair_gate_collapse_matches_spec() {
 
 #[test]
 fn per_method_transfer_tables_override_the_shared_values() {
-    let text = cadent::builtin::env_file("dungeon_quest")
-        .unwrap()
-        .1
-        .to_string()
-        + "\n[transfer.cadent]\ntheta = 42.0\n\n[transfer.pd]\nlambda_pd = 0.25\n";
-    // Appending tables after [target] puts them under the top level only if
-    // written with their full dotted name, which the lines above are.
-    let cfg =
-        cadent::EnvConfig::from_text(&text, cadent::config::Origin::Builtin("dungeon_quest"), &[])
-            .unwrap();
+    let sets = [
+        "transfer.cadent.theta=42".to_string(),
+        "transfer.pd.lambda_pd=0.25".to_string(),
+    ];
+    let cfg = cadent::EnvConfig::load("dungeon_quest", &sets).unwrap();
     let t = &cfg.file.transfer;
     assert_eq!(t.for_method(Method::Cadent).theta, 42.0);
     assert_eq!(
@@ -370,11 +365,7 @@ fn per_method_transfer_tables_override_the_shared_values() {
     assert_eq!(t.for_method(Method::Ad).theta, t.theta);
     assert_eq!(t.for_method(Method::Pd).lambda_pd, 0.25);
     assert_eq!(t.for_method(Method::Cadent).lambda_pd, t.lambda_pd);
-    let e = cadent::EnvConfig::from_text(
-        &text,
-        cadent::config::Origin::Builtin("dungeon_quest"),
-        &["transfer.cadent.eta=0".into()],
-    )
-    .unwrap_err();
+    let e =
+        cadent::EnvConfig::load("dungeon_quest", &["transfer.cadent.eta=0".into()]).unwrap_err();
     assert!(e.to_string().contains("transfer.cadent.eta"), "{e}");
 }

@@ -13,10 +13,21 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 /// The four environments of the paper.
-pub const PAPER_ENVS: [&str; 4] = ["blind_craftsman", "dungeon_quest", "mountain_car_collection", "warehouse_robotics"];
+pub const PAPER_ENVS: [&str; 4] = [
+    "blind_craftsman",
+    "dungeon_quest",
+    "mountain_car_collection",
+    "warehouse_robotics",
+];
 
 /// The methods of the paper's main figures (plus the original AD beside them).
-pub const MAIN_METHODS: [Method; 5] = [Method::Cadent, Method::Ad, Method::Pd, Method::NoTransfer, Method::AdBlend];
+pub const MAIN_METHODS: [Method; 5] = [
+    Method::Cadent,
+    Method::Ad,
+    Method::Pd,
+    Method::NoTransfer,
+    Method::AdBlend,
+];
 
 #[derive(Args, Debug)]
 pub struct ExperimentArgs {
@@ -113,13 +124,23 @@ fn report(dir: &Path, figures: bool) -> Result<()> {
         ..Default::default()
     };
     let r = cadent::experiment::write_report_with(dir, &opts).context("writing the report")?;
-    println!("report: {} files, summary in {}", r.files.len(), dir.join("summary.md").display());
+    println!(
+        "report: {} files, summary in {}",
+        r.files.len(),
+        dir.join("summary.md").display()
+    );
     Ok(())
 }
 
 /// Teachers for several environments, in parallel (each is single-threaded).
-fn teachers(cfgs: &[Arc<EnvConfig>], layout: &Layout, threads: Option<usize>) -> Result<Vec<cadent::learn::TeacherArtifact>> {
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads.unwrap_or(0)).build()?;
+fn teachers(
+    cfgs: &[Arc<EnvConfig>],
+    layout: &Layout,
+    threads: Option<usize>,
+) -> Result<Vec<cadent::learn::TeacherArtifact>> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .build()?;
     println!("teachers: {} environment(s)…", cfgs.len());
     let out: Vec<cadent::Result<(cadent::learn::TeacherArtifact, bool)>> = pool.install(|| {
         cfgs.par_iter()
@@ -134,8 +155,16 @@ fn teachers(cfgs: &[Arc<EnvConfig>], layout: &Layout, threads: Option<usize>) ->
             c.name(),
             t.greedy_success,
             t.episodes_trained,
-            if trained { format!(" ({:.1}s)", t.wall_time_s) } else { " (reused)".into() },
-            if t.solved { "" } else { "  WARNING: below target success" }
+            if trained {
+                format!(" ({:.1}s)", t.wall_time_s)
+            } else {
+                " (reused)".into()
+            },
+            if t.solved {
+                ""
+            } else {
+                "  WARNING: below target success"
+            }
         );
         ts.push(t);
     }
@@ -145,18 +174,31 @@ fn teachers(cfgs: &[Arc<EnvConfig>], layout: &Layout, threads: Option<usize>) ->
 pub fn experiment(a: ExperimentArgs) -> Result<()> {
     check_counts(a.seeds, a.threads, a.episodes)?;
     let start = std::time::Instant::now();
-    let names: Vec<String> = if a.envs.is_empty() { PAPER_ENVS.iter().map(|s| s.to_string()).collect() } else { a.envs.clone() };
-    let extra: Vec<String> = a.episodes.map(|e| vec![format!("learning.episodes={e}")]).unwrap_or_default();
+    let names: Vec<String> = if a.envs.is_empty() {
+        PAPER_ENVS.iter().map(|s| s.to_string()).collect()
+    } else {
+        a.envs.clone()
+    };
+    let extra: Vec<String> = a
+        .episodes
+        .map(|e| vec![format!("learning.episodes={e}")])
+        .unwrap_or_default();
     let mut cfgs = Vec::new();
     for n in &names {
         let c = EnvConfig::load(n, &extra)?;
         if cfgs.iter().any(|x: &Arc<EnvConfig>| x.name() == c.name()) {
-            return Err(input_error(format!("environment `{}` is listed twice", c.name())));
+            return Err(input_error(format!(
+                "environment `{}` is listed twice",
+                c.name()
+            )));
         }
         cfgs.push(Arc::new(c));
     }
     if !a.no_ablation && !cfgs.iter().any(|c| c.name() == a.ablation_env) {
-        println!("note: the ablation environment `{}` is not among the environments; no ablation runs", a.ablation_env);
+        println!(
+            "note: the ablation environment `{}` is not among the environments; no ablation runs",
+            a.ablation_env
+        );
     }
     let layout = Layout::new(&a.out);
     let ts = teachers(&cfgs, &layout, a.threads)?;
@@ -171,7 +213,14 @@ pub fn experiment(a: ExperimentArgs) -> Result<()> {
                 }
             }
         }
-        jobs.extend(runner::plan(c, &layout, Some(t), &methods, &seeds, a.force)?);
+        jobs.extend(runner::plan(
+            c,
+            &layout,
+            Some(t),
+            &methods,
+            &seeds,
+            a.force,
+        )?);
     }
     let req = RunRequest {
         threads: a.threads,
@@ -179,20 +228,31 @@ pub fn experiment(a: ExperimentArgs) -> Result<()> {
     };
     let reports = runner::execute(&jobs, &layout, &req)?;
     let computed = reports.iter().filter(|r| r.computed).count();
-    println!("{} runs ({} computed, {} already finished)", reports.len(), computed, reports.len() - computed);
+    println!(
+        "{} runs ({} computed, {} already finished)",
+        reports.len(),
+        computed,
+        reports.len() - computed
+    );
     if !a.no_figures {
         for c in &cfgs {
             write_layouts(c, &layout)?;
         }
     }
     report(&a.out, !a.no_figures)?;
-    println!("experiment finished in {:.1}s", start.elapsed().as_secs_f64());
+    println!(
+        "experiment finished in {:.1}s",
+        start.elapsed().as_secs_f64()
+    );
     Ok(())
 }
 
 pub fn ablation(a: AblationArgs) -> Result<()> {
     check_counts(a.seeds, a.threads, a.episodes)?;
-    let extra: Vec<String> = a.episodes.map(|e| vec![format!("learning.episodes={e}")]).unwrap_or_default();
+    let extra: Vec<String> = a
+        .episodes
+        .map(|e| vec![format!("learning.episodes={e}")])
+        .unwrap_or_default();
     let cfg = a.env.load(&extra)?;
     let layout = Layout::new(&a.out);
     let (t, _) = runner::ensure_teacher(&cfg, &layout, TeacherRequest::default(), false)?;
@@ -213,7 +273,10 @@ pub fn ablation(a: AblationArgs) -> Result<()> {
 
 pub fn plot(a: PlotArgs) -> Result<()> {
     if !a.dir.is_dir() {
-        return Err(input_error(format!("{} is not a results directory", a.dir.display())));
+        return Err(input_error(format!(
+            "{} is not a results directory",
+            a.dir.display()
+        )));
     }
     report(&a.dir, !a.no_figures)
 }

@@ -1,6 +1,7 @@
 //! The `cadent` command line (clap derive). Options are converted into the
 //! library's validated types here; CLI types stay out of the core.
 
+mod experiment;
 mod rollout;
 mod tune;
 
@@ -42,6 +43,13 @@ pub enum Command {
     Rollout(rollout::RolloutArgs),
     /// Draw a variant's layout or terrain (and optionally one rollout) to SVG or PNG.
     Render(rollout::RenderArgs),
+    /// The paper's suite: teachers, the main methods × seeds on every
+    /// environment, the ablation, statistics and figures (resumable).
+    Experiment(experiment::ExperimentArgs),
+    /// CADENT and its three ablations on one environment, with statistics and figures.
+    Ablation(experiment::AblationArgs),
+    /// Rebuild summary.json, summary.md and every figure from the CSVs of a results directory.
+    Plot(experiment::PlotArgs),
     /// Search transfer hyperparameters with the same budget for every method.
     Tune(tune::TuneArgs),
 }
@@ -186,6 +194,9 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Rollout(a) => rollout::rollout(a),
         Command::Render(a) => rollout::render(a),
         Command::Tune(a) => tune::run(a),
+        Command::Experiment(a) => experiment::experiment(a),
+        Command::Ablation(a) => experiment::ablation(a),
+        Command::Plot(a) => experiment::plot(a),
     }
 }
 

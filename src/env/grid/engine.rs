@@ -298,10 +298,8 @@ impl<G: Game> GridEnv<G> {
 #[cold]
 #[inline(never)]
 pub fn invalid_obs(component: &str, value: f64) -> EnvError {
-    EnvError::NonFinite {
-        what: format!(
-            "grid observation component `{component}` (not a reachable state of this grid)"
-        ),
+    EnvError::InvalidObservation {
+        component: component.to_string(),
         value,
     }
 }
