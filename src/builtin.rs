@@ -8,6 +8,7 @@ pub const ENV_FILES: &[(&str, &str)] = &[
         include_str!("../envs/blind_craftsman.toml"),
     ),
     ("dungeon_quest", include_str!("../envs/dungeon_quest.toml")),
+    ("mountain_car", include_str!("../envs/mountain_car.toml")),
 ];
 
 /// Built-in ASCII maps (`assets/maps/`), by file name.

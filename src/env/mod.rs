@@ -9,6 +9,7 @@
 
 pub mod checker;
 pub mod grid;
+pub mod mountain_car;
 pub mod registry;
 
 pub use registry::{EnvFactory, EnvKind};
