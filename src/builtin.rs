@@ -9,6 +9,10 @@ pub const ENV_FILES: &[(&str, &str)] = &[
     ),
     ("dungeon_quest", include_str!("../envs/dungeon_quest.toml")),
     ("mountain_car", include_str!("../envs/mountain_car.toml")),
+    (
+        "mountain_car_collection",
+        include_str!("../envs/mountain_car_collection.toml"),
+    ),
 ];
 
 /// Built-in ASCII maps (`assets/maps/`), by file name.

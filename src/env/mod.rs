@@ -10,6 +10,7 @@
 pub mod checker;
 pub mod grid;
 pub mod mountain_car;
+pub mod mountain_car_collection;
 pub mod registry;
 
 pub use registry::{EnvFactory, EnvKind};

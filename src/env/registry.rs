@@ -57,6 +57,7 @@ pub fn parse(kind: EnvKind, ctx: &EnvContext) -> Result<Box<dyn EnvFactory>, Con
     match kind {
         EnvKind::BlindCraftsman | EnvKind::DungeonQuest => crate::env::grid::parse(kind, ctx),
         EnvKind::MountainCar => crate::env::mountain_car::parse(ctx),
+        EnvKind::MountainCarCollection => crate::env::mountain_car_collection::parse(ctx),
         other => Err(ConfigError::new(
             &ctx.label,
             "env.kind",
