@@ -274,7 +274,7 @@ impl MountainCarCollection {
         let park = park_position(&params, &terrain);
         let mut template = build_world(&params, &terrain, park);
         template.prime();
-        let world = clone_world(&template);
+        let world = template.clone();
         let obs = obs_dims(&params, &terrain);
         let max_steps = params.max_steps;
         let subgoals = (N_ITEMS - 1) as f64;
@@ -395,20 +395,6 @@ fn park_position(p: &Params, t: &Terrain) -> (f64, f64) {
 
 fn initial_charge(p: &Params) -> u64 {
     ((p.battery.initial * p.battery.capacity as f64).ceil() as u64).clamp(1, p.battery.capacity)
-}
-
-fn clone_world(w: &World) -> World {
-    World {
-        sets: w.sets.clone(),
-        params: w.params,
-        gravity: w.gravity,
-        rover: w.rover,
-        rover_collider: w.rover_collider,
-        item_colliders: w.item_colliders,
-        item_centres: w.item_centres,
-        trigger_dist2: w.trigger_dist2,
-        wall_top: w.wall_top,
-    }
 }
 
 impl Env for MountainCarCollection {

@@ -104,6 +104,7 @@ pub struct Sets {
 }
 
 /// A built world: the sets, the constants of one variant and the handles.
+#[derive(Clone)]
 pub struct World {
     pub sets: Sets,
     pub params: IntegrationParameters,
