@@ -514,3 +514,26 @@ fn items_rise_in_altitude_and_scene_draws_them() {
         }
     }
 }
+
+/// With the built-in budget the teacher (the crate's Q-learning on the
+/// product MDP) solves the source task: greedy success >= 0.8 (SPEC).
+#[test]
+fn teacher_solves_the_source_task_within_budget() {
+    use cadent::learn::teacher::{train_teacher, TeacherOptions};
+    let cfg = config(&[]).unwrap();
+    let t = train_teacher(
+        &cfg,
+        TeacherOptions {
+            seed: cfg.file.teacher.seed,
+            episodes: None,
+        },
+        |_| {},
+    )
+    .unwrap();
+    assert!(
+        t.artifact.greedy_success >= 0.8,
+        "greedy success {} after {} episodes",
+        t.artifact.greedy_success,
+        t.artifact.episodes_trained
+    );
+}
