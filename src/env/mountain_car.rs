@@ -372,7 +372,9 @@ impl Env for MountainCar {
                     "start".to_string(),
                 ),
             ],
-            // The observation has no height: rollouts are drawn as (position, velocity).
+            // The observation has no height component (Gymnasium's is 2-D), so a
+            // drawn rollout uses (position, velocity): its path lies along the
+            // bottom of the picture, not on the track.
             position_dims: (0, 1),
         }
     }
