@@ -56,12 +56,13 @@ pub fn space(m: Method) -> &'static [Dim] {
     const AD: [Dim; 1] = [dim("lambda_ad", 1e-3, 1.0, true)];
     const BLEND: [Dim; 2] = [dim("w0", 0.05, 1.0, false), dim("rho", 0.9, 0.9999, false)];
     const PD: [Dim; 1] = [dim("lambda_pd", 1e-3, 10.0, true)];
-    const CADENT: [Dim; 5] = [
+    const CADENT: [Dim; 6] = [
         dim("lambda_ad", 1e-3, 1.0, true),
         dim("lambda_pd", 1e-3, 10.0, true),
         dim("k", 0.05, 10.0, true),
         dim("theta", 0.05, 50.0, true),
         dim("eta", 0.01, 0.5, true),
+        dim("v_init", 0.0, 50.0, false),
     ];
     match m {
         Method::Ad => &AD,
@@ -81,6 +82,7 @@ fn set(o: &mut TransferOverride, key: &str, v: f64) {
         "eta" => o.eta = Some(v),
         "w0" => o.w0 = Some(v),
         "rho" => o.rho = Some(v),
+        "v_init" => o.v_init = Some(v),
         other => unreachable!("no tunable key {other}"),
     }
 }
@@ -95,6 +97,7 @@ fn get(cfg: &EnvConfig, m: Method, key: &str) -> f64 {
         "eta" => t.eta,
         "w0" => t.w0,
         "rho" => t.rho,
+        "v_init" => t.v_init,
         other => unreachable!("no tunable key {other}"),
     }
 }

@@ -201,28 +201,40 @@ fn dispatch(cli: Cli) -> Result<()> {
 }
 
 fn envs() -> Result<()> {
-    println!(
-        "{:<26} {:<7} {:<26} {:>7} {:>4} {:>9} {:>4} {:>11} {:>9}",
-        "ENV", "VARIANT", "SIZE", "ACTIONS", "OBS", "STATES", "|Q|", "STATES×|Q|", "MAX_STEPS"
-    );
+    let header = ["ENV", "VARIANT", "SIZE", "ACTIONS", "OBS", "STATES", "|Q|", "STATES×|Q|", "MAX_STEPS"];
+    let mut rows: Vec<[String; 9]> = Vec::new();
     for name in cadent::builtin::env_names() {
         let cfg = EnvConfig::load(name, &[])?;
         for v in Variant::ALL {
             let env = cfg.build(v)?;
             let s = env.spec();
-            println!(
-                "{:<26} {:<7} {:<26} {:>7} {:>4} {:>9} {:>4} {:>11} {:>9}",
-                name,
-                v.name(),
-                s.size,
-                s.n_actions(),
-                s.obs.len(),
-                s.n_states,
-                cfg.dfa.n_states(),
-                s.n_states * cfg.dfa.n_states(),
-                s.max_steps
-            );
+            rows.push([
+                name.to_string(),
+                v.name().to_string(),
+                s.size.clone(),
+                s.n_actions().to_string(),
+                s.obs.len().to_string(),
+                s.n_states.to_string(),
+                cfg.dfa.n_states().to_string(),
+                (s.n_states * cfg.dfa.n_states()).to_string(),
+                s.max_steps.to_string(),
+            ]);
         }
+    }
+    let width: Vec<usize> = (0..9)
+        .map(|i| rows.iter().map(|r| r[i].chars().count()).chain([header[i].chars().count()]).max().unwrap_or(0))
+        .collect();
+    let line = |cells: &[&str]| {
+        let parts: Vec<String> = cells
+            .iter()
+            .enumerate()
+            .map(|(i, c)| if i < 3 { format!("{c:<w$}", w = width[i]) } else { format!("{c:>w$}", w = width[i]) })
+            .collect();
+        println!("{}", parts.join("  ").trim_end());
+    };
+    line(&header);
+    for r in &rows {
+        line(&r.iter().map(String::as_str).collect::<Vec<_>>());
     }
     println!();
     println!("kinds: {}", EnvKind::ALL.map(|k| k.name()).join(", "));
