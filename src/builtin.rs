@@ -8,6 +8,10 @@ pub const ENV_FILES: &[(&str, &str)] = &[
         include_str!("../envs/blind_craftsman.toml"),
     ),
     ("dungeon_quest", include_str!("../envs/dungeon_quest.toml")),
+    (
+        "warehouse_robotics",
+        include_str!("../envs/warehouse_robotics.toml"),
+    ),
 ];
 
 /// Built-in ASCII maps (`assets/maps/`), by file name.
@@ -27,6 +31,14 @@ pub const MAPS: &[(&str, &str)] = &[
     (
         "dungeon_quest_target.txt",
         include_str!("../assets/maps/dungeon_quest_target.txt"),
+    ),
+    (
+        "warehouse_source.txt",
+        include_str!("../assets/maps/warehouse_source.txt"),
+    ),
+    (
+        "warehouse_target.txt",
+        include_str!("../assets/maps/warehouse_target.txt"),
     ),
 ];
 

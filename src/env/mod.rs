@@ -10,6 +10,7 @@
 pub mod checker;
 pub mod grid;
 pub mod registry;
+pub mod warehouse_robotics;
 
 pub use registry::{EnvFactory, EnvKind};
 

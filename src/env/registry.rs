@@ -56,6 +56,7 @@ pub trait EnvFactory: Send + Sync {
 pub fn parse(kind: EnvKind, ctx: &EnvContext) -> Result<Box<dyn EnvFactory>, ConfigError> {
     match kind {
         EnvKind::BlindCraftsman | EnvKind::DungeonQuest => crate::env::grid::parse(kind, ctx),
+        EnvKind::WarehouseRobotics => crate::env::warehouse_robotics::parse(ctx),
         other => Err(ConfigError::new(
             &ctx.label,
             "env.kind",

@@ -1,0 +1,385 @@
+//! [`WarehouseRobotics`]: the [`Env`] implementation (see the module
+//! documentation of [`super`] for the specification).
+
+use super::config::VariantConfig;
+use super::map::Station;
+use super::world::{cell_centre, Sim};
+use super::{obs_dims, ACTIONS, LABELS, N_OBS};
+use crate::env::{Env, EnvSpec, Labels, Obs, Scene, Step};
+use crate::error::EnvError;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rapier2d::prelude::{PhysicsPipeline, Vector};
+use std::sync::Arc;
+
+/// Workflow stage: how many stations of `R → S → I → C → P → D` are done.
+/// Mirrors the default DFA (`start`, `has_scanner`, `scanned`, `returned`,
+/// `has_item`, `done`).
+pub const STAGE_DONE: u8 = 5;
+
+/// Unit push direction of each action (`north`, `east`, `south`, `west`, `noop`).
+const DIRECTIONS: [(f32, f32); 5] = [(0.0, 1.0), (1.0, 0.0), (0.0, -1.0), (-1.0, 0.0), (0.0, 0.0)];
+/// Index of the `noop` action.
+const NOOP: usize = 4;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Status {
+    NotReset,
+    Running,
+    Over,
+}
+
+/// The warehouse robot environment of one variant.
+pub struct WarehouseRobotics {
+    cfg: Arc<VariantConfig>,
+    spec: EnvSpec,
+    /// The primed world every episode starts from.
+    template: Sim,
+    /// The world of the current episode.
+    sim: Sim,
+    /// rapier's workspace, reused across steps and episodes.
+    pipeline: PhysicsPipeline,
+    /// Station centres, m, by `Station as usize`.
+    station_pos: [(f64, f64); 5],
+    /// Centre of the start cell, m.
+    start_pos: (f64, f64),
+    status: Status,
+    steps: usize,
+    battery: f64,
+    stage: u8,
+    /// Distance travelled in the last control step, m.
+    last_path: f64,
+}
+
+impl WarehouseRobotics {
+    /// Builds the world of a validated variant (and its primed template).
+    pub fn new(cfg: Arc<VariantConfig>) -> Self {
+        let template = Sim::build(&cfg.map, cfg.cell_size, &cfg.physics);
+        let spec = make_spec(&cfg);
+        let cell = cfg.cell_size;
+        let station_pos = Station::ALL.map(|s| cell_centre(cfg.map.station(s), cell));
+        let start_pos = cell_centre(cfg.map.start, cell);
+        WarehouseRobotics {
+            sim: template.clone(),
+            template,
+            spec,
+            pipeline: PhysicsPipeline::new(),
+            station_pos,
+            start_pos,
+            status: Status::NotReset,
+            steps: 0,
+            battery: cfg.battery.initial,
+            stage: 0,
+            last_path: 0.0,
+            cfg,
+        }
+    }
+
+    /// The validated configuration of this variant.
+    pub fn config(&self) -> &VariantConfig {
+        &self.cfg
+    }
+
+    /// The primed template world (benches step a clone of it with a bare
+    /// `PhysicsPipeline` to measure the environment's overhead).
+    pub fn template(&self) -> &Sim {
+        &self.template
+    }
+
+    /// The current world.
+    pub fn sim(&self) -> &Sim {
+        &self.sim
+    }
+
+    /// Workflow stage `0..=5` (see [`STAGE_DONE`]).
+    pub fn stage(&self) -> u8 {
+        self.stage
+    }
+
+    /// Battery charge in `[0, 1]`.
+    pub fn battery(&self) -> f64 {
+        self.battery
+    }
+
+    /// Control steps taken in this episode.
+    pub fn steps(&self) -> usize {
+        self.steps
+    }
+
+    /// Distance the robot travelled during the last control step, m.
+    pub fn last_path(&self) -> f64 {
+        self.last_path
+    }
+
+    /// Resets with a world rebuilt from scratch instead of the template clone.
+    /// Only for tests that prove the clone exact; slower than [`Env::reset`].
+    #[doc(hidden)]
+    pub fn reset_rebuilt(&mut self, seed: u64) -> Obs {
+        self.template = Sim::build(&self.cfg.map, self.cfg.cell_size, &self.cfg.physics);
+        self.pipeline = PhysicsPipeline::new();
+        self.reset(seed)
+    }
+
+    /// The map cell containing `(x, y)`, clamped to the map.
+    fn cell_of(&self, x: f64, y: f64) -> (usize, usize) {
+        let m = &self.cfg.map;
+        let c = self.cfg.cell_size;
+        let i = ((x / c).floor().max(0.0) as usize).min(m.width - 1);
+        let j = ((y / c).floor().max(0.0) as usize).min(m.height - 1);
+        (i, j)
+    }
+
+    /// Clearance between the robot's rim and the nearest wall or shelf, m,
+    /// clamped to `[0, cell_size − radius]`. Exact: obstacles are whole cells,
+    /// and any cell outside the 3×3 neighbourhood is at least one cell away.
+    fn clearance(&self, x: f64, y: f64) -> f64 {
+        let m = &self.cfg.map;
+        let c = self.cfg.cell_size;
+        let r = self.cfg.physics.robot_radius;
+        let (i, j) = self.cell_of(x, y);
+        let mut best = c;
+        for b in j.saturating_sub(1)..=(j + 1).min(m.height - 1) {
+            for a in i.saturating_sub(1)..=(i + 1).min(m.width - 1) {
+                if m.is_blocked(a, b) {
+                    let x0 = a as f64 * c;
+                    let y0 = b as f64 * c;
+                    let dx = (x0 - x).max(x - (x0 + c)).max(0.0);
+                    let dy = (y0 - y).max(y - (y0 + c)).max(0.0);
+                    best = best.min(dx.hypot(dy));
+                }
+            }
+        }
+        (best - r).clamp(0.0, c - r)
+    }
+
+    /// The observation of the current state (see the table in [`super`]).
+    fn observe(&self) -> Result<Obs, EnvError> {
+        let body = self.sim.robot();
+        if !body.is_enabled() {
+            return Err(EnvError::NonFinite {
+                what: "robot state (rapier quarantined the body)".into(),
+                value: f64::NAN,
+            });
+        }
+        let p = body.translation();
+        let v = body.linvel();
+        let (x, y, vx, vy) = (p.x as f64, p.y as f64, v.x as f64, v.y as f64);
+        for (what, value) in [
+            ("robot x", x),
+            ("robot y", y),
+            ("robot vx", vx),
+            ("robot vy", vy),
+        ] {
+            if !value.is_finite() {
+                return Err(EnvError::NonFinite {
+                    what: what.into(),
+                    value,
+                });
+            }
+        }
+        let s = self.stage;
+        let next = Station::ALL[(s as usize).min(4)];
+        let dist = |t: (f64, f64)| (t.0 - x).hypot(t.1 - y);
+        let values: [f64; N_OBS] = [
+            x,
+            y,
+            vx,
+            vy,
+            self.battery,
+            f64::from(u8::from(s == 1 || s == 2)),
+            f64::from(u8::from(s >= 2)),
+            f64::from(u8::from(s >= 3)),
+            f64::from(u8::from(s == 4)),
+            dist(self.station_pos[next as usize]),
+            dist(self.station_pos[Station::Charger as usize]),
+            self.clearance(x, y),
+        ];
+        Ok(Obs::from_slice(&values))
+    }
+}
+
+impl Env for WarehouseRobotics {
+    fn spec(&self) -> &EnvSpec {
+        &self.spec
+    }
+
+    fn reset(&mut self, seed: u64) -> Obs {
+        self.sim.clone_from(&self.template);
+        let j = self.cfg.start_jitter;
+        let (mut x, mut y) = self.start_pos;
+        if j > 0.0 {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            x += j * (2.0 * rng.random::<f64>() - 1.0);
+            y += j * (2.0 * rng.random::<f64>() - 1.0);
+        }
+        self.sim
+            .robot_mut()
+            .set_translation(Vector::new(x as f32, y as f32), true);
+        self.status = Status::Running;
+        self.steps = 0;
+        self.battery = self.cfg.battery.initial;
+        self.stage = 0;
+        self.last_path = 0.0;
+        self.observe()
+            .expect("a freshly reset world is finite (validated configuration)")
+    }
+
+    fn step(&mut self, action: usize) -> Result<Step, EnvError> {
+        self.spec.check_action(action)?;
+        match self.status {
+            Status::NotReset => return Err(EnvError::NotReset),
+            Status::Over => return Err(EnvError::EpisodeOver),
+            Status::Running => {}
+        }
+        let p = &self.cfg.physics;
+        let force = {
+            let (dx, dy) = DIRECTIONS[action];
+            let f = p.push_force as f32;
+            Vector::new(dx * f, dy * f)
+        };
+        let push = action != NOOP;
+        {
+            let body = self.sim.robot_mut();
+            body.reset_forces(false);
+            if push {
+                body.add_force(force, true);
+            }
+        }
+        let mut prev = self.sim.robot().translation();
+        let mut path = 0.0f64;
+        for k in 0..p.substeps {
+            if push && k == p.push_steps {
+                self.sim.robot_mut().reset_forces(false);
+            }
+            self.sim.step(&mut self.pipeline);
+            let now = self.sim.robot().translation();
+            path += ((now.x - prev.x) as f64).hypot((now.y - prev.y) as f64);
+            prev = now;
+        }
+        if !path.is_finite() {
+            self.status = Status::Over;
+            return Err(EnvError::NonFinite {
+                what: "distance travelled".into(),
+                value: path,
+            });
+        }
+        self.last_path = path;
+        self.steps += 1;
+
+        let rw = self.cfg.rewards;
+        let bat = self.cfg.battery;
+        let mut reward = rw.step;
+        let mut labels = Labels::new();
+        self.battery = (self.battery - bat.drain_per_step - bat.drain_per_metre * path).max(0.0);
+
+        let pos = self.sim.robot().translation();
+        let (i, j) = self.cell_of(pos.x as f64, pos.y as f64);
+        if let Some(st) = self.cfg.map.station_at(i, j) {
+            labels.push(st as usize);
+            if st as u8 == self.stage {
+                self.stage += 1;
+                reward += if self.stage == STAGE_DONE {
+                    rw.completion
+                } else {
+                    rw.subgoal
+                };
+            }
+            if st == Station::Charger {
+                self.battery = (self.battery + bat.charge_per_step).min(1.0);
+            }
+        }
+        let mut terminated = self.stage == STAGE_DONE;
+        if !terminated && self.battery <= 0.0 {
+            terminated = true;
+            reward += rw.failure;
+        }
+        let truncated = !terminated && self.steps >= self.cfg.max_steps;
+        let obs = match self.observe() {
+            Ok(o) => o,
+            Err(e) => {
+                self.status = Status::Over;
+                return Err(e);
+            }
+        };
+        if terminated || truncated {
+            self.status = Status::Over;
+        }
+        Ok(Step {
+            obs,
+            reward,
+            terminated,
+            truncated,
+            labels,
+        })
+    }
+
+    fn state_index(&self, obs: &Obs) -> Result<usize, EnvError> {
+        self.cfg.discretizer.index(obs)
+    }
+
+    fn scene(&self) -> Scene {
+        let m = &self.cfg.map;
+        let c = self.cfg.cell_size;
+        let mut boxes = Vec::new();
+        for j in 0..m.height {
+            for i in 0..m.width {
+                let kind = match m.cell(i, j) {
+                    super::map::Cell::Wall => "wall",
+                    super::map::Cell::Shelf => "shelf",
+                    _ => continue,
+                };
+                let (x0, y0) = (i as f64 * c, j as f64 * c);
+                boxes.push((x0, y0, x0 + c, y0 + c, kind.to_string()));
+            }
+        }
+        let mut markers: Vec<(f64, f64, String)> = Station::ALL
+            .iter()
+            .map(|&s| {
+                let (x, y) = self.station_pos[s as usize];
+                (x, y, LABELS[s as usize].to_string())
+            })
+            .collect();
+        markers.push((self.start_pos.0, self.start_pos.1, "start".to_string()));
+        Scene {
+            bounds: (0.0, 0.0, m.width as f64 * c, m.height as f64 * c),
+            boxes,
+            polylines: Vec::new(),
+            markers,
+            position_dims: (0, 1),
+        }
+    }
+}
+
+/// The static description of a variant.
+fn make_spec(cfg: &VariantConfig) -> EnvSpec {
+    let rw = cfg.rewards;
+    let n_sub = (Station::ALL.len() - 1) as f64;
+    let steps = cfg.max_steps as f64;
+    let lo = rw.step.min(0.0) * steps
+        + n_sub * rw.subgoal.min(0.0)
+        + rw.completion.min(0.0)
+        + rw.failure.min(0.0);
+    let hi = rw.step.max(0.0) * steps
+        + n_sub * rw.subgoal.max(0.0)
+        + rw.completion.max(rw.failure).max(0.0);
+    let m = &cfg.map;
+    EnvSpec {
+        name: cfg.name.clone(),
+        variant: cfg.variant,
+        actions: ACTIONS.iter().map(|s| s.to_string()).collect(),
+        labels: LABELS.iter().map(|s| s.to_string()).collect(),
+        obs: obs_dims(m, cfg.cell_size, &cfg.physics),
+        n_states: cfg.discretizer.n_states(),
+        max_steps: cfg.max_steps,
+        random_start: cfg.start_jitter > 0.0,
+        return_bounds: (lo, hi),
+        size: format!(
+            "{}x{} floor ({}x{} cells of {} m), rapier2d",
+            m.height - 2,
+            m.width - 2,
+            m.height,
+            m.width,
+            cfg.cell_size
+        ),
+    }
+}

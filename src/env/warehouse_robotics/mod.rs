@@ -1,0 +1,232 @@
+//! Warehouse Robotics: a top-down rapier2d robot running a logistics workflow (paper §5).
+//!
+//! ## Description
+//!
+//! A mobile robot — a dynamic disc with locked rotation and linear damping
+//! (floor drag), no gravity — drives through a walled facility whose walls and
+//! shelves are static box colliders. It must run a five-stage workflow, in
+//! order: take the **scanner** at the scanner rack, **scan** the inventory at
+//! the scan point, return the scanner to the **charging station**, collect the
+//! **item**, and **deliver** it to the shipping dock. Its battery drains with
+//! motion and recharges at the charging station; an empty battery ends the
+//! episode as a failure. The teacher's source layout is a 6×8 floor, the
+//! student's target a 10×12 floor with a different arrangement; the two also
+//! differ in physics (mass, damping, push force, friction, restitution,
+//! battery drain), all of it set in `envs/warehouse_robotics.toml`.
+//!
+//! Layouts are ASCII maps (`assets/maps/warehouse_*.txt`, legend in
+//! [`map`]): `#` wall, `H` shelf, `.` floor, `R` start, `S` scanner rack,
+//! `I` scan point, `C` charging station, `P` item, `D` shipping dock. Cell
+//! `(i, j)` covers `[i·cell, (i+1)·cell) × [j·cell, (j+1)·cell)`, `x` east,
+//! `y` north (the top text row is the northernmost).
+//!
+//! ## Observation
+//!
+//! 12 components (`f64`):
+//!
+//! | index | name | meaning | min | max | unit |
+//! |---|---|---|---|---|---|
+//! | 0 | `x` | robot centre, east | 0 | width·cell | m |
+//! | 1 | `y` | robot centre, north | 0 | height·cell | m |
+//! | 2 | `vx` | velocity, east | −v_max | v_max | m/s |
+//! | 3 | `vy` | velocity, north | −v_max | v_max | m/s |
+//! | 4 | `battery` | charge | 0 | 1 | fraction of capacity |
+//! | 5 | `has_scanner` | carrying the scanner (taken, not yet returned) | 0 | 1 | flag |
+//! | 6 | `scanned` | inventory scanned | 0 | 1 | flag |
+//! | 7 | `scanner_returned` | scanner returned to the charging station | 0 | 1 | flag |
+//! | 8 | `has_item` | carrying the item (collected, not yet delivered) | 0 | 1 | flag |
+//! | 9 | `next_station_distance` | distance from the robot centre to the centre of the next workflow station (the dock once done) | 0 | diagonal | m |
+//! | 10 | `charger_distance` | distance to the centre of the charging station | 0 | diagonal | m |
+//! | 11 | `clearance` | gap between the robot's rim and the nearest wall or shelf, capped at cell − radius | 0 | cell − radius | m |
+//!
+//! `v_max = push_force / (mass · damping)`, the terminal speed: with rapier's
+//! implicit damping no velocity component exceeds it (contacts only take
+//! energy away, `restitution ≤ 1`). `diagonal = cell·√(width² + height²)`.
+//!
+//! **Tabular index.** The file's `discretizer` maps the observation to a
+//! state (see [`crate::discretize`]). The default uses one bin per map cell
+//! for `x` and `y`, a few battery levels, and the four flags: that is the
+//! position at cell resolution, the battery level and the workflow stage.
+//! Velocity and the proximity components are left out: the damping brings the
+//! robot almost to rest within each control step (residual speed a few per
+//! cent of the peak), so the cell plus the stage is close to Markov, and the
+//! proximity components are functions of the position. The sub-cell offset is
+//! hidden, which makes the tabular process mildly stochastic where one push
+//! does not move exactly one cell (e.g. the heavier target robot).
+//!
+//! ## Actions
+//!
+//! Discrete, 5: `0` north, `1` east, `2` south, `3` west, `4` noop. A push
+//! applies the force `push_force` (N) in that direction during the first
+//! `push_steps` physics steps of the control step; the robot then coasts and
+//! the damping slows it down. `noop` applies no force.
+//!
+//! ## Transition dynamics
+//!
+//! A control step is `substeps` rapier steps of `dt` seconds
+//! (`solver_iterations` each), with zero gravity. The robot is a ball of
+//! radius `robot_radius` and mass `mass`, rotation locked, linear damping
+//! `damping` (rapier: `v ← v/(1 + c·h)` per solver substep), CCD enabled,
+//! never sleeping; contacts with walls and shelves use `friction` and
+//! `restitution`. With the default constants one push moves the robot about
+//! one cell. After the physics steps:
+//!
+//! 1. battery ← max(0, battery − `drain_per_step` − `drain_per_metre`·(path
+//!    length travelled during the step));
+//! 2. the station whose cell contains the robot's centre (if any) emits its
+//!    label; if it is the next station of the workflow, the stage advances;
+//! 3. on the charging station, battery ← min(1, battery + `charge_per_step`).
+//!
+//! Stations are exact geometric tests on the robot's centre at the end of the
+//! control step (no sensor colliders). Wrong-order visits do nothing.
+//!
+//! **Labels** (ids in this order): `scanner`, `scan`, `charging_station`,
+//! `item`, `deliver`. A label is emitted every control step that ends with
+//! the robot's centre in that station's cell, whatever the stage (the DFA
+//! ignores labels without a transition). At most one label holds per step,
+//! so the order within a step never matters.
+//!
+//! **DFA** (`[dfa]` in the file, 6 states): `start -scanner-> has_scanner
+//! -scan-> scanned -charging_station-> returned -item-> has_item -deliver->
+//! done` (accepting). The environment's own stage (and so its rewards and
+//! termination) follows the same workflow; battery failure is not a DFA state.
+//!
+//! ## Reward
+//!
+//! From `[rewards]`, summed within a step: `step` every step; `subgoal` when
+//! the stage advances to 1–4 (scanner taken, scanned, scanner returned, item
+//! collected); `completion` on delivery; `failure` when the battery runs
+//! empty.
+//!
+//! ## Starting state
+//!
+//! The robot at rest at the centre of the `R` cell, offset by a uniform
+//! random amount in `[−start_jitter, start_jitter]` per axis drawn from the
+//! reset seed (ChaCha8); battery `battery.initial`; stage 0 (no flags).
+//! `random_start` is true when `start_jitter > 0`.
+//!
+//! ## Episode end
+//!
+//! * **terminated**: the item is delivered (success; even if the battery ran
+//!   empty in the same step), or the battery is empty (failure: `failure`
+//!   reward);
+//! * **truncated**: `max_steps` control steps without termination.
+//!
+//! ## Arguments (keys of `[source]` / `[target]`)
+//!
+//! | key | meaning | allowed |
+//! |---|---|---|
+//! | `map` | built-in map name or path relative to the env file | a valid map (see [`map`]) |
+//! | `max_steps` | step limit, control steps | 1 – 1 000 000 |
+//! | `cell_size` | side of a map cell, m | 0.01 – 100 |
+//! | `start_jitter` | start offset half-width, m | 0 – (cell/2 − robot_radius) |
+//! | `physics.dt` | physics time step, s | 0.0001 – 0.5 |
+//! | `physics.substeps` | physics steps per control step | 1 – 1000 |
+//! | `physics.solver_iterations` | rapier solver iterations | 1 – 64 |
+//! | `physics.push_force` | motor force, N | 0.001 – 1e6, and `push_force/(mass·damping)·dt < cell_size` (no tunnelling) |
+//! | `physics.push_steps` | physics steps the force acts | 1 – `substeps` |
+//! | `physics.mass` | robot mass, kg | 0.001 – 1e6 |
+//! | `physics.damping` | linear damping, 1/s | 0.001 – 1000 |
+//! | `physics.robot_radius` | robot radius, m | (0, cell/2) |
+//! | `physics.friction` | contact friction coefficient | 0 – 10 |
+//! | `physics.restitution` | contact restitution | 0 – 1 |
+//! | `battery.initial` | start charge, fraction | (0, 1] |
+//! | `battery.drain_per_metre` | charge per metre travelled | 0 – 1 |
+//! | `battery.drain_per_step` | charge per control step | 0 – 1 |
+//! | `battery.charge_per_step` | charge gained per step on the charger | (0, 1] |
+//! | `discretizer` | tabular index over the observation names above | see [`crate::discretize`] |
+//!
+//! ## Version history
+//!
+//! * v1: first version (rapier2d 0.36, `enhanced-determinism`).
+
+mod config;
+mod env;
+pub mod map;
+pub mod world;
+
+pub use config::{Battery, Physics, VariantConfig, VariantFile};
+pub use env::{WarehouseRobotics, STAGE_DONE};
+pub use map::{Map, Station};
+pub use world::Sim;
+
+use crate::config::EnvContext;
+use crate::env::registry::EnvFactory;
+use crate::env::{Env, ObsDim, Variant};
+use crate::error::{ConfigError, Result};
+use std::sync::Arc;
+
+/// Action names, in action-id order.
+pub const ACTIONS: [&str; 5] = ["north", "east", "south", "west", "noop"];
+/// Label names, in label-id order (= workflow order, = [`Station`] order).
+pub const LABELS: [&str; 5] = ["scanner", "scan", "charging_station", "item", "deliver"];
+/// Observation length.
+pub const N_OBS: usize = 12;
+
+/// The observation components of a variant, with their bounds.
+pub fn obs_dims(map: &Map, cell: f64, p: &Physics) -> Vec<ObsDim> {
+    let w = map.width as f64 * cell;
+    let h = map.height as f64 * cell;
+    let diag = w.hypot(h);
+    let v = p.terminal_speed();
+    vec![
+        ObsDim::new("x", 0.0, w, "m"),
+        ObsDim::new("y", 0.0, h, "m"),
+        ObsDim::new("vx", -v, v, "m/s"),
+        ObsDim::new("vy", -v, v, "m/s"),
+        ObsDim::new("battery", 0.0, 1.0, "fraction"),
+        ObsDim::new("has_scanner", 0.0, 1.0, "flag"),
+        ObsDim::new("scanned", 0.0, 1.0, "flag"),
+        ObsDim::new("scanner_returned", 0.0, 1.0, "flag"),
+        ObsDim::new("has_item", 0.0, 1.0, "flag"),
+        ObsDim::new("next_station_distance", 0.0, diag, "m"),
+        ObsDim::new("charger_distance", 0.0, diag, "m"),
+        ObsDim::new("clearance", 0.0, cell - p.robot_radius, "m"),
+    ]
+}
+
+/// Both validated variants.
+pub struct Factory {
+    pub source: Arc<VariantConfig>,
+    pub target: Arc<VariantConfig>,
+}
+
+impl Factory {
+    /// The validated configuration of one variant.
+    pub fn variant(&self, v: Variant) -> &Arc<VariantConfig> {
+        match v {
+            Variant::Source => &self.source,
+            Variant::Target => &self.target,
+        }
+    }
+
+    /// A fresh environment of one variant, with its concrete type.
+    pub fn build_concrete(&self, v: Variant) -> WarehouseRobotics {
+        WarehouseRobotics::new(self.variant(v).clone())
+    }
+}
+
+impl EnvFactory for Factory {
+    fn labels(&self) -> Vec<String> {
+        LABELS.iter().map(|s| s.to_string()).collect()
+    }
+
+    fn build(&self, v: Variant) -> Result<Box<dyn Env>> {
+        Ok(Box::new(self.build_concrete(v)))
+    }
+}
+
+/// Validates both variants of a `warehouse_robotics` file (no world is built).
+pub fn parse_factory(ctx: &EnvContext) -> Result<Factory, ConfigError> {
+    let source = config::parse_variant(ctx, Variant::Source)?;
+    let target = config::parse_variant(ctx, Variant::Target)?;
+    Ok(Factory {
+        source: Arc::new(source),
+        target: Arc::new(target),
+    })
+}
+
+/// Registry entry point.
+pub fn parse(ctx: &EnvContext) -> Result<Box<dyn EnvFactory>, ConfigError> {
+    Ok(Box::new(parse_factory(ctx)?))
+}
