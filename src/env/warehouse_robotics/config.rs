@@ -109,8 +109,8 @@ pub struct Physics {
 
 impl Physics {
     /// Terminal speed `F/(m·c)` of a body pushed continuously: with rapier's
-    /// implicit damping `v ← (v + a·h)/(1 + c·h)` no velocity component can
-    /// exceed it in free motion.
+    /// implicit damping `v ← (v + a·dt)/(1 + c·dt)` per physics step no
+    /// velocity component can exceed it in free motion.
     pub fn terminal_speed(&self) -> f64 {
         self.push_force / (self.mass * self.damping)
     }

@@ -41,7 +41,10 @@
 //!
 //! `v_max = push_force / (mass · damping)`, the terminal speed: with rapier's
 //! implicit damping no velocity component exceeds it (contacts only take
-//! energy away, `restitution ≤ 1`). `diagonal = cell·√(width² + height²)`.
+//! energy away, `restitution ≤ 1`; a soak test pushing for the whole control
+//! step at restitution 1 checks it). The velocity is read at the end of the
+//! control step, after the coast, so it is normally a few per cent of
+//! `v_max`. `diagonal = cell·√(width² + height²)`.
 //!
 //! **Tabular index.** The file's `discretizer` maps the observation to a
 //! state (see [`crate::discretize`]). The default uses one bin per map cell
@@ -66,7 +69,7 @@
 //! A control step is `substeps` rapier steps of `dt` seconds
 //! (`solver_iterations` each), with zero gravity. The robot is a ball of
 //! radius `robot_radius` and mass `mass`, rotation locked, linear damping
-//! `damping` (rapier: `v ← v/(1 + c·h)` per solver substep), CCD enabled,
+//! `damping` (rapier: `v ← v/(1 + c·dt)` once per physics step), CCD enabled,
 //! never sleeping; contacts with walls and shelves use `friction` and
 //! `restitution`. With the default constants one push moves the robot about
 //! one cell. After the physics steps:
@@ -135,6 +138,34 @@
 //! | `battery.drain_per_step` | charge per control step | 0 – 1 |
 //! | `battery.charge_per_step` | charge gained per step on the charger | (0, 1] |
 //! | `discretizer` | tabular index over the observation names above | see [`crate::discretize`] |
+//!
+//! ## Default variants (`envs/warehouse_robotics.toml`)
+//!
+//! | | source | target |
+//! |---|---|---|
+//! | floor (map with walls) | 6×8 (8×10) | 10×12 (12×14) |
+//! | shortest workflow route | 25 cells | 49 cells |
+//! | `max_steps` | 200 | 400 |
+//! | mass, damping, push force | 1 kg, 9 /s, 46.8 N | 1.4 kg, 7 /s, 50 N |
+//! | one push from rest moves | 0.98 m (then 1.00 m per push) | 0.89 m (then 0.93 m) |
+//! | residual speed after a push | 0.12 m/s (2 % of v_max) | 0.21 m/s (4 %) |
+//! | friction, restitution | 0.2, 0.2 | 0.5, 0.4 |
+//! | battery drain | 0.010 per m | 0.012 per m |
+//! | tabular states (`n_states`) | 10·8·2·16 = 2 560 | 14·12·2·16 = 5 376 |
+//!
+//! Both use `dt = 0.05 s`, 12 physics steps per control step (0.6 s), the
+//! push acting for the first 3, 4 solver iterations, a 0.3 m robot in 1 m
+//! cells, start jitter ±0.1 m, charging +0.25 per step, no idle drain.
+//! The product tables are `n_states × 6 × 5` = 76 800 and 161 280 entries.
+//!
+//! The battery enters the index as two levels, low (< 0.25) or not (the
+//! discretizer's `bins = 2` over `[0, 0.5]`, higher values clamping to the
+//! upper bin): finer levels multiply the states the route is learnt in and
+//! slowed tabular Q-learning on the target several-fold in tuning runs,
+//! while the default route never drops below 0.25. The idle drain is 0
+//! because with an idle drain a robot stalled against a wall dies slowly,
+//! and a failure worth 0 then looks better to an ε-greedy learner than the
+//! −0.1-per-step wandering it has seen so far (tuning runs got stuck there).
 //!
 //! ## Version history
 //!
