@@ -86,15 +86,31 @@ fn first_move(env: &WarehouseRobotics, from: (usize, usize), to: (usize, usize))
     }
 }
 
-/// A closed-loop scripted controller: always push along a shortest path
-/// towards the next station of the workflow. Returns every step.
+/// A closed-loop scripted controller: push along a shortest path towards the
+/// next station of the workflow. A robot whose push did not move it is caught
+/// on a shelf corner (friction holds it when it touches the corner close to
+/// its equator): it is first pushed sideways, towards its cell's centre line.
+/// Returns every step.
 fn run_workflow(env: &mut WarehouseRobotics, seed: u64, limit: usize) -> Vec<Step> {
     env.reset(seed);
     let mut steps = Vec::new();
+    let mut last = NOOP;
     while steps.len() < limit {
         let next = Station::ALL[env.stage() as usize];
         let goal = env.config().map.station(next);
-        let a = first_move(env, cell_of(env), goal);
+        let mut a = first_move(env, cell_of(env), goal);
+        if a == last && !steps.is_empty() && env.last_path() < 0.05 {
+            let p = env.sim().robot().translation();
+            let c = env.config().cell_size;
+            let (i, j) = cell_of(env);
+            a = match a {
+                EAST | WEST if (p.y as f64) < (j as f64 + 0.5) * c => NORTH,
+                EAST | WEST => SOUTH,
+                _ if (p.x as f64) < (i as f64 + 0.5) * c => EAST,
+                _ => WEST,
+            };
+        }
+        last = a;
         let s = env.step(a).expect("step");
         let done = s.terminated || s.truncated;
         steps.push(s);
@@ -194,7 +210,11 @@ fn scripted_workflow_completes_the_target_task() {
     assert!(last.terminated, "delivered");
     assert_eq!(env.stage(), STAGE_DONE);
     // The heavier target robot moves less than a cell per push.
-    assert!(steps.len() > 49, "{} steps", steps.len());
+    assert!(
+        steps.len() > 49 && steps.len() < 150,
+        "{} steps",
+        steps.len()
+    );
     let mut q = cfg.dfa.initial();
     for s in &steps {
         q = cfg.dfa.advance(q, &s.labels);

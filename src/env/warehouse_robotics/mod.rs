@@ -72,7 +72,10 @@
 //! `damping` (rapier: `v ← v/(1 + c·dt)` once per physics step), CCD enabled,
 //! never sleeping; contacts with walls and shelves use `friction` and
 //! `restitution`. With the default constants one push moves the robot about
-//! one cell. After the physics steps:
+//! one cell. A robot that meets a shelf corner close to its equator can be
+//! held there by friction (it slides off only if `friction` is below the
+//! tangent of the contact angle): pushing sideways frees it. After the
+//! physics steps:
 //!
 //! 1. battery ← max(0, battery − `drain_per_step` − `drain_per_metre`·(path
 //!    length travelled during the step));
@@ -146,15 +149,15 @@
 //! | floor (map with walls) | 6×8 (8×10) | 10×12 (12×14) |
 //! | shortest workflow route | 25 cells | 49 cells |
 //! | `max_steps` | 200 | 400 |
-//! | mass, damping, push force | 1 kg, 9 /s, 46.8 N | 1.4 kg, 7 /s, 50 N |
-//! | one push from rest moves | 0.98 m (then 1.00 m per push) | 0.89 m (then 0.93 m) |
-//! | residual speed after a push | 0.12 m/s (2 % of v_max) | 0.21 m/s (4 %) |
+//! | mass, damping, push force | 1 kg, 9 /s, 41.4 N | 1.4 kg, 7 /s, 45.2 N |
+//! | one push from rest moves | 0.98 m (then 1.00 m per push) | 0.90 m (then 0.93 m) |
+//! | residual speed after a push | 0.11 m/s (2 % of v_max) | 0.19 m/s (4 %) |
 //! | friction, restitution | 0.2, 0.2 | 0.5, 0.4 |
 //! | battery drain | 0.010 per m | 0.012 per m |
 //! | tabular states (`n_states`) | 10·8·2·16 = 2 560 | 14·12·2·16 = 5 376 |
 //!
 //! Both use `dt = 0.05 s`, 12 physics steps per control step (0.6 s), the
-//! push acting for the first 3, 4 solver iterations, a 0.3 m robot in 1 m
+//! push acting for the first 3, 1 solver iteration, a 0.3 m robot in 1 m
 //! cells, start jitter ±0.1 m, charging +0.25 per step, no idle drain.
 //! The product tables are `n_states × 6 × 5` = 76 800 and 161 280 entries.
 //!
