@@ -1,7 +1,8 @@
 //! Warehouse Robotics throughput: the environment's control step beside the
-//! bare rapier2d pipeline doing the same physics on the same world, so the
+//! bare rapier2d pipeline doing the same physics on the same world (same
+//! template, same seeded action sequence, same force protocol), so the
 //! environment's overhead is a ratio measured in one run; plus resets
-//! (template clone vs. rebuilding the world).
+//! (template clone vs. rebuilding the world) with the default variants.
 //!
 //! `cargo bench --bench warehouse`
 
@@ -17,8 +18,20 @@ use rapier2d::prelude::{PhysicsPipeline, Vector};
 /// Push directions of the actions (north, east, south, west, noop).
 const DIRECTIONS: [(f32, f32); 5] = [(0.0, 1.0), (1.0, 0.0), (0.0, -1.0), (-1.0, 0.0), (0.0, 0.0)];
 
+/// The default variant, except that episodes never end (no battery drain,
+/// no step limit) and the start is not jittered: the env and the bare
+/// pipeline then simulate the same trajectory from the same template, and
+/// the difference in time is the environment's own work.
 fn env(v: Variant) -> WarehouseRobotics {
-    let cfg = EnvConfig::load("warehouse_robotics", &[]).unwrap();
+    let overrides: Vec<String> = [
+        "battery.drain_per_metre=0",
+        "max_steps=1000000",
+        "start_jitter=0",
+    ]
+    .iter()
+    .map(|o| format!("{v}.{o}"))
+    .collect();
+    let cfg = EnvConfig::load("warehouse_robotics", &overrides).unwrap();
     let ctx = EnvContext {
         file: &cfg.file,
         origin: &cfg.origin,
@@ -42,7 +55,7 @@ fn bench(c: &mut Criterion) {
         let push_steps = e.config().physics.push_steps;
         let force = e.config().physics.push_force as f32;
 
-        // The environment's control step (a reset when an episode ends).
+        // The environment's control step (episodes do not end here, see `env`).
         e.reset(0);
         let mut k = 0usize;
         let mut ep = 0u64;
