@@ -8,6 +8,11 @@ pub const ENV_FILES: &[(&str, &str)] = &[
         include_str!("../envs/blind_craftsman.toml"),
     ),
     ("dungeon_quest", include_str!("../envs/dungeon_quest.toml")),
+    ("mountain_car", include_str!("../envs/mountain_car.toml")),
+    (
+        "mountain_car_collection",
+        include_str!("../envs/mountain_car_collection.toml"),
+    ),
     (
         "warehouse_robotics",
         include_str!("../envs/warehouse_robotics.toml"),

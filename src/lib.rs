@@ -10,10 +10,13 @@ pub mod dfa;
 pub mod discretize;
 pub mod env;
 pub mod error;
+pub mod experiment;
 pub mod learn;
+pub mod plot;
 pub mod render;
 pub mod runner;
 pub mod store;
+pub mod tune;
 
 pub use config::EnvConfig;
 pub use dfa::Dfa;

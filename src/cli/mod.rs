@@ -1,7 +1,9 @@
 //! The `cadent` command line (clap derive). Options are converted into the
 //! library's validated types here; CLI types stay out of the core.
 
+mod experiment;
 mod rollout;
+mod tune;
 
 use anyhow::{Context, Result};
 use cadent::config::EnvConfig;
@@ -41,6 +43,15 @@ pub enum Command {
     Rollout(rollout::RolloutArgs),
     /// Draw a variant's layout or terrain (and optionally one rollout) to SVG or PNG.
     Render(rollout::RenderArgs),
+    /// The paper's suite: teachers, the main methods × seeds on every
+    /// environment, the ablation, statistics and figures (resumable).
+    Experiment(experiment::ExperimentArgs),
+    /// CADENT and its three ablations on one environment, with statistics and figures.
+    Ablation(experiment::AblationArgs),
+    /// Rebuild summary.json, summary.md and every figure from the CSVs of a results directory.
+    Plot(experiment::PlotArgs),
+    /// Search transfer hyperparameters with the same budget for every method.
+    Tune(tune::TuneArgs),
 }
 
 /// Options shared by every command that loads an environment.
@@ -94,7 +105,7 @@ pub struct TeacherArgs {
     pub out: PathBuf,
 }
 
-fn method_parser() -> impl TypedValueParser<Value = Method> {
+pub(crate) fn method_parser() -> impl TypedValueParser<Value = Method> {
     PossibleValuesParser::new(Method::ALL.map(|m| m.name()))
         .map(|s| Method::from_name(&s).expect("listed"))
 }
@@ -182,32 +193,48 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Run(a) => run(a),
         Command::Rollout(a) => rollout::rollout(a),
         Command::Render(a) => rollout::render(a),
+        Command::Tune(a) => tune::run(a),
+        Command::Experiment(a) => experiment::experiment(a),
+        Command::Ablation(a) => experiment::ablation(a),
+        Command::Plot(a) => experiment::plot(a),
     }
 }
 
 fn envs() -> Result<()> {
-    println!(
-        "{:<26} {:<7} {:<26} {:>7} {:>4} {:>9} {:>4} {:>11} {:>9}",
-        "ENV", "VARIANT", "SIZE", "ACTIONS", "OBS", "STATES", "|Q|", "STATES×|Q|", "MAX_STEPS"
-    );
+    let header = ["ENV", "VARIANT", "SIZE", "ACTIONS", "OBS", "STATES", "|Q|", "STATES×|Q|", "MAX_STEPS"];
+    let mut rows: Vec<[String; 9]> = Vec::new();
     for name in cadent::builtin::env_names() {
         let cfg = EnvConfig::load(name, &[])?;
         for v in Variant::ALL {
             let env = cfg.build(v)?;
             let s = env.spec();
-            println!(
-                "{:<26} {:<7} {:<26} {:>7} {:>4} {:>9} {:>4} {:>11} {:>9}",
-                name,
-                v.name(),
-                s.size,
-                s.n_actions(),
-                s.obs.len(),
-                s.n_states,
-                cfg.dfa.n_states(),
-                s.n_states * cfg.dfa.n_states(),
-                s.max_steps
-            );
+            rows.push([
+                name.to_string(),
+                v.name().to_string(),
+                s.size.clone(),
+                s.n_actions().to_string(),
+                s.obs.len().to_string(),
+                s.n_states.to_string(),
+                cfg.dfa.n_states().to_string(),
+                (s.n_states * cfg.dfa.n_states()).to_string(),
+                s.max_steps.to_string(),
+            ]);
         }
+    }
+    let width: Vec<usize> = (0..9)
+        .map(|i| rows.iter().map(|r| r[i].chars().count()).chain([header[i].chars().count()]).max().unwrap_or(0))
+        .collect();
+    let line = |cells: &[&str]| {
+        let parts: Vec<String> = cells
+            .iter()
+            .enumerate()
+            .map(|(i, c)| if i < 3 { format!("{c:<w$}", w = width[i]) } else { format!("{c:>w$}", w = width[i]) })
+            .collect();
+        println!("{}", parts.join("  ").trim_end());
+    };
+    line(&header);
+    for r in &rows {
+        line(&r.iter().map(String::as_str).collect::<Vec<_>>());
     }
     println!();
     println!("kinds: {}", EnvKind::ALL.map(|k| k.name()).join(", "));

@@ -38,9 +38,10 @@ pub const ACTIONS: [&str; 6] = ["up", "right", "down", "left", "noop", "interact
 pub const NOOP: usize = 4;
 /// Index of `interact`.
 pub const INTERACT: usize = 5;
-/// Largest tabular state count a grid variant may have (dense Q-tables are
-/// `n_states × |Q| × |A|` f64 values).
-pub const MAX_STATES: usize = 20_000_000;
+/// Largest tabular state count a grid variant may have: dense Q-tables are
+/// `n_states × |Q| × |A|` f64 values, so with the 8-state DFAs and 6 actions
+/// this is already ~1.5 GB per table (the built-in targets have ~34 k).
+pub const MAX_STATES: usize = 4_000_000;
 
 /// How an interaction ended the episode, if it did.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -90,7 +91,7 @@ pub trait Game: Clone + Send + Sync + 'static {
     fn can_fail(&self) -> bool;
     /// Marker name of a tile kind (for `scene`).
     fn tile_name(&self, kind: u8) -> &'static str;
-    /// Extra words for [`EnvSpec::size`], e.g. `5 wood`.
+    /// Extra words for [`EnvSpec::size`] (after `WxH grid, `), e.g. `5 wood`.
     fn size_note(&self) -> String;
     /// Every label word (ignoring steps without labels) with which an episode
     /// can complete the task; the DFA must accept each and no proper prefix.
@@ -204,13 +205,7 @@ impl<G: Game> GridEnv<G> {
             max_steps: settings.max_steps,
             random_start: settings.random_start && map.floor_cells.len() > 1,
             return_bounds: (lo, hi),
-            size: format!(
-                "{}x{} grid, {} cells, {}",
-                map.width,
-                map.height,
-                map.n_cells(),
-                game.size_note()
-            ),
+            size: format!("{}x{} grid, {}", map.width, map.height, game.size_note()),
         };
         let inv = game.start();
         let xy = map
@@ -303,10 +298,8 @@ impl<G: Game> GridEnv<G> {
 #[cold]
 #[inline(never)]
 pub fn invalid_obs(component: &str, value: f64) -> EnvError {
-    EnvError::NonFinite {
-        what: format!(
-            "grid observation component `{component}` (not a reachable state of this grid)"
-        ),
+    EnvError::InvalidObservation {
+        component: component.to_string(),
         value,
     }
 }
