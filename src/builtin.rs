@@ -13,6 +13,10 @@ pub const ENV_FILES: &[(&str, &str)] = &[
         "mountain_car_collection",
         include_str!("../envs/mountain_car_collection.toml"),
     ),
+    (
+        "warehouse_robotics",
+        include_str!("../envs/warehouse_robotics.toml"),
+    ),
 ];
 
 /// Built-in ASCII maps (`assets/maps/`), by file name.
@@ -32,6 +36,14 @@ pub const MAPS: &[(&str, &str)] = &[
     (
         "dungeon_quest_target.txt",
         include_str!("../assets/maps/dungeon_quest_target.txt"),
+    ),
+    (
+        "warehouse_source.txt",
+        include_str!("../assets/maps/warehouse_source.txt"),
+    ),
+    (
+        "warehouse_target.txt",
+        include_str!("../assets/maps/warehouse_target.txt"),
     ),
 ];
 

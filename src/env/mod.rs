@@ -12,6 +12,7 @@ pub mod grid;
 pub mod mountain_car;
 pub mod mountain_car_collection;
 pub mod registry;
+pub mod warehouse_robotics;
 
 pub use registry::{EnvFactory, EnvKind};
 

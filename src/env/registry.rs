@@ -58,13 +58,6 @@ pub fn parse(kind: EnvKind, ctx: &EnvContext) -> Result<Box<dyn EnvFactory>, Con
         EnvKind::BlindCraftsman | EnvKind::DungeonQuest => crate::env::grid::parse(kind, ctx),
         EnvKind::MountainCar => crate::env::mountain_car::parse(ctx),
         EnvKind::MountainCarCollection => crate::env::mountain_car_collection::parse(ctx),
-        other => Err(ConfigError::new(
-            &ctx.label,
-            "env.kind",
-            format!(
-                "environment kind `{}` is not available in this build",
-                other.name()
-            ),
-        )),
+        EnvKind::WarehouseRobotics => crate::env::warehouse_robotics::parse(ctx),
     }
 }
