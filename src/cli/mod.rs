@@ -201,7 +201,17 @@ fn dispatch(cli: Cli) -> Result<()> {
 }
 
 fn envs() -> Result<()> {
-    let header = ["ENV", "VARIANT", "SIZE", "ACTIONS", "OBS", "STATES", "|Q|", "STATES×|Q|", "MAX_STEPS"];
+    let header = [
+        "ENV",
+        "VARIANT",
+        "SIZE",
+        "ACTIONS",
+        "OBS",
+        "STATES",
+        "|Q|",
+        "STATES×|Q|",
+        "MAX_STEPS",
+    ];
     let mut rows: Vec<[String; 9]> = Vec::new();
     for name in cadent::builtin::env_names() {
         let cfg = EnvConfig::load(name, &[])?;
@@ -222,13 +232,25 @@ fn envs() -> Result<()> {
         }
     }
     let width: Vec<usize> = (0..9)
-        .map(|i| rows.iter().map(|r| r[i].chars().count()).chain([header[i].chars().count()]).max().unwrap_or(0))
+        .map(|i| {
+            rows.iter()
+                .map(|r| r[i].chars().count())
+                .chain([header[i].chars().count()])
+                .max()
+                .unwrap_or(0)
+        })
         .collect();
     let line = |cells: &[&str]| {
         let parts: Vec<String> = cells
             .iter()
             .enumerate()
-            .map(|(i, c)| if i < 3 { format!("{c:<w$}", w = width[i]) } else { format!("{c:>w$}", w = width[i]) })
+            .map(|(i, c)| {
+                if i < 3 {
+                    format!("{c:<w$}", w = width[i])
+                } else {
+                    format!("{c:>w$}", w = width[i])
+                }
+            })
             .collect();
         println!("{}", parts.join("  ").trim_end());
     };
