@@ -31,8 +31,9 @@ pub struct Cli {
 
 #[derive(Subcommand, Debug)]
 pub enum Command {
-    /// List environments: variants, sizes, action and state counts.
-    Envs,
+    /// List environments: variants, sizes, action and state counts; with ENV,
+    /// its observation, action and label tables.
+    Envs(EnvsArgs),
     /// Print an environment's task automaton (DFA).
     Dfa(DfaArgs),
     /// Train a teacher on the source variant and save DIR/<env>/teacher.json.
@@ -72,6 +73,16 @@ impl EnvArgs {
         all.extend_from_slice(extra);
         Ok(EnvConfig::load(&self.env, &all)?)
     }
+}
+
+#[derive(Args, Debug)]
+pub struct EnvsArgs {
+    /// Show the observation, action and label tables of this environment.
+    #[arg(value_name = "ENV")]
+    pub env: Option<String>,
+    /// Overrides for ENV (as in `run`).
+    #[arg(long = "set", value_name = "KEY=VALUE", requires = "env")]
+    pub set: Vec<String>,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -180,7 +191,10 @@ pub fn input_error(msg: impl Into<String>) -> anyhow::Error {
 
 fn dispatch(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Envs => envs(),
+        Command::Envs(a) => match a.env {
+            Some(e) => env_detail(&EnvArgs { env: e, set: a.set }),
+            None => envs(),
+        },
         Command::Dfa(a) => {
             let cfg = a.env.load(&[])?;
             match a.format {
@@ -261,6 +275,36 @@ fn envs() -> Result<()> {
     println!();
     println!("kinds: {}", EnvKind::ALL.map(|k| k.name()).join(", "));
     println!("methods: {}", Method::ALL.map(|m| m.name()).join(", "));
+    Ok(())
+}
+
+/// Markdown tables of one environment's variants.
+fn env_detail(a: &EnvArgs) -> Result<()> {
+    let cfg = a.load(&[])?;
+    println!("# {}\n\n{}\n", cfg.name(), cfg.file.env.description);
+    for v in Variant::ALL {
+        let env = cfg.build(v)?;
+        let s = env.spec();
+        println!("## {v}: {}\n", s.size);
+        println!(
+            "{} tabular states × {} automaton states × {} actions; step limit {}; return bounds [{}, {}]\n",
+            s.n_states,
+            cfg.dfa.n_states(),
+            s.n_actions(),
+            s.max_steps,
+            s.return_bounds.0,
+            s.return_bounds.1
+        );
+        println!("| index | observation | min | max | unit |\n|---|---|---|---|---|");
+        for (i, d) in s.obs.iter().enumerate() {
+            println!("| {i} | {} | {} | {} | {} |", d.name, d.low, d.high, d.unit);
+        }
+        println!("\n| action | name |\n|---|---|");
+        for (i, n) in s.actions.iter().enumerate() {
+            println!("| {i} | {n} |");
+        }
+        println!("\nlabels (in reporting order): {}\n", s.labels.join(", "));
+    }
     Ok(())
 }
 
