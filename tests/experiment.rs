@@ -1,0 +1,175 @@
+//! `cadent experiment`: identical files for any thread count, and resuming
+//! an interrupted experiment recomputes only what is missing.
+
+use assert_cmd::Command;
+use std::path::Path;
+
+fn cadent(dir: &Path) -> Command {
+    let mut c = Command::cargo_bin("cadent").unwrap();
+    c.current_dir(dir);
+    c
+}
+
+const ARGS: &[&str] = &[
+    "experiment",
+    "dungeon_quest",
+    "blind_craftsman",
+    "--seeds",
+    "2",
+    "--episodes",
+    "12",
+];
+
+fn files(dir: &Path) -> Vec<String> {
+    fn walk(root: &Path, d: &Path, out: &mut Vec<String>) {
+        for e in std::fs::read_dir(d).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                walk(root, &p, out);
+            } else {
+                out.push(p.strip_prefix(root).unwrap().display().to_string());
+            }
+        }
+    }
+    let mut out = vec![];
+    walk(dir, dir, &mut out);
+    out.sort();
+    out
+}
+
+/// File contents with wall-clock fields removed (manifests and teachers record wall time).
+fn content(path: &Path) -> Vec<u8> {
+    let bytes = std::fs::read(path).unwrap();
+    if path.extension().is_some_and(|e| e == "json") {
+        if let Ok(mut v) = serde_json::from_slice::<serde_json::Value>(&bytes) {
+            if let Some(o) = v.as_object_mut() {
+                o.remove("wall_time_s");
+            }
+            return serde_json::to_vec(&v).unwrap();
+        }
+    }
+    bytes
+}
+
+fn stdout(c: &mut Command) -> String {
+    String::from_utf8_lossy(&c.assert().success().get_output().stdout).to_string()
+}
+
+#[test]
+fn one_thread_and_two_threads_write_identical_files() {
+    let a = tempfile::tempdir().unwrap();
+    let b = tempfile::tempdir().unwrap();
+    stdout(cadent(a.path()).args(ARGS).args(["--threads", "1"]));
+    stdout(cadent(b.path()).args(ARGS).args(["--threads", "2"]));
+    let fa = files(a.path());
+    assert_eq!(fa, files(b.path()));
+    for must in [
+        "results/summary.md",
+        "results/dungeon_quest/summary.json",
+        "results/blind_craftsman/summary.json",
+        "results/blind_craftsman/cadent_pd_only/seed-1.csv",
+        "results/dungeon_quest/figures/layout-target.svg",
+        "results/dungeon_quest/dfa.dot",
+    ] {
+        assert!(fa.iter().any(|f| f == must), "missing {must}: {fa:?}");
+    }
+    assert!(fa
+        .iter()
+        .any(|f| f.starts_with("results/blind_craftsman/figures/") && f.ends_with(".png")));
+    assert!(
+        !fa.iter()
+            .any(|f| f.starts_with("results/dungeon_quest/cadent_fixed_trust")),
+        "the ablation runs on blind_craftsman only"
+    );
+    for f in &fa {
+        assert_eq!(
+            content(&a.path().join(f)),
+            content(&b.path().join(f)),
+            "{f} differs"
+        );
+    }
+}
+
+#[test]
+fn an_interrupted_experiment_resumes_without_recomputing() {
+    let d = tempfile::tempdir().unwrap();
+    let out = stdout(cadent(d.path()).args(ARGS));
+    assert!(
+        out.contains("26 runs (26 computed, 0 already finished)"),
+        "{out}"
+    );
+    let summary = std::fs::read(d.path().join("results/summary.md")).unwrap();
+    let kept = d.path().join("results/dungeon_quest/cadent/seed-0.json");
+    let kept_bytes = std::fs::read(&kept).unwrap();
+    // Simulate a kill: two runs lost entirely, one left as a CSV without its
+    // manifest, and a stray temporary file from an interrupted write.
+    let env = d.path().join("results/blind_craftsman");
+    std::fs::remove_file(env.join("pd/seed-1.csv")).unwrap();
+    std::fs::remove_file(env.join("pd/seed-1.json")).unwrap();
+    std::fs::remove_file(env.join("ad/seed-0.json")).unwrap();
+    std::fs::write(env.join("ad/.seed-0.tmp-999.csv"), b"episode,ret").unwrap();
+    std::fs::remove_file(d.path().join("results/summary.md")).unwrap();
+    let out = stdout(cadent(d.path()).args(ARGS));
+    assert!(
+        out.contains("26 runs (2 computed, 24 already finished)"),
+        "{out}"
+    );
+    assert_eq!(
+        std::fs::read(&kept).unwrap(),
+        kept_bytes,
+        "a finished run was rewritten"
+    );
+    assert_eq!(
+        std::fs::read(d.path().join("results/summary.md")).unwrap(),
+        summary
+    );
+    // A third run recomputes nothing.
+    let out = stdout(cadent(d.path()).args(ARGS));
+    assert!(out.contains("(0 computed, 26 already finished)"), "{out}");
+}
+
+#[test]
+fn plot_rebuilds_the_report_from_csvs_alone() {
+    let d = tempfile::tempdir().unwrap();
+    stdout(cadent(d.path()).args([
+        "run",
+        "dungeon_quest",
+        "--method",
+        "cadent,no_transfer",
+        "--seeds",
+        "2",
+        "--episodes",
+        "10",
+    ]));
+    stdout(cadent(d.path()).args(["plot", "results"]));
+    let md = std::fs::read_to_string(d.path().join("results/summary.md")).unwrap();
+    assert!(md.contains("dungeon_quest"), "{md}");
+    let svg = std::fs::read_to_string(
+        d.path()
+            .join("results/dungeon_quest/figures/reward_per_episode.svg"),
+    )
+    .unwrap();
+    assert!(
+        svg.contains("<svg") && svg.contains("CADENT"),
+        "legend names the method"
+    );
+}
+
+#[test]
+fn experiment_rejects_bad_arguments() {
+    let d = tempfile::tempdir().unwrap();
+    for (args, needle) in [
+        (vec!["experiment", "--seeds", "0"], "--seeds"),
+        (vec!["experiment", "nope"], "unknown environment `nope`"),
+        (
+            vec!["experiment", "dungeon_quest", "dungeon_quest"],
+            "listed twice",
+        ),
+        (vec!["plot", "no_such_dir"], "not a results directory"),
+    ] {
+        let out = cadent(d.path()).args(&args).assert().code(2);
+        let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+    assert!(files(d.path()).is_empty());
+}
