@@ -91,20 +91,24 @@ impl MeanSe {
 }
 
 /// Mean and standard error across runs at each index: `runs[r][i]` →
-/// `(mean_i, se_i)`. All runs must have the same length.
+/// `(mean_i, se_i)`, computed on a seeds × episodes `ndarray` matrix (sample
+/// standard deviation with divisor `n − 1`; SE 0 with fewer than two runs).
+/// All runs must have the same length.
 pub fn mean_se_curve(runs: &[&[f64]]) -> (Vec<f64>, Vec<f64>) {
     let n = runs.first().map_or(0, |r| r.len());
     debug_assert!(runs.iter().all(|r| r.len() == n));
-    let mut means = Vec::with_capacity(n);
-    let mut ses = Vec::with_capacity(n);
-    let mut col = Vec::with_capacity(runs.len());
-    for i in 0..n {
-        col.clear();
-        col.extend(runs.iter().map(|r| r[i]));
-        means.push(mean(&col));
-        ses.push(standard_error(&col));
+    let k = runs.len();
+    if k == 0 || n == 0 {
+        return (vec![0.0; n], vec![0.0; n]);
     }
-    (means, ses)
+    let m = ndarray::Array2::from_shape_fn((k, n), |(r, i)| runs[r][i]);
+    let means = m.mean_axis(ndarray::Axis(0)).expect("at least one run");
+    let ses = if k < 2 {
+        ndarray::Array1::zeros(n)
+    } else {
+        m.std_axis(ndarray::Axis(0), 1.0) / (k as f64).sqrt()
+    };
+    (means.to_vec(), ses.to_vec())
 }
 
 /// `max(1, ⌊fraction·n⌋)`: the smoothing window and the initial/final
