@@ -70,8 +70,11 @@ where
     let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
     root.fill(&WHITE).map_err(e)?;
     let (x0, y0, x1, y1) = scene.bounds;
+    // Long titles (with a rollout summary) get a smaller font so they fit the width.
+    let width = root.dim_in_pixel().0 as f64;
+    let font = (1.8 * width / title.chars().count().max(1) as f64).clamp(11.0, 18.0);
     let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 18))
+        .caption(title, ("sans-serif", font))
         .margin(12)
         .x_label_area_size(30)
         .y_label_area_size(40)
