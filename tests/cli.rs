@@ -389,3 +389,39 @@ fn a_copied_and_edited_builtin_file_still_runs() {
         .join("results/my_dungeon/no_transfer/seed-0.csv")
         .exists());
 }
+
+#[test]
+fn render_draws_the_layout_and_a_rollout() {
+    let d = tempfile::tempdir().unwrap();
+    cadent(d.path())
+        .args([
+            "render",
+            "dungeon_quest",
+            "--variant",
+            "source",
+            "--rollout-policy",
+            "random",
+            "--out",
+            "dq.svg",
+        ])
+        .assert()
+        .success();
+    let svg = std::fs::read_to_string(d.path().join("dq.svg")).unwrap();
+    assert!(svg.starts_with("<svg"));
+    for name in ["rollout", "key", "chest", "shield", "dragon"] {
+        assert!(svg.contains(name), "legend lacks {name}");
+    }
+    cadent(d.path())
+        .args(["render", "blind_craftsman", "--out", "bc.png"])
+        .assert()
+        .success();
+    assert!(std::fs::read(d.path().join("bc.png"))
+        .unwrap()
+        .starts_with(b"\x89PNG"));
+    let out = cadent(d.path())
+        .args(["render", "dungeon_quest", "--out", "x.jpg"])
+        .assert()
+        .code(2);
+    assert!(String::from_utf8_lossy(&out.get_output().stderr).contains(".svg or .png"));
+    assert!(!d.path().join("x.jpg").exists());
+}
