@@ -355,16 +355,26 @@ fn per_method_transfer_tables_override_the_shared_values() {
         "transfer.pd.lambda_pd=0.25".to_string(),
     ];
     let cfg = cadent::EnvConfig::load("dungeon_quest", &sets).unwrap();
-    let t = &cfg.file.transfer;
+    let plain = cadent::EnvConfig::load("dungeon_quest", &[]).unwrap();
+    let (t, p) = (&cfg.file.transfer, &plain.file.transfer);
     assert_eq!(t.for_method(Method::Cadent).theta, 42.0);
     assert_eq!(
         t.for_method(Method::CadentPdOnly).theta,
         42.0,
         "ablations share cadent's table"
     );
-    assert_eq!(t.for_method(Method::Ad).theta, t.theta);
+    assert_eq!(
+        t.for_method(Method::Ad),
+        p.for_method(Method::Ad),
+        "other methods unchanged"
+    );
     assert_eq!(t.for_method(Method::Pd).lambda_pd, 0.25);
-    assert_eq!(t.for_method(Method::Cadent).lambda_pd, t.lambda_pd);
+    assert_eq!(
+        t.for_method(Method::Cadent).lambda_pd,
+        p.for_method(Method::Cadent).lambda_pd,
+        "only the keys set change"
+    );
+    assert_eq!(t.for_method(Method::NoTransfer), t.base());
     let e =
         cadent::EnvConfig::load("dungeon_quest", &["transfer.cadent.eta=0".into()]).unwrap_err();
     assert!(e.to_string().contains("transfer.cadent.eta"), "{e}");
