@@ -88,3 +88,8 @@ fn teacher_training_is_deterministic() {
     assert_eq!(a.artifact.knowledge, b.artifact.knowledge);
     assert_eq!(a.artifact.curve, b.artifact.curve);
 }
+
+#[test]
+fn warehouse_robotics_teacher_solves_its_source() {
+    solves("warehouse_robotics", 0.8);
+}
