@@ -1,6 +1,6 @@
 //! `cadent experiment`, `cadent ablation` and `cadent plot`.
 
-use super::input_error;
+use super::{check_counts, episodes_override, input_error};
 use anyhow::{Context, Result};
 use cadent::config::EnvConfig;
 use cadent::env::Variant;
@@ -90,19 +90,6 @@ pub struct PlotArgs {
     pub no_figures: bool,
 }
 
-fn check_counts(seeds: u64, threads: Option<usize>, episodes: Option<u64>) -> Result<()> {
-    if seeds == 0 {
-        return Err(input_error("--seeds must be at least 1"));
-    }
-    if threads == Some(0) {
-        return Err(input_error("--threads must be at least 1"));
-    }
-    if episodes == Some(0) {
-        return Err(input_error("--episodes must be at least 1"));
-    }
-    Ok(())
-}
-
 /// Layout pictures of both variants in `DIR/<env>/figures/`.
 fn write_layouts(cfg: &EnvConfig, layout: &Layout) -> Result<()> {
     let dir = layout.env_dir(cfg.name()).join("figures");
@@ -179,10 +166,7 @@ pub fn experiment(a: ExperimentArgs) -> Result<()> {
     } else {
         a.envs.clone()
     };
-    let extra: Vec<String> = a
-        .episodes
-        .map(|e| vec![format!("learning.episodes={e}")])
-        .unwrap_or_default();
+    let extra = episodes_override(a.episodes);
     let mut cfgs = Vec::new();
     for n in &names {
         let c = EnvConfig::load(n, &extra)?;
@@ -249,10 +233,7 @@ pub fn experiment(a: ExperimentArgs) -> Result<()> {
 
 pub fn ablation(a: AblationArgs) -> Result<()> {
     check_counts(a.seeds, a.threads, a.episodes)?;
-    let extra: Vec<String> = a
-        .episodes
-        .map(|e| vec![format!("learning.episodes={e}")])
-        .unwrap_or_default();
+    let extra = episodes_override(a.episodes);
     let cfg = a.env.load(&extra)?;
     let layout = Layout::new(&a.out);
     let (t, _) = runner::ensure_teacher(&cfg, &layout, TeacherRequest::default(), false)?;

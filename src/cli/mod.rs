@@ -189,6 +189,33 @@ pub fn input_error(msg: impl Into<String>) -> anyhow::Error {
     anyhow::Error::new(InputError(msg.into()))
 }
 
+/// `--episodes N` as the override `learning.episodes=N` (so manifests show the resolved budget).
+pub(crate) fn episodes_override(episodes: Option<u64>) -> Vec<String> {
+    episodes
+        .map(|e| vec![format!("learning.episodes={e}")])
+        .unwrap_or_default()
+}
+
+/// Rejects zero counts of the options every long-running command shares.
+pub(crate) fn check_counts(
+    seeds: u64,
+    threads: Option<usize>,
+    episodes: Option<u64>,
+) -> Result<()> {
+    if seeds == 0 {
+        return Err(input_error("--seeds must be at least 1"));
+    }
+    if threads == Some(0) {
+        return Err(input_error("--threads must be at least 1"));
+    }
+    if episodes == Some(0) {
+        return Err(input_error(
+            "--episodes must be at least 1 (learning.episodes)",
+        ));
+    }
+    Ok(())
+}
+
 fn dispatch(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Envs(a) => match a.env {
@@ -349,16 +376,8 @@ fn print_teacher(t: &cadent::learn::TeacherArtifact, layout: &Layout) {
 }
 
 fn run(a: RunArgs) -> Result<()> {
-    if a.seeds == 0 {
-        return Err(input_error("--seeds must be at least 1"));
-    }
-    if a.threads == Some(0) {
-        return Err(input_error("--threads must be at least 1"));
-    }
-    let mut extra = Vec::new();
-    if let Some(e) = a.episodes {
-        extra.push(format!("learning.episodes={e}"));
-    }
+    check_counts(a.seeds, a.threads, a.episodes)?;
+    let extra = episodes_override(a.episodes);
     let cfg = a.env.load(&extra)?;
     let methods = if a.methods.is_empty() {
         Method::ALL.to_vec()

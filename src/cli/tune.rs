@@ -51,10 +51,7 @@ pub fn run(a: TuneArgs) -> Result<()> {
             "--method {m}: only ad, ad_blend, pd and cadent are tuned (the ablations use cadent's values)"
         )));
     }
-    let extra: Vec<String> = a
-        .episodes
-        .map(|e| vec![format!("learning.episodes={e}")])
-        .unwrap_or_default();
+    let extra = super::episodes_override(a.episodes);
     let cfg = a.env.load(&extra)?;
     let layout = Layout::new(&a.out);
     let (teacher, _) = runner::ensure_teacher(&cfg, &layout, TeacherRequest::default(), false)?;
