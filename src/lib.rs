@@ -16,6 +16,7 @@ pub mod plot;
 pub mod render;
 pub mod runner;
 pub mod store;
+pub mod sweep;
 pub mod tune;
 
 pub use config::EnvConfig;

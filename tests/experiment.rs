@@ -173,3 +173,72 @@ fn experiment_rejects_bad_arguments() {
     }
     assert!(files(d.path()).is_empty());
 }
+
+#[test]
+fn sweep_measures_paired_gain_against_a_target_parameter() {
+    let d = tempfile::tempdir().unwrap();
+    let args = [
+        "sweep",
+        "dungeon_quest",
+        "--param",
+        "target.slip",
+        "--values",
+        "0,0.2",
+        "--seeds",
+        "2",
+        "--episodes",
+        "8",
+    ];
+    let out = stdout(cadent(d.path()).args(args).args(["--method", "cadent"]));
+    assert!(out.contains("cadent"), "{out}");
+    let r: cadent::sweep::SweepReport = serde_json::from_str(
+        &std::fs::read_to_string(
+            d.path()
+                .join("results/dungeon_quest/sweep-target.slip.json"),
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    assert_eq!(r.values, vec![0.0, 0.2]);
+    assert_eq!(r.points.len(), 2, "one point per value for cadent");
+    // The gain is cadent's mean return minus no_transfer's, paired by seed.
+    let mean_return = |dir: &str, m: &str, s: u64| {
+        let p = d.path().join(format!(
+            "results/dungeon_quest/sweep/target.slip={dir}/dungeon_quest/{m}/seed-{s}.csv"
+        ));
+        let t = std::fs::read_to_string(p).unwrap();
+        let v: Vec<f64> = t
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
+            .collect();
+        v.iter().sum::<f64>() / v.len() as f64
+    };
+    for (p, dir) in r.points.iter().zip(["0", "0.2"]) {
+        for s in 0..2 {
+            let g = mean_return(dir, "cadent", s) - mean_return(dir, "no_transfer", s);
+            assert!((p.per_seed[s as usize] - g).abs() < 1e-12);
+        }
+    }
+    assert!(d
+        .path()
+        .join("results/dungeon_quest/figures/sweep-target.slip.svg")
+        .exists());
+    // Only target keys, and only valid values.
+    for (bad, needle) in [
+        (vec!["--param", "source.slip", "--values", "0.1"], "target"),
+        (
+            vec!["--param", "target.slip", "--values", "1.5"],
+            "target.slip",
+        ),
+        (vec!["--param", "target.bogus", "--values", "1"], "bogus"),
+    ] {
+        let e = cadent(d.path())
+            .args(["sweep", "dungeon_quest", "--episodes", "8"])
+            .args(&bad)
+            .assert()
+            .code(2);
+        let err = String::from_utf8_lossy(&e.get_output().stderr).to_string();
+        assert!(err.contains(needle), "{bad:?}: {err}");
+    }
+}

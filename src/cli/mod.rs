@@ -3,6 +3,7 @@
 
 mod experiment;
 mod rollout;
+mod sweep;
 mod tune;
 
 use anyhow::{Context, Result};
@@ -53,6 +54,8 @@ pub enum Command {
     Plot(experiment::PlotArgs),
     /// Search transfer hyperparameters with the same budget for every method.
     Tune(tune::TuneArgs),
+    /// Domain-shift study: transfer gain against one target parameter.
+    Sweep(sweep::SweepArgs),
 }
 
 /// Options shared by every command that loads an environment.
@@ -235,6 +238,7 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Rollout(a) => rollout::rollout(a),
         Command::Render(a) => rollout::render(a),
         Command::Tune(a) => tune::run(a),
+        Command::Sweep(a) => sweep::run(a),
         Command::Experiment(a) => experiment::experiment(a),
         Command::Ablation(a) => experiment::ablation(a),
         Command::Plot(a) => experiment::plot(a),

@@ -1,0 +1,293 @@
+//! Domain-shift study (SPEC §4): vary one target parameter over a range, run
+//! the methods at each value, and measure transfer gain against the shift.
+//!
+//! The teacher is trained once on the unchanged source variant (a `target.…`
+//! key does not change [`EnvConfig::teacher_hash`]). Each value's runs live in
+//! their own results tree `DIR/<env>/sweep/<key>=<value>/`, so they resume and
+//! can be summarised with `cadent plot` like any other results.
+//!
+//! **Transfer gain** of a method at one value is the paired difference, per
+//! seed, between its mean extrinsic return over all episodes (the area under
+//! its reward-per-episode curve divided by the episode count) and that of
+//! `no_transfer` with the same seed; the point is the mean over seeds, with
+//! its standard error.
+
+use crate::config::EnvConfig;
+use crate::error::{Error, Result};
+use crate::learn::{Method, TeacherArtifact};
+use crate::plot::{Figure, Panel, Series};
+use crate::runner::{self, RunReport, RunRequest};
+use crate::store::{atomic_write, Layout};
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+
+/// One point of the study.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GainPoint {
+    pub value: f64,
+    pub method: Method,
+    /// Paired gain per seed (method − no_transfer, mean return over all episodes).
+    pub per_seed: Vec<f64>,
+    pub mean: f64,
+    pub standard_error: f64,
+    /// Mean over seeds of the method's final success rate.
+    pub final_success: f64,
+}
+
+/// The whole study (`DIR/<env>/sweep-<key>.json`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SweepReport {
+    pub env: String,
+    pub key: String,
+    /// The parameter's value in the unmodified file.
+    pub default_value: Option<f64>,
+    pub values: Vec<f64>,
+    pub seeds: Vec<u64>,
+    pub points: Vec<GainPoint>,
+}
+
+/// The directory of one value's results.
+pub fn value_dir(layout: &Layout, env: &str, key: &str, value: f64) -> std::path::PathBuf {
+    layout
+        .env_dir(env)
+        .join("sweep")
+        .join(format!("{key}={value}"))
+}
+
+/// Reads a dotted key's number from the resolved file, if it is one.
+pub fn current_value(cfg: &EnvConfig, key: &str) -> Option<f64> {
+    let v = toml::Value::try_from(&cfg.file).ok()?;
+    let mut cur = &v;
+    for part in key.split('.') {
+        cur = cur.get(part)?;
+    }
+    cur.as_float()
+        .or_else(|| cur.as_integer().map(|i| i as f64))
+}
+
+fn mean_se(xs: &[f64]) -> (f64, f64) {
+    let n = xs.len() as f64;
+    let m = xs.iter().sum::<f64>() / n;
+    if xs.len() < 2 {
+        return (m, 0.0);
+    }
+    let var = xs.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0);
+    (m, (var / n).sqrt())
+}
+
+/// What a sweep varies and runs.
+#[derive(Clone, Debug)]
+pub struct SweepPlan {
+    /// A `target.…` key.
+    pub key: String,
+    pub values: Vec<f64>,
+    /// Must include `no_transfer`, the reference of the gain.
+    pub methods: Vec<Method>,
+    pub seeds: Vec<u64>,
+}
+
+/// Validates every value (each a full configuration load with
+/// `base_overrides` plus `key=value`), then runs every (value, method, seed)
+/// and computes the gains.
+pub fn sweep(
+    base: &EnvConfig,
+    base_overrides: &[String],
+    plan: &SweepPlan,
+    layout: &Layout,
+    teacher: &TeacherArtifact,
+    req: &RunRequest,
+) -> Result<SweepReport> {
+    let (key, values, methods, seeds) = (
+        plan.key.as_str(),
+        &plan.values[..],
+        &plan.methods[..],
+        &plan.seeds[..],
+    );
+    if !key.starts_with("target.") {
+        return Err(Error::Input(format!(
+            "--param `{key}`: a domain-shift sweep varies the target variant; use a `target.…` key (e.g. target.physics.gravity)"
+        )));
+    }
+    if values.is_empty() || values.iter().any(|v| !v.is_finite()) {
+        return Err(Error::Input(
+            "--values: give one or more finite numbers".into(),
+        ));
+    }
+    if !methods.contains(&Method::NoTransfer) {
+        return Err(Error::Input(
+            "the sweep needs no_transfer as the reference of the gain".into(),
+        ));
+    }
+    let source = base.origin.clone();
+    let mut cfgs = Vec::new();
+    for &v in values {
+        let mut o = base_overrides.to_vec();
+        o.push(format!("{key}={v}"));
+        let text = match &source {
+            crate::config::Origin::Builtin(n) => {
+                crate::builtin::env_file(n).map(|x| x.1.to_string())
+            }
+            crate::config::Origin::Path(p) => std::fs::read_to_string(p).ok(),
+        }
+        .ok_or_else(|| Error::Input("cannot re-read the environment file".into()))?;
+        let cfg = EnvConfig::from_text(&text, source.clone(), &o)?;
+        if cfg.teacher_hash() != base.teacher_hash() {
+            return Err(Error::Input(format!(
+                "--param `{key}` changes the source task; sweep target keys only"
+            )));
+        }
+        cfgs.push(Arc::new(cfg));
+    }
+    let mut jobs = Vec::new();
+    let mut layouts = Vec::new();
+    for (c, &v) in cfgs.iter().zip(values) {
+        let l = Layout::new(value_dir(layout, base.name(), key, v));
+        jobs.push(runner::plan(
+            c,
+            &l,
+            Some(teacher),
+            methods,
+            seeds,
+            req.force,
+        )?);
+        layouts.push(l);
+    }
+    // Each value has its own layout, so execute them one tree at a time on the
+    // same pool settings (runs inside a tree are parallel).
+    let mut reports: Vec<Vec<RunReport>> = Vec::new();
+    for (j, l) in jobs.iter().zip(&layouts) {
+        reports.push(runner::execute(j, l, req)?);
+        let _ = crate::store::atomic_write(
+            &l.dfa_dot(base.name()),
+            base.dfa.to_dot(base.name()).as_bytes(),
+        );
+    }
+    let mut points = Vec::new();
+    for (i, &v) in values.iter().enumerate() {
+        let rs = &reports[i];
+        let ret = |m: Method, s: u64| -> Result<(f64, f64)> {
+            let r = rs
+                .iter()
+                .find(|r| r.method == m && r.seed == s)
+                .expect("planned run");
+            let csv = layouts[i].run_csv(base.name(), m, s);
+            let text = std::fs::read_to_string(&csv)
+                .map_err(|e| Error::io(format!("reading {}", csv.display()), e))?;
+            let mut sum = 0.0;
+            let mut n = 0usize;
+            for line in text.lines().skip(1) {
+                let x: f64 = line
+                    .split(',')
+                    .nth(1)
+                    .and_then(|t| t.parse().ok())
+                    .ok_or_else(|| Error::Other(format!("{}: bad line", csv.display())))?;
+                sum += x;
+                n += 1;
+            }
+            Ok((
+                sum / n.max(1) as f64,
+                r.manifest.diagnostics.final_success_rate,
+            ))
+        };
+        for &m in methods.iter().filter(|&&m| m != Method::NoTransfer) {
+            let mut per_seed = Vec::new();
+            let mut succ = 0.0;
+            for &s in seeds {
+                let (a, sr) = ret(m, s)?;
+                let (b, _) = ret(Method::NoTransfer, s)?;
+                per_seed.push(a - b);
+                succ += sr / seeds.len() as f64;
+            }
+            let (mean, standard_error) = mean_se(&per_seed);
+            points.push(GainPoint {
+                value: v,
+                method: m,
+                per_seed,
+                mean,
+                standard_error,
+                final_success: succ,
+            });
+        }
+    }
+    Ok(SweepReport {
+        env: base.name().to_string(),
+        key: key.to_string(),
+        default_value: current_value(base, key),
+        values: values.to_vec(),
+        seeds: seeds.to_vec(),
+        points,
+    })
+}
+
+/// Writes the report as JSON and the gain-against-shift figure (SVG and PNG).
+pub fn write_outputs(r: &SweepReport, layout: &Layout) -> Result<Vec<std::path::PathBuf>> {
+    let dir = layout.env_dir(&r.env);
+    let json = dir.join(format!("sweep-{}.json", r.key));
+    atomic_write(
+        &json,
+        serde_json::to_string_pretty(r)
+            .expect("serializable")
+            .as_bytes(),
+    )?;
+    let mut methods: Vec<Method> = r.points.iter().map(|p| p.method).collect();
+    methods.sort();
+    methods.dedup();
+    let series = methods
+        .iter()
+        .map(|&m| Series {
+            label: crate::experiment::methods::display_name(m.name()).to_string(),
+            color: crate::plot::style::method_color(m.name()),
+            points: r
+                .points
+                .iter()
+                .filter(|p| p.method == m)
+                .map(|p| (p.value, p.mean, p.standard_error))
+                .collect(),
+            dashed: false,
+        })
+        .collect();
+    let fig = Figure::stacked(
+        format!("{}: transfer gain against domain shift in {}", r.env, r.key),
+        format!(
+            "gain = mean return over all episodes minus no_transfer's, paired by seed · mean ± 1 SE over {} seeds{}",
+            r.seeds.len(),
+            r.default_value.map(|d| format!(" · file default {d}")).unwrap_or_default()
+        ),
+        vec![Panel {
+            title: String::new(),
+            x_label: r.key.clone(),
+            y_label: "transfer gain (return)".into(),
+            series,
+            hlines: vec![],
+        }],
+    );
+    let fig_dir = dir.join("figures");
+    let svg = fig_dir.join(format!("sweep-{}.svg", r.key));
+    let png = fig_dir.join(format!("sweep-{}.png", r.key));
+    fig.write_svg(&svg)?;
+    fig.write_png(&png)?;
+    Ok(vec![json, svg, png])
+}
+
+/// A plain table of the gains.
+pub fn table(r: &SweepReport) -> String {
+    let mut s = format!(
+        "{:>12} {:<20} {:>10} {:>8} {:>9}\n",
+        r.key.rsplit('.').next().unwrap_or(""),
+        "METHOD",
+        "GAIN",
+        "±SE",
+        "FINAL_SR"
+    );
+    for p in &r.points {
+        s.push_str(&format!(
+            "{:>12} {:<20} {:>10.3} {:>8.3} {:>9.2}\n",
+            p.value,
+            p.method.name(),
+            p.mean,
+            p.standard_error,
+            p.final_success
+        ));
+    }
+    s
+}
