@@ -70,12 +70,16 @@ pub struct AblationArgs {
     /// Student episodes per run [default: the file's learning.episodes].
     #[arg(long)]
     pub episodes: Option<u64>,
+    /// Worker threads [default: all cores]. Results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Results directory.
     #[arg(long, default_value = "results")]
     pub out: PathBuf,
+    /// Recompute and overwrite finished runs.
     #[arg(long)]
     pub force: bool,
+    /// Write summaries only, no figures.
     #[arg(long)]
     pub no_figures: bool,
 }

@@ -27,6 +27,7 @@ pub struct SweepArgs {
     /// Student episodes per run [default: the file's learning.episodes].
     #[arg(long)]
     pub episodes: Option<u64>,
+    /// Worker threads [default: all cores]. Results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
     /// Results directory (runs in DIR/<env>/sweep/<key>=<value>/).

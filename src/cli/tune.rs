@@ -28,6 +28,7 @@ pub struct TuneArgs {
     /// Seed of the random search.
     #[arg(long, default_value_t = 0)]
     pub search_seed: u64,
+    /// Worker threads [default: all cores]. Results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
     /// Results directory (teacher, and DIR/<env>/tune.json).
