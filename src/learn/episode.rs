@@ -71,6 +71,18 @@ pub struct EpisodeStats {
 }
 
 impl EpisodeStats {
+    /// Counts one transition's reward and step; on the episode's last step
+    /// also records how it ended and its final DFA state. Returns whether the
+    /// episode ended.
+    fn record(&mut self, tr: &Transition, terminated: bool, truncated: bool) -> bool {
+        self.ret += tr.r;
+        self.steps += 1;
+        self.final_q = tr.q_next;
+        self.terminated = terminated;
+        self.truncated = truncated;
+        terminated || truncated
+    }
+
     /// Mean trust over the episode's updates.
     pub fn mean_trust(&self) -> f64 {
         if self.steps == 0 {
@@ -98,6 +110,30 @@ fn check_reward(r: f64) -> Result<()> {
     }
 }
 
+/// One product-MDP step: applies `a` in `(s, q)`, checks the reward, indexes
+/// the next observation and advances the DFA on the step's labels. Returns
+/// the transition and whether the episode ended (terminated, truncated).
+fn product_step(
+    env: &mut dyn Env,
+    dfa: &Dfa,
+    s: usize,
+    q: usize,
+    a: usize,
+) -> Result<(Transition, bool, bool)> {
+    let step = env.step(a)?;
+    check_reward(step.reward)?;
+    let tr = Transition {
+        s,
+        q,
+        a,
+        r: step.reward,
+        s_next: index(env, &step.obs)?,
+        q_next: dfa.advance(q, &step.labels),
+        terminated: step.terminated,
+    };
+    Ok((tr, step.terminated, step.truncated))
+}
+
 /// Runs one learning episode. `on_update(t, transition, info)` sees every update.
 pub fn learn_episode(
     env: &mut dyn Env,
@@ -114,19 +150,7 @@ pub fn learn_episode(
     let mut st = EpisodeStats::default();
     loop {
         let a = learner.q.epsilon_greedy(s, q, epsilon, rng);
-        let step = env.step(a)?;
-        check_reward(step.reward)?;
-        let s_next = index(env, &step.obs)?;
-        let q_next = dfa.advance(q, &step.labels);
-        let tr = Transition {
-            s,
-            q,
-            a,
-            r: step.reward,
-            s_next,
-            q_next,
-            terminated: step.terminated,
-        };
+        let (tr, terminated, truncated) = product_step(env, dfa, s, q, a)?;
         let info = learner.update(&tr);
         if !info.q_after.is_finite() {
             return Err(Error::Other(format!(
@@ -135,23 +159,17 @@ pub fn learn_episode(
             )));
         }
         on_update(st.steps, &tr, &info);
-        st.ret += step.reward;
         st.intrinsic += info.intrinsic;
         st.trust_sum += info.trust;
         if info.trust < 0.5 {
             st.low_trust += 1;
         }
-        st.steps += 1;
-        s = s_next;
-        q = q_next;
-        if step.terminated || step.truncated {
-            st.terminated = step.terminated;
-            st.truncated = step.truncated;
+        if st.record(&tr, terminated, truncated) {
             break;
         }
+        (s, q) = (tr.s_next, tr.q_next);
     }
-    st.final_q = q;
-    st.success = dfa.is_accepting(q);
+    st.success = dfa.is_accepting(st.final_q);
     Ok(st)
 }
 
@@ -171,23 +189,14 @@ pub fn greedy_episode(
     let mut st = EpisodeStats::default();
     loop {
         let a = table.greedy(s, q, rng);
-        let step = env.step(a)?;
-        check_reward(step.reward)?;
-        let s_next = index(env, &step.obs)?;
-        let q_next = dfa.advance(q, &step.labels);
-        on_step(s, q, a, q_next);
-        st.ret += step.reward;
-        st.steps += 1;
-        s = s_next;
-        q = q_next;
-        if step.terminated || step.truncated {
-            st.terminated = step.terminated;
-            st.truncated = step.truncated;
+        let (tr, terminated, truncated) = product_step(env, dfa, s, q, a)?;
+        on_step(s, q, a, tr.q_next);
+        if st.record(&tr, terminated, truncated) {
             break;
         }
+        (s, q) = (tr.s_next, tr.q_next);
     }
-    st.final_q = q;
-    st.success = dfa.is_accepting(q);
+    st.success = dfa.is_accepting(st.final_q);
     Ok(st)
 }
 
