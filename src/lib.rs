@@ -4,20 +4,17 @@
 //! implementation of CADENT (Context-Aware Distillation with
 //! Experience-gated Transfer).
 
+pub mod analysis;
 pub mod builtin;
 pub mod config;
 pub mod dfa;
 pub mod discretize;
 pub mod env;
 pub mod error;
-pub mod experiment;
 pub mod learn;
+pub mod orchestrate;
 pub mod plot;
-pub mod render;
-pub mod runner;
 pub mod store;
-pub mod sweep;
-pub mod tune;
 
 pub use config::EnvConfig;
 pub use dfa::Dfa;

@@ -191,7 +191,7 @@ fn sweep_measures_paired_gain_against_a_target_parameter() {
     ];
     let out = stdout(cadent(d.path()).args(args).args(["--method", "cadent"]));
     assert!(out.contains("cadent"), "{out}");
-    let r: cadent::sweep::SweepReport = serde_json::from_str(
+    let r: cadent::orchestrate::sweep::SweepReport = serde_json::from_str(
         &std::fs::read_to_string(
             d.path()
                 .join("results/dungeon_quest/sweep-target.slip.json"),

@@ -2,8 +2,8 @@
 //! the smoothing window, flagged Q-tables show in legends, identical inputs
 //! give byte-identical SVGs, and the DFA is exported with or without Graphviz.
 
-use cadent::experiment::synthetic::{write_env, SyntheticEnv, SyntheticMethod};
-use cadent::experiment::{write_report_with, ReportOptions, StatsConfig};
+use cadent::analysis::synthetic::{write_env, SyntheticEnv, SyntheticMethod};
+use cadent::analysis::{write_report_with, ReportOptions, StatsConfig};
 use cadent::plot::chart::{Figure, Panel, Series};
 use cadent::plot::dfa::DfaFigures;
 use cadent::plot::env_figures;

@@ -3,11 +3,11 @@
 //! ratio with censoring) and the summary of a synthetic results tree
 //! (claims, Q-out-of-range flags, byte-identical output).
 
-use cadent::experiment::results::{load_results, RunData, RunManifest};
-use cadent::experiment::stats::{self, Crossing, StepCurve};
-use cadent::experiment::summary::{summarize_env, StatsConfig, Verdict};
-use cadent::experiment::synthetic::{write_env, SyntheticEnv, SyntheticMethod};
-use cadent::experiment::{write_report_with, EnvResults, ReportOptions};
+use cadent::analysis::results::{load_results, RunData, RunManifest};
+use cadent::analysis::stats::{self, Crossing, StepCurve};
+use cadent::analysis::summary::{summarize_env, StatsConfig, Verdict};
+use cadent::analysis::synthetic::{write_env, SyntheticEnv, SyntheticMethod};
+use cadent::analysis::{write_report_with, EnvResults, ReportOptions};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::collections::BTreeMap;
@@ -632,6 +632,6 @@ fn an_unsolved_teacher_is_a_warning() {
         .warnings
         .iter()
         .any(|w| w.contains("greedy success 0.4 < target 0.95")));
-    let md = cadent::experiment::report::markdown(&[s], &[None], false);
+    let md = cadent::analysis::report::markdown(&[s], &[None], false);
     assert!(md.contains("greedy success 40%, target 95%, **not solved**, 3,000 training episodes"));
 }

@@ -5,7 +5,7 @@ use anyhow::{Context, Result};
 use cadent::config::EnvConfig;
 use cadent::env::Variant;
 use cadent::learn::Method;
-use cadent::runner::{self, RunRequest, TeacherRequest};
+use cadent::orchestrate::runner::{self, RunRequest, TeacherRequest};
 use cadent::store::Layout;
 use clap::Args;
 use rayon::prelude::*;
@@ -103,18 +103,18 @@ fn write_layouts(cfg: &EnvConfig, layout: &Layout) -> Result<()> {
         let title = format!("{} — {} variant ({})", cfg.name(), v, env.spec().size);
         for ext in ["svg", "png"] {
             let p = dir.join(format!("layout-{}.{ext}", v.name()));
-            cadent::render::render_scene(&scene, &[], &title, &p)?;
+            cadent::plot::render::render_scene(&scene, &[], &title, &p)?;
         }
     }
     Ok(())
 }
 
 fn report(dir: &Path, figures: bool) -> Result<()> {
-    let opts = cadent::experiment::ReportOptions {
+    let opts = cadent::analysis::ReportOptions {
         figures,
         ..Default::default()
     };
-    let r = cadent::experiment::write_report_with(dir, &opts).context("writing the report")?;
+    let r = cadent::analysis::write_report_with(dir, &opts).context("writing the report")?;
     println!(
         "report: {} files, summary in {}",
         r.files.len(),

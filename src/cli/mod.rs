@@ -11,7 +11,7 @@ use cadent::config::EnvConfig;
 use cadent::env::{EnvKind, Variant};
 use cadent::learn::teacher::describe_knowledge;
 use cadent::learn::Method;
-use cadent::runner::{self, RunReport, RunRequest, TeacherRequest};
+use cadent::orchestrate::runner::{self, RunReport, RunRequest, TeacherRequest};
 use cadent::store::Layout;
 use cadent::Error;
 use clap::builder::{PossibleValuesParser, TypedValueParser};

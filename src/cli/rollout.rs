@@ -260,7 +260,7 @@ pub struct RenderArgs {
 }
 
 pub fn render(a: RenderArgs) -> Result<()> {
-    cadent::render::ImageFormat::from_path(&a.out)?;
+    cadent::plot::render::ImageFormat::from_path(&a.out)?;
     let cfg = a.env.load(&[])?;
     let variant = variant_of(a.variant);
     let mut env = cfg.build(variant)?;
@@ -285,7 +285,7 @@ pub fn render(a: RenderArgs) -> Result<()> {
             .to_lowercase(),
         );
     }
-    cadent::render::render_scene(&scene, &path, &title, &a.out)?;
+    cadent::plot::render::render_scene(&scene, &path, &title, &a.out)?;
     println!("wrote {}", a.out.display());
     Ok(())
 }

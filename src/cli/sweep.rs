@@ -1,9 +1,9 @@
-//! `cadent sweep`: transfer gain against a target parameter (see `cadent::sweep`).
+//! `cadent sweep`: transfer gain against a target parameter (see `cadent::orchestrate::sweep`).
 
 use super::{check_counts, episodes_override, input_error, EnvArgs};
 use anyhow::Result;
 use cadent::learn::Method;
-use cadent::runner::{self, RunRequest, TeacherRequest};
+use cadent::orchestrate::runner::{self, RunRequest, TeacherRequest};
 use cadent::store::Layout;
 use clap::Args;
 use std::path::PathBuf;
@@ -62,15 +62,16 @@ pub fn run(a: SweepArgs) -> Result<()> {
         ..Default::default()
     };
     let seeds: Vec<u64> = (0..a.seeds).collect();
-    let plan = cadent::sweep::SweepPlan {
+    let plan = cadent::orchestrate::sweep::SweepPlan {
         key: a.param.clone(),
         values: a.values.clone(),
         methods,
         seeds,
     };
-    let report = cadent::sweep::sweep(&cfg, &overrides, &plan, &layout, &teacher, &req)?;
-    let files = cadent::sweep::write_outputs(&report, &layout)?;
-    print!("{}", cadent::sweep::table(&report));
+    let report =
+        cadent::orchestrate::sweep::sweep(&cfg, &overrides, &plan, &layout, &teacher, &req)?;
+    let files = cadent::orchestrate::sweep::write_outputs(&report, &layout)?;
+    print!("{}", cadent::orchestrate::sweep::table(&report));
     for f in files {
         println!("wrote {}", f.display());
     }

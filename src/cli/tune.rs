@@ -1,11 +1,11 @@
-//! `cadent tune`: equal-budget hyperparameter search (see `cadent::tune`).
+//! `cadent tune`: equal-budget hyperparameter search (see `cadent::orchestrate::tune`).
 
 use super::{input_error, EnvArgs};
 use anyhow::Result;
 use cadent::learn::Method;
-use cadent::runner::{self, TeacherRequest};
+use cadent::orchestrate::runner::{self, TeacherRequest};
+use cadent::orchestrate::tune::{self, TuneOptions, TUNED};
 use cadent::store::{atomic_write, Layout};
-use cadent::tune::{self, TuneOptions, TUNED};
 use clap::Args;
 use std::path::PathBuf;
 

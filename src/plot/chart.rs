@@ -7,8 +7,8 @@
 //! byte-identical SVG.
 
 use super::style::*;
+use crate::analysis::results::{temp_path_for, write_atomic};
 use crate::error::{Error, Result};
-use crate::experiment::results::{temp_path_for, write_atomic};
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;

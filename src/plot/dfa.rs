@@ -3,8 +3,8 @@
 //! with Graphviz `dot` when it is installed. When it is not, the outcome says
 //! so, and the report repeats it, rather than failing.
 
+use crate::analysis::results::write_atomic;
 use crate::error::{Error, Result};
-use crate::experiment::results::write_atomic;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};

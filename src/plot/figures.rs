@@ -21,9 +21,9 @@
 
 use super::chart::{Figure, HLine, Panel, Series};
 use super::style::{method_color, THRESHOLD_COLOR};
+use crate::analysis::methods;
+use crate::analysis::summary::{EnvSummary, MethodSummary};
 use crate::error::Result;
-use crate::experiment::methods;
-use crate::experiment::summary::{EnvSummary, MethodSummary};
 use std::path::{Path, PathBuf};
 
 /// Which quantity a panel shows.

@@ -4,7 +4,7 @@
 //!
 //! [`chart`] draws any [`Figure`] (titled panels of mean-and-band series with
 //! a legend beside each panel) to either backend; [`figures`] decides which
-//! figures an environment's [`crate::experiment::EnvSummary`] gets; [`dfa`]
+//! figures an environment's [`crate::analysis::EnvSummary`] gets; [`dfa`]
 //! exports the automaton. Text is laid out with the system's sans-serif font
 //! (plotters' `ttf` feature through font-kit/fontconfig), so a machine needs
 //! one installed font (DejaVu here); without one, drawing fails with an error
@@ -13,6 +13,7 @@
 pub mod chart;
 pub mod dfa;
 pub mod figures;
+pub mod render;
 pub mod style;
 
 pub use chart::{Figure, HLine, Panel, Series};

@@ -1,7 +1,7 @@
 //! Colours, fonts, sizes and number formats shared by every figure.
 
-use crate::experiment::methods::METHODS;
-use crate::experiment::summary::fnv1a;
+use crate::analysis::methods::METHODS;
+use crate::analysis::summary::fnv1a;
 use plotters::style::RGBColor;
 
 /// Font family of all text.

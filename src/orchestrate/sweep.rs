@@ -15,8 +15,8 @@
 use crate::config::EnvConfig;
 use crate::error::{Error, Result};
 use crate::learn::{Method, TeacherArtifact};
+use crate::orchestrate::runner::{self, RunReport, RunRequest};
 use crate::plot::{Figure, Panel, Series};
-use crate::runner::{self, RunReport, RunRequest};
 use crate::store::{atomic_write, Layout};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
@@ -235,7 +235,7 @@ pub fn write_outputs(r: &SweepReport, layout: &Layout) -> Result<Vec<std::path::
     let series = methods
         .iter()
         .map(|&m| Series {
-            label: crate::experiment::methods::display_name(m.name()).to_string(),
+            label: crate::analysis::methods::display_name(m.name()).to_string(),
             color: crate::plot::style::method_color(m.name()),
             points: r
                 .points
