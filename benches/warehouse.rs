@@ -6,7 +6,6 @@
 //!
 //! `cargo bench --bench warehouse`
 
-use cadent::config::EnvContext;
 use cadent::env::warehouse_robotics::{parse_factory, Sim, WarehouseRobotics};
 use cadent::env::Env;
 use cadent::{EnvConfig, Variant};
@@ -32,11 +31,7 @@ fn env(v: Variant) -> WarehouseRobotics {
     .map(|o| format!("{v}.{o}"))
     .collect();
     let cfg = EnvConfig::load("warehouse_robotics", &overrides).unwrap();
-    let ctx = EnvContext {
-        file: &cfg.file,
-        origin: &cfg.origin,
-        label: cfg.origin.label(),
-    };
+    let ctx = cfg.context();
     parse_factory(&ctx).unwrap().build_concrete(v)
 }
 

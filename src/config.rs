@@ -19,14 +19,15 @@
 
 use crate::builtin;
 use crate::dfa::{Dfa, DfaSpec};
+use crate::env::context::deserialize_table;
+pub use crate::env::context::{EnvContext, Origin, Rewards};
 use crate::env::registry::{self, EnvFactory, EnvKind};
 use crate::env::{Env, Variant};
 use crate::error::{check::Checker, ConfigError, Error, Result};
 use crate::learn::Method;
-use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::Arc;
 
 /// `[env]`.
@@ -40,22 +41,6 @@ pub struct Meta {
     /// One-line description.
     #[serde(default)]
     pub description: String,
-}
-
-/// `[rewards]`: the reward convention of the Automaton Distillation
-/// environments. A step's reward is `step + subgoal·(subgoals reached) +
-/// completion (if the task completed) + failure (if it failed)`.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Rewards {
-    /// Every step (default −0.1).
-    pub step: f64,
-    /// Each in-order subgoal (default +1).
-    pub subgoal: f64,
-    /// Task completion, which terminates (default +100).
-    pub completion: f64,
-    /// Entering a failure state, which terminates (default 0).
-    pub failure: f64,
 }
 
 /// `[learning]`: shared by every student method, so comparisons are fair.
@@ -251,104 +236,6 @@ pub struct EnvFile {
     pub target: toml::Table,
 }
 
-/// Where an environment file came from: maps are looked up by built-in name
-/// first, then relative to the file.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub enum Origin {
-    Builtin(&'static str),
-    Path(PathBuf),
-}
-
-impl Origin {
-    /// How the file is named in messages.
-    pub fn label(&self) -> String {
-        match self {
-            Origin::Builtin(n) => format!("envs/{n}.toml (built-in)"),
-            Origin::Path(p) => p.display().to_string(),
-        }
-    }
-
-    fn base_dir(&self) -> Option<PathBuf> {
-        match self {
-            Origin::Builtin(_) => None,
-            Origin::Path(p) => Some(p.parent().map(Path::to_path_buf).unwrap_or_default()),
-        }
-    }
-}
-
-/// What a kind-specific parser gets: the file, where it came from, and helpers.
-pub struct EnvContext<'a> {
-    pub file: &'a EnvFile,
-    pub origin: &'a Origin,
-    /// `origin.label()`.
-    pub label: String,
-}
-
-impl EnvContext<'_> {
-    /// The variant table deserialized into `T` (unknown keys rejected), with
-    /// errors naming `source.`/`target.` paths.
-    pub fn variant<T: DeserializeOwned>(&self, v: Variant) -> Result<T, ConfigError> {
-        let table = match v {
-            Variant::Source => &self.file.source,
-            Variant::Target => &self.file.target,
-        };
-        deserialize_table(table, &self.label, v.name())
-    }
-
-    /// A checker for keys under `source.`/`target.`.
-    pub fn checker(&self, v: Variant) -> Checker<'_> {
-        Checker::new(&self.label, v.name())
-    }
-
-    /// Loads a map (ASCII text): a built-in map name (`assets/maps/<name>`),
-    /// else a path relative to the environment file. `key` names the setting.
-    pub fn load_map(&self, name: &str, key: &str) -> Result<String, ConfigError> {
-        if let Some(text) = builtin::map(name) {
-            return Ok(text.to_string());
-        }
-        let candidates: Vec<PathBuf> = match self.origin.base_dir() {
-            Some(dir) => vec![dir.join(name)],
-            None => vec![PathBuf::from(name)],
-        };
-        for p in &candidates {
-            if let Ok(t) = std::fs::read_to_string(p) {
-                return Ok(t);
-            }
-        }
-        Err(ConfigError::new(
-            &self.label,
-            key,
-            format!(
-                "map `{name}` not found: it is neither a built-in map ({}) nor a readable file at {}",
-                builtin::map_names().join(", "),
-                candidates
-                    .iter()
-                    .map(|p| p.display().to_string())
-                    .collect::<Vec<_>>()
-                    .join(" or ")
-            ),
-        ))
-    }
-}
-
-/// Deserializes a TOML table into `T`; errors name `prefix.<path>`.
-pub fn deserialize_table<T: DeserializeOwned>(
-    table: &toml::Table,
-    file: &str,
-    prefix: &str,
-) -> Result<T, ConfigError> {
-    let value = toml::Value::Table(table.clone());
-    serde_path_to_error::deserialize(value).map_err(|e| {
-        let path = e.path().to_string();
-        let key = match (prefix.is_empty(), path == ".") {
-            (true, _) => path,
-            (false, true) => prefix.to_string(),
-            (false, false) => format!("{prefix}.{path}"),
-        };
-        ConfigError::new(file, key, e.into_inner().to_string())
-    })
-}
-
 /// A validated environment configuration: the file, its DFA, and a factory
 /// for both variants.
 #[derive(Clone)]
@@ -387,12 +274,7 @@ impl EnvConfig {
         }
         let file: EnvFile = deserialize_table(&table, &label, "")?;
         validate_common(&file, &label)?;
-        let ctx = EnvContext {
-            file: &file,
-            origin: &origin,
-            label: label.clone(),
-        };
-        let factory = registry::parse(file.env.kind, &ctx)?;
+        let factory = registry::parse(file.env.kind, &context(&file, &origin))?;
         let dfa = Dfa::from_spec(&file.dfa, &factory.labels(), &label)?;
         Ok(EnvConfig {
             file,
@@ -404,6 +286,11 @@ impl EnvConfig {
 
     pub fn name(&self) -> &str {
         &self.file.env.name
+    }
+
+    /// What the environment's parser sees of this configuration.
+    pub fn context(&self) -> EnvContext<'_> {
+        context(&self.file, &self.origin)
     }
 
     /// Builds a fresh environment of one variant.
@@ -451,6 +338,18 @@ impl EnvConfig {
     /// The resolved file as TOML text.
     pub fn to_toml(&self) -> String {
         toml::to_string(&self.file).unwrap_or_default()
+    }
+}
+
+fn context<'a>(file: &'a EnvFile, origin: &'a Origin) -> EnvContext<'a> {
+    EnvContext {
+        name: &file.env.name,
+        rewards: file.rewards,
+        dfa: &file.dfa,
+        source: &file.source,
+        target: &file.target,
+        origin,
+        label: origin.label(),
     }
 }
 

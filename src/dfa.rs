@@ -18,8 +18,8 @@
 //! ]
 //! ```
 
-use crate::env::Labels;
 use crate::error::ConfigError;
+use crate::spaces::Labels;
 use serde::{Deserialize, Serialize};
 
 /// One transition as written in the file.

@@ -17,8 +17,8 @@
 //! varies slowest). Observation components not listed are ignored. A
 //! non-finite observation is an error, never an index.
 
-use crate::env::{Obs, ObsDim};
 use crate::error::{ConfigError, EnvError};
+use crate::spaces::{Obs, ObsDim};
 use serde::{Deserialize, Serialize};
 
 /// One dimension as written in the file.

@@ -14,6 +14,7 @@ pub mod error;
 pub mod learn;
 pub mod orchestrate;
 pub mod plot;
+pub mod spaces;
 pub mod store;
 
 pub use config::EnvConfig;

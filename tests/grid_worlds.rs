@@ -23,11 +23,7 @@ fn load(name: &str, sets: &[&str]) -> EnvConfig {
 }
 
 fn ctx(cfg: &EnvConfig) -> EnvContext<'_> {
-    EnvContext {
-        file: &cfg.file,
-        origin: &cfg.origin,
-        label: cfg.origin.label(),
-    }
+    cfg.context()
 }
 
 fn bc_env(cfg: &EnvConfig, v: Variant) -> GridEnv<BlindCraftsman> {

@@ -1,7 +1,6 @@
 //! Warehouse Robotics: API contract, physics sanity, workflow, battery,
 //! reset exactness and configuration rejection.
 
-use cadent::config::EnvContext;
 use cadent::env::checker::{check_env, CheckOptions};
 use cadent::env::warehouse_robotics::{
     parse_factory, Factory, Station, WarehouseRobotics, LABELS, STAGE_DONE,
@@ -25,11 +24,7 @@ fn load(overrides: &[&str]) -> EnvConfig {
 }
 
 fn factory_of(cfg: &EnvConfig) -> Factory {
-    let ctx = EnvContext {
-        file: &cfg.file,
-        origin: &cfg.origin,
-        label: cfg.origin.label(),
-    };
+    let ctx = cfg.context();
     parse_factory(&ctx).expect("validated")
 }
 

@@ -69,8 +69,8 @@
 //! ## Version history
 //! - v0 (cadent 0.1): Gymnasium `MountainCar-v0` dynamics, float64.
 
-use crate::config::EnvContext;
 use crate::discretize::{Discretizer, DiscretizerSpec};
+use crate::env::context::EnvContext;
 use crate::env::registry::EnvFactory;
 use crate::env::{Env, EnvSpec, Labels, Obs, ObsDim, Scene, Step, Variant};
 use crate::error::{ConfigError, EnvError, Result};
@@ -169,8 +169,8 @@ pub fn parse(ctx: &EnvContext) -> Result<Box<dyn EnvFactory>, ConfigError> {
     let source = parse_variant(ctx, Variant::Source)?;
     let target = parse_variant(ctx, Variant::Target)?;
     Ok(Box::new(Factory {
-        name: ctx.file.env.name.clone(),
-        rewards: (ctx.file.rewards.step, ctx.file.rewards.completion),
+        name: ctx.name.to_string(),
+        rewards: (ctx.rewards.step, ctx.rewards.completion),
         source,
         target,
     }))

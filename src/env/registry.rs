@@ -1,7 +1,7 @@
 //! Which simulator an environment file configures, and the dispatch from a
 //! parsed file to a factory that builds both variants.
 
-use crate::config::EnvContext;
+use crate::env::context::EnvContext;
 use crate::env::{Env, Variant};
 use crate::error::{ConfigError, Result};
 use serde::{Deserialize, Serialize};

@@ -17,8 +17,8 @@
 //! Every update touches only `(s, q, a)` (and, for gated methods, its volatility).
 
 use crate::config::{Learning, Transfer};
+use crate::learn::knowledge::TeacherKnowledge;
 use crate::learn::qtable::{softmax, QTable, MAX_ACTIONS};
-use crate::learn::teacher::TeacherKnowledge;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 

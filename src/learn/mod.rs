@@ -2,13 +2,13 @@
 //! student methods, the teacher pipeline and one student run.
 
 pub mod episode;
+pub mod knowledge;
 pub mod methods;
 pub mod qtable;
 pub mod student;
 pub mod teacher;
 
+pub use knowledge::TeacherKnowledge;
 pub use methods::{Hyper, Learner, Method, Transition, UpdateInfo};
 pub use qtable::QTable;
-pub use teacher::{
-    train_teacher, TeacherArtifact, TeacherKnowledge, TeacherOptions, TrainedTeacher,
-};
+pub use teacher::{train_teacher, TeacherArtifact, TeacherOptions, TrainedTeacher};

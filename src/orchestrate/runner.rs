@@ -9,8 +9,9 @@
 use crate::config::EnvConfig;
 use crate::env::Variant;
 use crate::error::{Error, Result};
+use crate::learn::knowledge::TeacherKnowledge;
 use crate::learn::student::{csv_text, run_student};
-use crate::learn::teacher::{train_teacher, TeacherArtifact, TeacherKnowledge, TeacherOptions};
+use crate::learn::teacher::{train_teacher, TeacherArtifact, TeacherOptions};
 use crate::learn::Method;
 use crate::store::{
     self, atomic_write, run_hash, sha256_hex, Layout, RunManifest, RunState, TeacherRef,

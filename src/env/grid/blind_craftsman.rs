@@ -90,7 +90,7 @@
 
 use super::engine::{int_in, invalid_obs, Effects, Game, GridEnv, Outcome};
 use super::map::{self, Tile, TileDef};
-use crate::config::EnvContext;
+use crate::env::context::EnvContext;
 use crate::env::{ObsDim, Variant, MAX_LABELS};
 use crate::error::{ConfigError, EnvError};
 use serde::Deserialize;

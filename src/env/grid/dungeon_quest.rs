@@ -84,7 +84,7 @@
 
 use super::engine::{flag, invalid_obs, Effects, Game, GridEnv, Outcome};
 use super::map::{self, Tile, TileDef};
-use crate::config::EnvContext;
+use crate::env::context::EnvContext;
 use crate::env::{ObsDim, Variant};
 use crate::error::{ConfigError, EnvError};
 use serde::Deserialize;

@@ -23,7 +23,7 @@
 //! index in `0..n_states` is a reachable state and vice versa.
 
 use super::map::{Map, Tile};
-use crate::config::{EnvContext, Rewards};
+use crate::env::context::{EnvContext, Rewards};
 use crate::env::{Env, EnvSpec, Labels, Obs, ObsDim, Scene, Step, Variant, MAX_OBS};
 // `Obs`'s fields are private to `crate::env`, which this module is inside;
 // the engine writes them in place (see `GridEnv::obs`).
@@ -154,7 +154,7 @@ impl<G: Game> GridEnv<G> {
         game: G,
         settings: Settings,
     ) -> Result<Self, ConfigError> {
-        let (name, rewards, file) = (&ctx.file.env.name, ctx.file.rewards, &ctx.label);
+        let (name, rewards, file) = (&ctx.name, ctx.rewards, &ctx.label);
         let key = format!("{variant}.map");
         let n_inv = game.n_inv();
         let n_states = map.n_cells().saturating_mul(n_inv);

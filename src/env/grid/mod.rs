@@ -18,8 +18,8 @@ pub use blind_craftsman::BlindCraftsman;
 pub use dungeon_quest::DungeonQuest;
 pub use engine::{Game, GridEnv, Settings, ACTIONS, INTERACT, NOOP};
 
-use crate::config::EnvContext;
 use crate::dfa::Dfa;
+use crate::env::context::EnvContext;
 use crate::env::registry::{EnvFactory, EnvKind};
 use crate::env::{Env, Variant};
 use crate::error::{check::Checker, ConfigError, Result};
@@ -82,7 +82,7 @@ fn factory<G: Game>(
     let source = parse_variant(ctx, Variant::Source)?;
     let target = parse_variant(ctx, Variant::Target)?;
     let labels = source.spec().labels.clone();
-    let dfa = Dfa::from_spec(&ctx.file.dfa, &labels, &ctx.label)?;
+    let dfa = Dfa::from_spec(ctx.dfa, &labels, &ctx.label)?;
     for env in [&source, &target] {
         check_dfa(&dfa, env.game(), env.spec().variant, &ctx.label)?;
     }

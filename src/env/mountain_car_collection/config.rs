@@ -2,8 +2,8 @@
 //! typed structs (unknown keys rejected) and their range checks. Every value
 //! of both variants is checked here, before any world is built.
 
-use crate::config::EnvContext;
 use crate::discretize::{Discretizer, DiscretizerSpec};
+use crate::env::context::EnvContext;
 use crate::env::{ObsDim, Variant};
 use crate::error::{check::Checker, ConfigError};
 use serde::Deserialize;

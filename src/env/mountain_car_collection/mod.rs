@@ -113,7 +113,7 @@
 pub mod config;
 pub mod world;
 
-use crate::config::{EnvConfig, EnvContext};
+use crate::env::context::EnvContext;
 use crate::env::registry::EnvFactory;
 use crate::env::{Env, EnvSpec, Labels, Obs, ObsDim, Scene, Step, Variant};
 use crate::error::{ConfigError, EnvError, Result};
@@ -184,7 +184,7 @@ pub fn parse(ctx: &EnvContext) -> Result<Box<dyn EnvFactory>, ConfigError> {
     let source = config::parse_variant(ctx, Variant::Source, &obs_names())?;
     let target = config::parse_variant(ctx, Variant::Target, &obs_names())?;
     Ok(Box::new(Factory {
-        name: ctx.file.env.name.clone(),
+        name: ctx.name.to_string(),
         rewards: rewards_of(ctx),
         source,
         target,
@@ -192,7 +192,7 @@ pub fn parse(ctx: &EnvContext) -> Result<Box<dyn EnvFactory>, ConfigError> {
 }
 
 fn rewards_of(ctx: &EnvContext) -> RewardCfg {
-    let r = &ctx.file.rewards;
+    let r = &ctx.rewards;
     RewardCfg {
         step: r.step,
         subgoal: r.subgoal,
@@ -201,22 +201,11 @@ fn rewards_of(ctx: &EnvContext) -> RewardCfg {
     }
 }
 
-/// The concrete environment of one variant of a loaded configuration (for
-/// tests and benches that need the rapier world; learners use
-/// [`EnvConfig::build`]).
-pub fn from_config(cfg: &EnvConfig, v: Variant) -> Result<MountainCarCollection, ConfigError> {
-    let ctx = EnvContext {
-        file: &cfg.file,
-        origin: &cfg.origin,
-        label: cfg.origin.label(),
-    };
-    let p = config::parse_variant(&ctx, v, &obs_names())?;
-    Ok(MountainCarCollection::new(
-        &cfg.file.env.name,
-        v,
-        p,
-        rewards_of(&ctx),
-    ))
+/// The concrete environment of one variant (for tests and benches that need
+/// the rapier world; learners use `EnvConfig::build`).
+pub fn from_context(ctx: &EnvContext, v: Variant) -> Result<MountainCarCollection, ConfigError> {
+    let p = config::parse_variant(ctx, v, &obs_names())?;
+    Ok(MountainCarCollection::new(ctx.name, v, p, rewards_of(ctx)))
 }
 
 struct Factory {

@@ -6,8 +6,8 @@
 
 use super::map::Map;
 use super::{obs_dims, LABELS};
-use crate::config::{EnvContext, Rewards};
 use crate::discretize::{Discretizer, DiscretizerSpec};
+use crate::env::context::{EnvContext, Rewards};
 use crate::env::Variant;
 use crate::error::ConfigError;
 use serde::{Deserialize, Serialize};
@@ -265,7 +265,7 @@ pub fn parse_variant(ctx: &EnvContext, v: Variant) -> Result<VariantConfig, Conf
     let discretizer = Discretizer::new(&raw.discretizer, &dims, &ctx.label, &c.key("discretizer"))?;
     debug_assert_eq!(LABELS.len(), 5);
     Ok(VariantConfig {
-        name: ctx.file.env.name.clone(),
+        name: ctx.name.to_string(),
         variant: v,
         map_name: raw.map,
         map,
@@ -275,7 +275,7 @@ pub fn parse_variant(ctx: &EnvContext, v: Variant) -> Result<VariantConfig, Conf
         physics,
         battery,
         discretizer,
-        rewards: ctx.file.rewards,
+        rewards: ctx.rewards,
     })
 }
 

@@ -184,7 +184,7 @@ pub use env::{WarehouseRobotics, STAGE_DONE};
 pub use map::{Map, Station};
 pub use world::Sim;
 
-use crate::config::EnvContext;
+use crate::env::context::EnvContext;
 use crate::env::registry::EnvFactory;
 use crate::env::{Env, ObsDim, Variant};
 use crate::error::{ConfigError, Result};

@@ -1,0 +1,126 @@
+//! The values an environment step produces, shared by the environments, the
+//! automaton ([`crate::dfa`]) and the discretizer ([`crate::discretize`]):
+//! observations, their declared components, and the labels of a step.
+
+use serde::Serialize;
+
+/// Largest observation dimension any environment uses.
+pub const MAX_OBS: usize = 16;
+/// Largest number of labels one step can report.
+pub const MAX_LABELS: usize = 8;
+
+/// An observation: a small fixed-capacity vector of `f64` (no allocation per step).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Obs {
+    pub(crate) len: u8,
+    pub(crate) values: [f64; MAX_OBS],
+}
+
+impl Obs {
+    /// Copies `values` (at most [`MAX_OBS`] of them).
+    pub fn from_slice(values: &[f64]) -> Self {
+        assert!(values.len() <= MAX_OBS, "observation longer than MAX_OBS");
+        let mut v = [0.0; MAX_OBS];
+        v[..values.len()].copy_from_slice(values);
+        Obs {
+            len: values.len() as u8,
+            values: v,
+        }
+    }
+
+    pub fn as_slice(&self) -> &[f64] {
+        &self.values[..self.len as usize]
+    }
+
+    pub fn len(&self) -> usize {
+        self.len as usize
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// The first non-finite component, if any.
+    pub fn first_non_finite(&self) -> Option<(usize, f64)> {
+        self.as_slice()
+            .iter()
+            .copied()
+            .enumerate()
+            .find(|(_, v)| !v.is_finite())
+    }
+}
+
+impl std::ops::Index<usize> for Obs {
+    type Output = f64;
+    fn index(&self, i: usize) -> &f64 {
+        &self.as_slice()[i]
+    }
+}
+
+/// The labels (atomic propositions) that hold after a step, as indices into
+/// [`EnvSpec::labels`], in the order the environment reports them. The DFA
+/// consumes them in this order; a label may repeat (e.g. one `factory` per tool).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Labels {
+    len: u8,
+    ids: [u8; MAX_LABELS],
+}
+
+impl Labels {
+    pub const fn new() -> Self {
+        Labels {
+            len: 0,
+            ids: [0; MAX_LABELS],
+        }
+    }
+
+    /// Appends a label id. Panics if more than [`MAX_LABELS`] are pushed (a bug in an env).
+    pub fn push(&mut self, id: usize) {
+        assert!(
+            (self.len as usize) < MAX_LABELS,
+            "too many labels in one step"
+        );
+        self.ids[self.len as usize] = id as u8;
+        self.len += 1;
+    }
+
+    pub fn as_slice(&self) -> &[u8] {
+        &self.ids[..self.len as usize]
+    }
+
+    pub fn iter(&self) -> impl Iterator<Item = usize> + '_ {
+        self.as_slice().iter().map(|&i| i as usize)
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    pub fn len(&self) -> usize {
+        self.len as usize
+    }
+
+    pub fn contains(&self, id: usize) -> bool {
+        self.as_slice().iter().any(|&i| i as usize == id)
+    }
+}
+
+/// One observation component: name, declared bounds and unit.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ObsDim {
+    pub name: String,
+    pub low: f64,
+    pub high: f64,
+    pub unit: String,
+}
+
+impl ObsDim {
+    pub fn new(name: &str, low: f64, high: f64, unit: &str) -> Self {
+        ObsDim {
+            name: name.to_string(),
+            low,
+            high,
+            unit: unit.to_string(),
+        }
+    }
+}
