@@ -36,7 +36,7 @@ fn update_only(c: &mut Criterion) {
         .collect();
     let mut g = c.benchmark_group("update");
     g.throughput(Throughput::Elements(transitions.len() as u64));
-    for m in Method::ALL {
+    for &m in Method::ALL {
         let hp = Hyper::new(&cfg.file.learning, &cfg.file.transfer.for_method(m));
         let mut l = Learner::new(m, hp, n_s, n_q, n_a, Some(teacher.clone()));
         g.bench_with_input(BenchmarkId::from_parameter(m.name()), &m, |b, _| {
@@ -61,7 +61,7 @@ fn step_plus_update(c: &mut Criterion) {
         // Throughput per 1000 steps; episodes run whole, time is scaled to the steps taken.
         const UNIT: u64 = 1000;
         g.throughput(Throughput::Elements(UNIT));
-        for m in Method::ALL {
+        for &m in Method::ALL {
             let hp = Hyper::new(&cfg.file.learning, &cfg.file.transfer.for_method(m));
             let mut l = Learner::new(
                 m,

@@ -2,10 +2,10 @@
 //! × 500 episodes, 2000 bootstrap resamples per comparison) and drawing one
 //! learning-curve figure as SVG.
 
-use cadent::analysis::methods::METHODS;
 use cadent::analysis::results::load_env;
 use cadent::analysis::summary::{summarize_env, StatsConfig};
 use cadent::analysis::synthetic::{write_env, SyntheticEnv, SyntheticMethod};
+use cadent::method::METHODS;
 use cadent::plot::env_figures;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 

@@ -24,7 +24,7 @@ pub use crate::env::context::{EnvContext, Origin, Rewards};
 use crate::env::registry::{self, EnvFactory, EnvKind};
 use crate::env::{Env, Variant};
 use crate::error::{check::Checker, ConfigError, Error, Result};
-use crate::learn::Method;
+pub use crate::method::{Transfer, TransferFile, TransferOverride};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use std::path::Path;
@@ -83,143 +83,6 @@ pub struct TeacherCfg {
     pub tau: f64,
     /// Default teacher seed.
     pub seed: u64,
-}
-
-/// `[transfer]`: hyperparameters of the transfer methods.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Transfer {
-    /// λ_AD, scale of the automaton reward `r_AD = λ_AD·Q_AD(q,q')` (eq. 5).
-    pub lambda_ad: f64,
-    /// λ_PD, scale of the policy term `g_PD = λ_PD(π_T − π_S)` (eq. 6).
-    pub lambda_pd: f64,
-    /// η, learning rate of the volatility tracker (eq. 7), in (0, 1].
-    pub eta: f64,
-    /// k, sharpness of the trust gate (eq. 8), > 0.
-    pub k: f64,
-    /// θ, confidence threshold of the trust gate in reward units (eq. 8), >= 0.
-    pub theta: f64,
-    /// Initial volatility V_0 (paper: 0, i.e. the gate starts out trusting the student).
-    pub v_init: f64,
-    /// τ_S, temperature of the student softmax π_S (1 = no temperature, as Algorithm 1).
-    pub tau_s: f64,
-    /// w0, initial blend weight of `ad_blend`, in [0, 1].
-    pub w0: f64,
-    /// ρ, per-visit decay of the `ad_blend` weight `w = w0·ρ^n`, in [0, 1].
-    pub rho: f64,
-    /// Fixed trust ω of the `cadent_fixed_trust` ablation (paper: 0.5), in [0, 1].
-    pub fixed_trust: f64,
-}
-
-/// Per-method overrides of [`Transfer`] keys (`[transfer.cadent]`, …):
-/// each method can carry its own tuned values (see `cadent tune`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TransferOverride {
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub lambda_ad: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub lambda_pd: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub eta: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub k: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub theta: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub v_init: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub tau_s: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub w0: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub rho: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub fixed_trust: Option<f64>,
-}
-
-impl TransferOverride {
-    /// `base` with these overrides applied.
-    pub fn apply(&self, base: Transfer) -> Transfer {
-        Transfer {
-            lambda_ad: self.lambda_ad.unwrap_or(base.lambda_ad),
-            lambda_pd: self.lambda_pd.unwrap_or(base.lambda_pd),
-            eta: self.eta.unwrap_or(base.eta),
-            k: self.k.unwrap_or(base.k),
-            theta: self.theta.unwrap_or(base.theta),
-            v_init: self.v_init.unwrap_or(base.v_init),
-            tau_s: self.tau_s.unwrap_or(base.tau_s),
-            w0: self.w0.unwrap_or(base.w0),
-            rho: self.rho.unwrap_or(base.rho),
-            fixed_trust: self.fixed_trust.unwrap_or(base.fixed_trust),
-        }
-    }
-}
-
-/// `[transfer]` as written: shared values plus optional per-method tables.
-/// `[transfer.cadent]` also applies to the three CADENT ablations, so an
-/// ablation differs from `cadent` only in the component it removes.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TransferFile {
-    pub lambda_ad: f64,
-    pub lambda_pd: f64,
-    pub eta: f64,
-    pub k: f64,
-    pub theta: f64,
-    pub v_init: f64,
-    pub tau_s: f64,
-    pub w0: f64,
-    pub rho: f64,
-    pub fixed_trust: f64,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub ad: Option<TransferOverride>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub ad_blend: Option<TransferOverride>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub pd: Option<TransferOverride>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub cadent: Option<TransferOverride>,
-}
-
-impl TransferFile {
-    /// The shared values.
-    pub fn base(&self) -> Transfer {
-        Transfer {
-            lambda_ad: self.lambda_ad,
-            lambda_pd: self.lambda_pd,
-            eta: self.eta,
-            k: self.k,
-            theta: self.theta,
-            v_init: self.v_init,
-            tau_s: self.tau_s,
-            w0: self.w0,
-            rho: self.rho,
-            fixed_trust: self.fixed_trust,
-        }
-    }
-
-    /// The override table that applies to `m`, and its name.
-    pub fn override_for(&self, m: Method) -> (Option<&TransferOverride>, &'static str) {
-        match m {
-            Method::NoTransfer => (None, ""),
-            Method::Ad => (self.ad.as_ref(), "ad"),
-            Method::AdBlend => (self.ad_blend.as_ref(), "ad_blend"),
-            Method::Pd => (self.pd.as_ref(), "pd"),
-            Method::Cadent
-            | Method::CadentFixedTrust
-            | Method::CadentAdOnly
-            | Method::CadentPdOnly => (self.cadent.as_ref(), "cadent"),
-        }
-    }
-
-    /// The hyperparameters `m` uses: shared values with its overrides applied.
-    pub fn for_method(&self, m: Method) -> Transfer {
-        match self.override_for(m).0 {
-            Some(o) => o.apply(self.base()),
-            None => self.base(),
-        }
-    }
 }
 
 /// The whole file, after overrides, before kind-specific parsing.
@@ -514,31 +377,7 @@ fn validate_common(f: &EnvFile, file: &str) -> Result<(), ConfigError> {
     t.left_open("target_success", f.teacher.target_success, 0.0, 1.0)?;
     t.positive("tau", f.teacher.tau)?;
 
-    validate_transfer(&f.transfer.base(), &Checker::new(file, "transfer"))?;
-    for m in [Method::Ad, Method::AdBlend, Method::Pd, Method::Cadent] {
-        if let (Some(_), name) = f.transfer.override_for(m) {
-            validate_transfer(
-                &f.transfer.for_method(m),
-                &Checker::new(file, format!("transfer.{name}")),
-            )?;
-        }
-    }
-    Ok(())
-}
-
-/// Range checks of transfer hyperparameters.
-fn validate_transfer(t: &Transfer, x: &Checker) -> Result<(), ConfigError> {
-    x.finite("lambda_ad", t.lambda_ad)?;
-    x.finite("lambda_pd", t.lambda_pd)?;
-    x.left_open("eta", t.eta, 0.0, 1.0)?;
-    x.positive("k", t.k)?;
-    x.non_negative("theta", t.theta)?;
-    x.non_negative("v_init", t.v_init)?;
-    x.positive("tau_s", t.tau_s)?;
-    x.closed("w0", t.w0, 0.0, 1.0)?;
-    x.closed("rho", t.rho, 0.0, 1.0)?;
-    x.closed("fixed_trust", t.fixed_trust, 0.0, 1.0)?;
-    Ok(())
+    f.transfer.validate(file)
 }
 
 #[cfg(test)]

@@ -52,7 +52,7 @@ fn run_writes_csv_and_manifest_for_every_method() {
         .success();
     let stdout = String::from_utf8_lossy(&out.get_output().stdout).to_string();
     assert!(stdout.contains("cadent"), "{stdout}");
-    for m in cadent::learn::Method::ALL {
+    for &m in cadent::learn::Method::ALL {
         for seed in 0..2 {
             let csv = d.path().join(format!(
                 "results/dungeon_quest/{}/seed-{seed}.csv",

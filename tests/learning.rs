@@ -297,7 +297,7 @@ fn distillation_follows_equations_3_and_4() {
 #[test]
 fn trace_replays_to_the_same_q_table() {
     let d = dfa();
-    for m in Method::ALL {
+    for &m in Method::ALL {
         let mut env = KeyDoor::new();
         let h = hyper(0.2);
         let mut l = Learner::new(m, h, LEN * 2, d.n_states(), 3, Some(knowledge()));

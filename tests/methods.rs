@@ -2,7 +2,7 @@
 //! and Algorithm 1's documented behaviour (gate collapse) is reproduced.
 
 use cadent::config::{Learning, Transfer};
-use cadent::learn::methods::trust_gate;
+use cadent::learn::update::trust_gate;
 use cadent::learn::{Hyper, Learner, Method, TeacherKnowledge, Transition};
 use std::sync::Arc;
 
@@ -265,7 +265,7 @@ fn cadent_pd_only_drops_the_automaton_term() {
 
 #[test]
 fn updates_touch_only_the_visited_pair() {
-    for m in Method::ALL {
+    for &m in Method::ALL {
         let mut l = learner(m);
         let before = l.q.clone();
         let t = transitions()[0];
@@ -374,7 +374,7 @@ fn per_method_transfer_tables_override_the_shared_values() {
         p.for_method(Method::Cadent).lambda_pd,
         "only the keys set change"
     );
-    assert_eq!(t.for_method(Method::NoTransfer), t.base());
+    assert_eq!(t.for_method(Method::NoTransfer), t.base);
     let e =
         cadent::EnvConfig::load("dungeon_quest", &["transfer.cadent.eta=0".into()]).unwrap_err();
     assert!(e.to_string().contains("transfer.cadent.eta"), "{e}");

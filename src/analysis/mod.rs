@@ -1,7 +1,6 @@
 //! Experiment results on disk, their statistics, and the report (summary
 //! tables and figures) built from them.
 
-pub mod methods;
 pub mod report;
 pub mod results;
 pub mod stats;

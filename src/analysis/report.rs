@@ -13,11 +13,11 @@
 //! `summary.json`, `summary.md` and SVG files (no timestamps or absolute
 //! paths; fixed orders; seeded bootstrap).
 
-use super::methods;
 use super::results::{load_results, write_atomic};
 use super::stats::{Crossing, Interval, MeanSe};
 use super::summary::{seeds_text, summarize_env, ClaimUnit, EnvSummary, StatsConfig};
 use crate::error::{Error, Result};
+use crate::method::table::{self as methods, is_ablation};
 use crate::plot::dfa::{write_dfa_figures, DfaFigures};
 use crate::plot::figures::{suite_figures, write_env_figures, write_figures};
 use std::fmt::Write as _;
@@ -439,7 +439,7 @@ fn env_section(s: &mut String, e: &EnvSummary, dfa: Option<&DfaFigures>, figures
         let _ = writeln!(s, "Figures (SVG and PNG in `{}/figures/`):", e.env);
         for (stem, title) in FIGURES {
             let exists = match stem {
-                "ablation" => e.methods.iter().any(|m| methods::is_ablation(&m.method)),
+                "ablation" => e.methods.iter().any(|m| is_ablation(&m.method)),
                 "trust_per_episode" => e
                     .methods
                     .iter()

@@ -152,10 +152,10 @@ pub struct EnvResults {
 }
 
 impl EnvResults {
-    /// Method names in display order ([`super::methods::sort_methods`]).
+    /// Method names in method-table order ([`crate::method::table::sort_names`]).
     pub fn method_names(&self) -> Vec<String> {
         let mut v: Vec<String> = self.methods.keys().cloned().collect();
-        super::methods::sort_methods(&mut v);
+        crate::method::table::sort_names(&mut v);
         v
     }
 }

@@ -51,10 +51,11 @@
 //!   per method, in the warnings, and in the notes of every claim that
 //!   involves the method; figure legends mark them.
 
-use super::methods::{self, CADENT, NO_TRANSFER};
 use super::results::{EnvResults, RunData, TeacherInfo};
 use super::stats::{self, Crossing, Interval, MeanSe, StepCurve};
 use crate::error::{Error, Result};
+use crate::method::table::{self as methods, MethodInfo, Role, METHODS};
+use crate::method::Ablates;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -570,16 +571,19 @@ pub fn summarize_env(env: &EnvResults, cfg: &StatsConfig) -> Result<EnvSummary> 
     // method against no_transfer.
     let find = |n: &str| prepared.iter().find(|p| p.name == n);
     let mut pairs: Vec<(&Prepared, &Prepared)> = Vec::new();
-    if let Some(c) = find(CADENT) {
-        for p in prepared.iter().filter(|p| p.name != CADENT) {
+    if let Some(c) = find(methods::role_name(Role::Proposed)) {
+        for p in prepared
+            .iter()
+            .filter(|p| p.name != methods::role_name(Role::Proposed))
+        {
             pairs.push((c, p));
         }
     }
-    if let Some(nt) = find(NO_TRANSFER) {
-        for p in prepared
-            .iter()
-            .filter(|p| p.name != NO_TRANSFER && p.name != CADENT)
-        {
+    if let Some(nt) = find(methods::role_name(Role::Reference)) {
+        for p in prepared.iter().filter(|p| {
+            p.name != methods::role_name(Role::Reference)
+                && p.name != methods::role_name(Role::Proposed)
+        }) {
             pairs.push((p, nt));
         }
     }
@@ -600,7 +604,7 @@ pub fn summarize_env(env: &EnvResults, cfg: &StatsConfig) -> Result<EnvSummary> 
             ));
         }
     }
-    if find(CADENT).is_none() {
+    if find(methods::role_name(Role::Proposed)).is_none() {
         warnings.push("no `cadent` runs: the paper's claims cannot be checked".to_string());
     }
 
@@ -727,7 +731,7 @@ fn summarize_method(
     let q_max = fold(|m| m.q_max, f64::max);
     let q_allowed = manifests.iter().flatten().find_map(|m| m.q_allowed);
     // `cadent run` writes 0 for ungated methods: only gated ones have a share.
-    let gated = methods::info(&p.name).is_some_and(|m| m.gated) || has_any_trust;
+    let gated = methods::info(&p.name).is_some_and(|m| m.is_gated()) || has_any_trust;
     let shares: Vec<f64> = manifests
         .iter()
         .flatten()
@@ -895,7 +899,8 @@ struct ClaimSpec {
     source: &'static str,
     metric: Metric,
     claimed: Option<(f64, f64)>,
-    baselines: &'static [&'static str],
+    /// Which methods the claim compares the proposed method against.
+    against: fn(&MethodInfo) -> bool,
 }
 
 const CLAIMS: [ClaimSpec; 4] = [
@@ -904,28 +909,33 @@ const CLAIMS: [ClaimSpec; 4] = [
         source: "SPEC §4; paper §5, Key Findings (1)",
         metric: Metric::FewerSamples,
         claimed: Some((0.4, 0.6)),
-        baselines: &["no_transfer", "ad", "ad_blend", "pd"],
+        against: MethodInfo::is_comparison_baseline,
     },
     ClaimSpec {
         claim: "20–40% fewer steps per episode than No Transfer",
         source: "SPEC §4; paper §5, Steps per Episode",
         metric: Metric::StepsReduction,
         claimed: Some((0.2, 0.4)),
-        baselines: &["no_transfer"],
+        against: |m| m.role == Role::Reference,
     },
     ClaimSpec {
         claim: "superior asymptotic performance",
         source: "paper abstract and §5, Key Findings (2)",
         metric: Metric::AsymptoticGain,
         claimed: None,
-        baselines: &["no_transfer", "ad", "ad_blend", "pd"],
+        against: MethodInfo::is_comparison_baseline,
     },
     ClaimSpec {
         claim: "AD Only and PD Only learn slower than full CADENT",
         source: "paper §5, Ablation Study",
         metric: Metric::FewerSamples,
         claimed: None,
-        baselines: &["cadent_ad_only", "cadent_pd_only"],
+        against: |m| {
+            matches!(
+                m.role,
+                Role::Ablation(Ablates::AutomatonTerm | Ablates::PolicyTerm)
+            )
+        },
     },
 ];
 
@@ -935,7 +945,7 @@ const FIXED_TRUST_CLAIM: ClaimSpec = ClaimSpec {
     source: "paper §5, Ablation Study",
     metric: Metric::AsymptoticGain,
     claimed: None,
-    baselines: &["cadent_fixed_trust"],
+    against: |m| m.role == Role::Ablation(Ablates::Gate),
 };
 
 fn check_claims(
@@ -944,17 +954,20 @@ fn check_claims(
     threshold: &Threshold,
 ) -> Vec<ClaimCheck> {
     let mut out = Vec::new();
-    let Some(cadent) = methods.iter().find(|m| m.method == CADENT) else {
+    let Some(cadent) = methods
+        .iter()
+        .find(|m| m.method == methods::role_name(Role::Proposed))
+    else {
         return out;
     };
     for spec in CLAIMS.iter().chain(std::iter::once(&FIXED_TRUST_CLAIM)) {
-        for &base in spec.baselines {
+        for base in METHODS.iter().filter(|m| (spec.against)(m)).map(|m| m.name) {
             let Some(bm) = methods.iter().find(|m| m.method == base) else {
                 continue;
             };
             let cmp = comparisons
                 .iter()
-                .find(|c| c.method == CADENT && c.baseline == base)
+                .find(|c| c.method == methods::role_name(Role::Proposed) && c.baseline == base)
                 .expect("cadent is compared with every method");
             let mut notes = Vec::new();
             let (metric, measured) = match spec.metric {
@@ -1024,7 +1037,7 @@ fn check_claims(
             out.push(ClaimCheck {
                 claim: spec.claim.to_string(),
                 source: spec.source.to_string(),
-                method: CADENT.to_string(),
+                method: methods::role_name(Role::Proposed).to_string(),
                 baseline: base.to_string(),
                 metric: metric.to_string(),
                 unit,

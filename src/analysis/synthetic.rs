@@ -46,7 +46,7 @@ impl SyntheticMethod {
             initial_steps: 200.0,
             final_steps: 50.0,
             noise: 1.0,
-            gated: super::methods::info(name).is_some_and(|m| m.gated),
+            gated: crate::method::info(name).is_some_and(|m| m.is_gated()),
             q_out_of_range_seeds: Vec::new(),
         }
     }

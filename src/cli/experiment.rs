@@ -20,15 +20,6 @@ pub const PAPER_ENVS: [&str; 4] = [
     "warehouse_robotics",
 ];
 
-/// The methods of the paper's main figures (plus the original AD beside them).
-pub const MAIN_METHODS: [Method; 5] = [
-    Method::Cadent,
-    Method::Ad,
-    Method::Pd,
-    Method::NoTransfer,
-    Method::AdBlend,
-];
-
 #[derive(Args, Debug)]
 pub struct ExperimentArgs {
     /// Environments (built-in names or files) [default: the paper's four].
@@ -193,9 +184,9 @@ pub fn experiment(a: ExperimentArgs) -> Result<()> {
     let seeds: Vec<u64> = (0..a.seeds).collect();
     let mut jobs = Vec::new();
     for (c, t) in cfgs.iter().zip(&ts) {
-        let mut methods = MAIN_METHODS.to_vec();
+        let mut methods = Method::experiment_set();
         if !a.no_ablation && c.name() == a.ablation_env {
-            for m in Method::ABLATION {
+            for m in Method::ablation_set() {
                 if !methods.contains(&m) {
                     methods.push(m);
                 }
@@ -242,7 +233,7 @@ pub fn ablation(a: AblationArgs) -> Result<()> {
     let layout = Layout::new(&a.out);
     let (t, _) = runner::ensure_teacher(&cfg, &layout, TeacherRequest::default(), false)?;
     let req = RunRequest {
-        methods: Method::ABLATION.to_vec(),
+        methods: Method::ablation_set(),
         seeds: (0..a.seeds).collect(),
         force: a.force,
         threads: a.threads,

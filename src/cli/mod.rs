@@ -120,7 +120,7 @@ pub struct TeacherArgs {
 }
 
 pub(crate) fn method_parser() -> impl TypedValueParser<Value = Method> {
-    PossibleValuesParser::new(Method::ALL.map(|m| m.name()))
+    PossibleValuesParser::new(cadent::method::table::names())
         .map(|s| Method::from_name(&s).expect("listed"))
 }
 
@@ -305,7 +305,7 @@ fn envs() -> Result<()> {
     }
     println!();
     println!("kinds: {}", EnvKind::ALL.map(|k| k.name()).join(", "));
-    println!("methods: {}", Method::ALL.map(|m| m.name()).join(", "));
+    println!("methods: {}", cadent::method::table::names().join(", "));
     Ok(())
 }
 

@@ -4,7 +4,7 @@ use super::{input_error, EnvArgs};
 use anyhow::Result;
 use cadent::learn::Method;
 use cadent::orchestrate::runner::{self, TeacherRequest};
-use cadent::orchestrate::tune::{self, TuneOptions, TUNED};
+use cadent::orchestrate::tune::{self, TuneOptions};
 use cadent::store::{atomic_write, Layout};
 use clap::Args;
 use std::path::PathBuf;
@@ -43,13 +43,16 @@ pub fn run(a: TuneArgs) -> Result<()> {
         ));
     }
     let methods = if a.methods.is_empty() {
-        TUNED.to_vec()
+        Method::tuned()
     } else {
         a.methods.clone()
     };
-    if let Some(m) = methods.iter().find(|m| !TUNED.contains(m)) {
+    let tuned = Method::tuned();
+    if let Some(m) = methods.iter().find(|m| !tuned.contains(m)) {
+        let names: Vec<&str> = tuned.iter().map(|m| m.name()).collect();
         return Err(input_error(format!(
-            "--method {m}: only ad, ad_blend, pd and cadent are tuned (the ablations use cadent's values)"
+            "--method {m}: only {} are tuned (an ablation uses the values of its method's table)",
+            names.join(", ")
         )));
     }
     let extra = super::episodes_override(a.episodes);
@@ -88,7 +91,11 @@ pub fn run(a: TuneArgs) -> Result<()> {
     let nt = &report.no_transfer;
     println!(
         "{:<12} {:>5} {:>10.3} {:>8.3} {:>7.2}  (reference)",
-        "no_transfer", "-", nt.mean, nt.standard_error, nt.final_success
+        Method::NoTransfer.name(),
+        "-",
+        nt.mean,
+        nt.standard_error,
+        nt.final_success
     );
     for (m, i) in &report.best {
         let t = &report.trials[*i];

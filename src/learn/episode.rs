@@ -9,8 +9,8 @@
 use crate::dfa::Dfa;
 use crate::env::Env;
 use crate::error::{EnvError, Error, Result};
-use crate::learn::methods::{Learner, Transition, UpdateInfo};
 use crate::learn::qtable::QTable;
+use crate::learn::update::{Learner, Transition, UpdateInfo};
 use rand_chacha::ChaCha8Rng;
 
 /// Seed streams: the environment's starts are independent of the method, so

@@ -3,12 +3,13 @@
 
 pub mod episode;
 pub mod knowledge;
-pub mod methods;
 pub mod qtable;
 pub mod student;
 pub mod teacher;
+pub mod update;
 
+pub use crate::method::Method;
 pub use knowledge::TeacherKnowledge;
-pub use methods::{Hyper, Learner, Method, Transition, UpdateInfo};
 pub use qtable::QTable;
 pub use teacher::{train_teacher, TeacherArtifact, TeacherOptions, TrainedTeacher};
+pub use update::{Hyper, Learner, Transition, UpdateInfo};

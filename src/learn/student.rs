@@ -5,7 +5,8 @@ use crate::env::Variant;
 use crate::error::{Error, Result};
 use crate::learn::episode::{derive_seed, learn_episode, streams, Epsilon};
 use crate::learn::knowledge::TeacherKnowledge;
-use crate::learn::methods::{Hyper, Learner, Method, Transition, UpdateInfo};
+use crate::learn::update::{Hyper, Learner, Transition, UpdateInfo};
+use crate::method::{AutomatonTerm, Method};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -174,22 +175,16 @@ pub fn q_allowed_range(
         .map(|t| t.q_ad.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs())))
         .unwrap_or(0.0);
     let x = f.transfer.for_method(method);
-    let (lad, lpd) = match method {
-        Method::NoTransfer => (0.0, 0.0),
-        Method::Ad => (x.lambda_ad.abs(), 0.0),
-        Method::AdBlend => (0.0, 0.0),
-        Method::Pd => (0.0, x.lambda_pd.abs()),
-        Method::Cadent | Method::CadentFixedTrust => (x.lambda_ad.abs(), x.lambda_pd.abs()),
-        Method::CadentAdOnly => (x.lambda_ad.abs(), 0.0),
-        Method::CadentPdOnly => (0.0, x.lambda_pd.abs()),
+    let info = method.info();
+    let widen = match info.automaton {
+        AutomatonTerm::None => 0.0,
+        AutomatonTerm::Reward => x.lambda_ad.abs() * sum_ad,
+        AutomatonTerm::Blend => max_ad,
+    } + if info.policy {
+        x.lambda_pd.abs() / (1.0 - g)
+    } else {
+        0.0
     };
-    let widen = lad * sum_ad
-        + lpd / (1.0 - g)
-        + if method == Method::AdBlend {
-            max_ad
-        } else {
-            0.0
-        };
     lo -= widen;
     hi += widen;
     let tol = 1e-6 * (1.0 + lo.abs().max(hi.abs()));

@@ -7,8 +7,9 @@ use crate::env::{EnvKind, Variant};
 use crate::error::{Error, Result};
 use crate::learn::episode::{derive_seed, greedy_episode, learn_episode, streams, Epsilon};
 use crate::learn::knowledge::TeacherKnowledge;
-use crate::learn::methods::{Hyper, Learner, Method};
 use crate::learn::qtable::QTable;
+use crate::learn::update::{Hyper, Learner};
+use crate::method::Method;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -125,7 +126,7 @@ pub fn train_teacher(
     let mut env = cfg.build(Variant::Source)?;
     let spec = env.spec().clone();
     let n_q = cfg.dfa.n_states();
-    let hp = Hyper::new(&f.learning, &f.transfer.base());
+    let hp = Hyper::new(&f.learning, &f.transfer.base);
     let mut learner = Learner::new(
         Method::NoTransfer,
         hp,

@@ -235,7 +235,7 @@ pub fn write_outputs(r: &SweepReport, layout: &Layout) -> Result<Vec<std::path::
     let series = methods
         .iter()
         .map(|&m| Series {
-            label: crate::analysis::methods::display_name(m.name()).to_string(),
+            label: m.info().display.to_string(),
             color: crate::plot::style::method_color(m.name()),
             points: r
                 .points

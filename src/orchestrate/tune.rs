@@ -20,7 +20,9 @@
 use crate::config::{EnvConfig, TransferOverride};
 use crate::error::Result;
 use crate::learn::student::run_student;
-use crate::learn::{Method, TeacherKnowledge};
+use crate::learn::TeacherKnowledge;
+use crate::method::hyper::{self, Param};
+use crate::method::Method;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -30,76 +32,14 @@ use std::sync::Arc;
 /// First tuning seed (evaluation uses 0..N).
 pub const TUNE_SEED_BASE: u64 = 10_000;
 
-/// One searched hyperparameter.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct Dim {
-    pub key: &'static str,
-    pub low: f64,
-    pub high: f64,
-    pub log: bool,
-}
-
-const fn dim(key: &'static str, low: f64, high: f64, log: bool) -> Dim {
-    Dim {
-        key,
-        low,
-        high,
-        log,
-    }
-}
-
-/// The methods that are tuned (the ablations share `cadent`'s values).
-pub const TUNED: [Method; 4] = [Method::Ad, Method::AdBlend, Method::Pd, Method::Cadent];
-
-/// The search space of each tuned method.
-pub fn space(m: Method) -> &'static [Dim] {
-    const AD: [Dim; 1] = [dim("lambda_ad", 1e-3, 1.0, true)];
-    const BLEND: [Dim; 2] = [dim("w0", 0.05, 1.0, false), dim("rho", 0.9, 0.9999, false)];
-    const PD: [Dim; 1] = [dim("lambda_pd", 1e-3, 10.0, true)];
-    const CADENT: [Dim; 6] = [
-        dim("lambda_ad", 1e-3, 1.0, true),
-        dim("lambda_pd", 1e-3, 10.0, true),
-        dim("k", 0.05, 10.0, true),
-        dim("theta", 0.05, 50.0, true),
-        dim("eta", 0.01, 0.5, true),
-        dim("v_init", 0.0, 50.0, false),
-    ];
-    match m {
-        Method::Ad => &AD,
-        Method::AdBlend => &BLEND,
-        Method::Pd => &PD,
-        Method::Cadent => &CADENT,
-        _ => &[],
-    }
-}
-
-fn set(o: &mut TransferOverride, key: &str, v: f64) {
-    match key {
-        "lambda_ad" => o.lambda_ad = Some(v),
-        "lambda_pd" => o.lambda_pd = Some(v),
-        "k" => o.k = Some(v),
-        "theta" => o.theta = Some(v),
-        "eta" => o.eta = Some(v),
-        "w0" => o.w0 = Some(v),
-        "rho" => o.rho = Some(v),
-        "v_init" => o.v_init = Some(v),
-        other => unreachable!("no tunable key {other}"),
-    }
-}
-
-fn get(cfg: &EnvConfig, m: Method, key: &str) -> f64 {
-    let t = cfg.file.transfer.for_method(m);
-    match key {
-        "lambda_ad" => t.lambda_ad,
-        "lambda_pd" => t.lambda_pd,
-        "k" => t.k,
-        "theta" => t.theta,
-        "eta" => t.eta,
-        "w0" => t.w0,
-        "rho" => t.rho,
-        "v_init" => t.v_init,
-        other => unreachable!("no tunable key {other}"),
-    }
+/// The hyperparameters searched for `m`, with their ranges, in draw order
+/// (from the method table's `search` list and the hyperparameter table).
+pub fn space(m: Method) -> Vec<&'static Param> {
+    m.info()
+        .search
+        .iter()
+        .map(|k| hyper::param(k).expect("the method table names hyperparameters"))
+        .collect()
 }
 
 /// One evaluated configuration.
@@ -174,20 +114,21 @@ pub fn tune(
                 .file
                 .transfer
                 .override_for(m)
-                .0
                 .copied()
                 .unwrap_or_default();
+            let current = cfg.file.transfer.for_method(m);
             let mut values = Vec::new();
-            for d in dims {
+            for p in &dims {
+                let d = p.search.expect("searched hyperparameters have a range");
                 let v = if trial == 0 {
-                    get(cfg, m, d.key)
+                    (p.get)(&current)
                 } else if d.log {
                     (d.low.ln() + rng.random::<f64>() * (d.high.ln() - d.low.ln())).exp()
                 } else {
                     d.low + rng.random::<f64>() * (d.high - d.low)
                 };
-                set(&mut o, d.key, v);
-                values.push((d.key.to_string(), v));
+                (p.set)(&mut o, v);
+                values.push((p.name.to_string(), v));
             }
             configs.push((m, trial, values, Some(o)));
         }
@@ -202,14 +143,8 @@ pub fn tune(
         .map(|&(c, seed)| {
             let (m, _, _, o) = &configs[c];
             let mut trial_cfg = cfg.clone();
-            if let Some(o) = o {
-                let t = &mut trial_cfg.file.transfer;
-                match m {
-                    Method::Ad => t.ad = Some(*o),
-                    Method::AdBlend => t.ad_blend = Some(*o),
-                    Method::Pd => t.pd = Some(*o),
-                    _ => t.cadent = Some(*o),
-                }
+            if let (Some(o), Some(table)) = (o, m.info().table) {
+                trial_cfg.file.transfer.set_table(table, *o);
             }
             let k = m.needs_teacher().then(|| knowledge.clone());
             let out = run_student(&trial_cfg, *m, seed, episodes, k, None, |_| {})?;

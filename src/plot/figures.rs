@@ -21,10 +21,16 @@
 
 use super::chart::{Figure, HLine, Panel, Series};
 use super::style::{method_color, THRESHOLD_COLOR};
-use crate::analysis::methods;
 use crate::analysis::summary::{EnvSummary, MethodSummary};
 use crate::error::Result;
+use crate::method::table::is_ablation;
+use crate::method::Role;
 use std::path::{Path, PathBuf};
+
+/// In the ablation figure: the proposed method and its ablations.
+fn in_ablation_figure(name: &str) -> bool {
+    crate::method::info(name).is_some_and(|m| m.is_ablation() || m.role == Role::Proposed)
+}
 
 /// Which quantity a panel shows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -144,12 +150,12 @@ pub fn env_figures(summary: &EnvSummary) -> Vec<(String, Figure)> {
     let main: Vec<&MethodSummary> = all
         .iter()
         .copied()
-        .filter(|m| !methods::is_ablation(&m.method))
+        .filter(|m| !is_ablation(&m.method))
         .collect();
     let ablation: Vec<&MethodSummary> = all
         .iter()
         .copied()
-        .filter(|m| m.method == methods::CADENT || methods::is_ablation(&m.method))
+        .filter(|m| in_ablation_figure(&m.method))
         .collect();
     let gated: Vec<&MethodSummary> = all
         .iter()
@@ -186,7 +192,7 @@ pub fn env_figures(summary: &EnvSummary) -> Vec<(String, Figure)> {
         &main,
         Quantity::RewardPerCumulativeSteps,
     ));
-    let has_ablation = ablation.iter().any(|m| methods::is_ablation(&m.method));
+    let has_ablation = ablation.iter().any(|m| is_ablation(&m.method));
     if has_ablation {
         let panels: Vec<Panel> = [
             Quantity::RewardPerEpisode,
@@ -250,7 +256,7 @@ pub fn suite_figures(summaries: &[EnvSummary]) -> Vec<(String, Figure)> {
                     let main: Vec<&MethodSummary> = s
                         .methods
                         .iter()
-                        .filter(|m| !methods::is_ablation(&m.method))
+                        .filter(|m| !is_ablation(&m.method))
                         .collect();
                     let title = format!("{} (window {} episodes)", s.env, s.smoothing_window);
                     panel(s, &main, q, &title)

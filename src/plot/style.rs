@@ -1,7 +1,7 @@
 //! Colours, fonts, sizes and number formats shared by every figure.
 
-use crate::analysis::methods::METHODS;
 use crate::analysis::summary::fnv1a;
+use crate::method::METHODS;
 use plotters::style::RGBColor;
 
 /// Font family of all text.

@@ -1,4 +1,5 @@
-//! The eight student update rules (SPEC §2), each exactly its formula.
+//! The student update rules, each exactly its formula (the methods
+//! themselves are declared in [`crate::method::table`]).
 //!
 //! For a transition `(s, q, a, r, s', q')` with TD error
 //! `δ = r + γ·max_a' Q(s', q', a') − Q(s, q, a)` (no bootstrap when terminated):
@@ -16,96 +17,12 @@
 //!
 //! Every update touches only `(s, q, a)` (and, for gated methods, its volatility).
 
-use crate::config::{Learning, Transfer};
+use crate::config::Learning;
 use crate::learn::knowledge::TeacherKnowledge;
 use crate::learn::qtable::{softmax, QTable, MAX_ACTIONS};
-use serde::{Deserialize, Serialize};
+use crate::method::{AutomatonTerm, Gate, Method, Transfer};
+use serde::Serialize;
 use std::sync::Arc;
-
-/// A student learning method (the names are the command-line interface).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Method {
-    NoTransfer,
-    Ad,
-    AdBlend,
-    Pd,
-    Cadent,
-    CadentFixedTrust,
-    CadentAdOnly,
-    CadentPdOnly,
-}
-
-impl Method {
-    pub const ALL: [Method; 8] = [
-        Method::NoTransfer,
-        Method::Ad,
-        Method::AdBlend,
-        Method::Pd,
-        Method::Cadent,
-        Method::CadentFixedTrust,
-        Method::CadentAdOnly,
-        Method::CadentPdOnly,
-    ];
-
-    /// The ablation set of the paper (Figure 6).
-    pub const ABLATION: [Method; 4] = [
-        Method::Cadent,
-        Method::CadentFixedTrust,
-        Method::CadentAdOnly,
-        Method::CadentPdOnly,
-    ];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Method::NoTransfer => "no_transfer",
-            Method::Ad => "ad",
-            Method::AdBlend => "ad_blend",
-            Method::Pd => "pd",
-            Method::Cadent => "cadent",
-            Method::CadentFixedTrust => "cadent_fixed_trust",
-            Method::CadentAdOnly => "cadent_ad_only",
-            Method::CadentPdOnly => "cadent_pd_only",
-        }
-    }
-
-    pub fn from_name(s: &str) -> Option<Method> {
-        Method::ALL.into_iter().find(|m| m.name() == s)
-    }
-
-    /// Uses the volatility tracker and trust gate.
-    pub fn is_gated(self) -> bool {
-        matches!(
-            self,
-            Method::Cadent | Method::CadentFixedTrust | Method::CadentAdOnly | Method::CadentPdOnly
-        )
-    }
-
-    /// Needs a trained teacher.
-    pub fn needs_teacher(self) -> bool {
-        self != Method::NoTransfer
-    }
-
-    /// One-line description for `--help` and the README.
-    pub fn describe(self) -> &'static str {
-        match self {
-            Method::NoTransfer => "Q-learning from scratch (No Transfer baseline)",
-            Method::Ad => "Q-learning with intrinsic reward λ_AD·Q_AD(q,q') on automaton progress (AD baseline)",
-            Method::AdBlend => "original Automaton Distillation: target blends Q_AD with weight w0·ρ^n",
-            Method::Pd => "Q-learning plus λ_PD(π_T(a|q) − π_S(a|s)) (Policy Distillation baseline)",
-            Method::Cadent => "CADENT, Algorithm 1: trust-gated mix of TD error and teacher guidance",
-            Method::CadentFixedTrust => "ablation: CADENT with fixed trust ω = 0.5 (No Trust Gate)",
-            Method::CadentAdOnly => "ablation: CADENT with λ_PD = 0 (AD Only)",
-            Method::CadentPdOnly => "ablation: CADENT with λ_AD = 0 (PD Only)",
-        }
-    }
-}
-
-impl std::fmt::Display for Method {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
-}
 
 /// One product-MDP transition.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -206,10 +123,17 @@ impl Learner {
         } else {
             Vec::new()
         };
-        let (lambda_ad, lambda_pd) = match method {
-            Method::CadentAdOnly => (hp.transfer.lambda_ad, 0.0),
-            Method::CadentPdOnly => (0.0, hp.transfer.lambda_pd),
-            _ => (hp.transfer.lambda_ad, hp.transfer.lambda_pd),
+        // A term the method does not use has scale 0 (the ablations).
+        let info = method.info();
+        let lambda_ad = if info.automaton == AutomatonTerm::None {
+            0.0
+        } else {
+            hp.transfer.lambda_ad
+        };
+        let lambda_pd = if info.policy {
+            hp.transfer.lambda_pd
+        } else {
+            0.0
         };
         Learner {
             method,
@@ -334,7 +258,7 @@ impl Learner {
                 let delta = t.r + bootstrap - q_before;
                 let v = (1.0 - transfer.eta) * self.volatility[off] + transfer.eta * delta.abs();
                 self.volatility[off] = v;
-                let omega = if self.method == Method::CadentFixedTrust {
+                let omega = if self.method.info().gate == Gate::Fixed {
                     transfer.fixed_trust
                 } else {
                     trust_gate(v, transfer.k, transfer.theta)

@@ -1,0 +1,9 @@
+//! The student methods and their transfer hyperparameters, each declared once: the method table ([`table`]) and the hyperparameter table ([`hyper`]).
+
+pub mod hyper;
+pub mod table;
+
+pub use hyper::{Param, Transfer, TransferFile, TransferOverride, PARAMS};
+pub use table::{
+    display_name, info, Ablates, AutomatonTerm, Gate, Method, MethodInfo, Role, METHODS,
+};

@@ -1,0 +1,426 @@
+//! The method table: every student method, declared once.
+//!
+//! A row says what a method is (its command-line name, its legend label, its
+//! role in the paper's comparison), which parts of the teacher's knowledge
+//! it uses, whether it has a trust gate, which `[transfer.<table>]` of an
+//! environment file holds its hyperparameters, and which of them `cadent
+//! tune` searches. The command line, the runner, the tuning, the default
+//! experiment, the figures and the paper's claims all read this table; the
+//! update rule of each method is its arm in [`crate::learn::update`].
+//!
+//! Adding a method: one row here (the enum variant is generated from it) and
+//! one arm in `Learner::update`.
+
+use serde::{Deserialize, Serialize};
+
+/// What a method is in the paper's comparison (§5 "Baselines", "Ablation Study").
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Role {
+    /// Learning from scratch: the reference of the transfer metrics
+    /// (jumpstart, asymptotic gain, steps per episode).
+    Reference,
+    /// A transfer baseline CADENT is compared against.
+    Baseline,
+    /// The method the paper's claims are about.
+    Proposed,
+    /// One of CADENT's ablations: the method with one component removed.
+    Ablation(Ablates),
+}
+
+/// The component an ablation removes from CADENT.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Ablates {
+    /// The trust gate (ω fixed).
+    Gate,
+    /// The automaton reward r_AD (λ_AD = 0).
+    AutomatonTerm,
+    /// The policy term g_PD (λ_PD = 0).
+    PolicyTerm,
+}
+
+/// How a method uses the teacher's automaton knowledge `Q_AD(q, q')`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AutomatonTerm {
+    /// Not at all.
+    None,
+    /// As an intrinsic reward `r_AD = λ_AD·Q_AD(q, q')` on automaton progress (eq. 5).
+    Reward,
+    /// Blended into the TD target with a decaying weight `w0·ρ^n` (original AD).
+    Blend,
+}
+
+/// The trust gate of a method.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Gate {
+    /// No gate: the student's TD error always applies (ω ≡ 1 in traces).
+    None,
+    /// `ω = σ(−k(V − θ))` from the volatility `V` of the TD errors (eqs. 7–8).
+    Volatility,
+    /// `ω ≡ fixed_trust` (the "No Trust Gate" ablation); `V` is still tracked.
+    Fixed,
+}
+
+/// One row of the method table.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MethodInfo {
+    /// Command-line and results-directory name.
+    pub name: &'static str,
+    /// Legend label (the paper's name for it).
+    pub display: &'static str,
+    pub role: Role,
+    /// Use of `Q_AD` (eqs. 4–5).
+    pub automaton: AutomatonTerm,
+    /// Uses the policy term `g_PD = λ_PD(π_T(a|q) − π_S(a|s))` (eq. 6).
+    pub policy: bool,
+    pub gate: Gate,
+    /// The `[transfer.<table>]` whose values override the shared `[transfer]`
+    /// ones for this method (ablations share `cadent`'s, so an ablation
+    /// differs from CADENT only in the component it removes).
+    pub table: Option<&'static str>,
+    /// Hyperparameters `cadent tune` searches for this method, in draw order
+    /// (ranges in [`super::hyper::PARAMS`]); empty = not tuned.
+    pub search: &'static [&'static str],
+    /// In the default `cadent experiment` on every environment.
+    pub experiment: bool,
+    /// One-line description for `--help` and the README.
+    pub describe: &'static str,
+}
+
+impl MethodInfo {
+    /// Has a trust gate and logs ω.
+    pub fn is_gated(&self) -> bool {
+        self.gate != Gate::None
+    }
+
+    /// Needs a trained teacher.
+    pub fn needs_teacher(&self) -> bool {
+        self.automaton != AutomatonTerm::None || self.policy
+    }
+
+    pub fn is_ablation(&self) -> bool {
+        matches!(self.role, Role::Ablation(_))
+    }
+
+    /// Compared with CADENT in the paper's main claims (the reference and the baselines).
+    pub fn is_comparison_baseline(&self) -> bool {
+        matches!(self.role, Role::Reference | Role::Baseline)
+    }
+}
+
+/// Declares [`Method`] and [`METHODS`] from one list, so the enum and the
+/// table cannot disagree.
+macro_rules! method_table {
+    ($( $(#[$attr:meta])* $variant:ident => $info:expr ),* $(,)?) => {
+        /// A student learning method (its [`MethodInfo`] is `METHODS[m as usize]`).
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+        pub enum Method {
+            $( $(#[$attr])* $variant ),*
+        }
+
+        impl Method {
+            /// Every method, in table order.
+            pub const ALL: &'static [Method] = &[$(Method::$variant),*];
+        }
+
+        /// The method table, one row per [`Method`] in declaration order: the
+        /// order of tables, legends and the default experiment.
+        pub static METHODS: &[MethodInfo] = &[$($info),*];
+    };
+}
+
+method_table! {
+    /// Q-learning from scratch (eq. 2).
+    NoTransfer => MethodInfo {
+        name: "no_transfer",
+        display: "No Transfer",
+        role: Role::Reference,
+        automaton: AutomatonTerm::None,
+        policy: false,
+        gate: Gate::None,
+        table: None,
+        search: &[],
+        experiment: true,
+        describe: "Q-learning from scratch (No Transfer baseline)",
+    },
+    /// Q-learning with the automaton reward (eq. 5).
+    Ad => MethodInfo {
+        name: "ad",
+        display: "AD",
+        role: Role::Baseline,
+        automaton: AutomatonTerm::Reward,
+        policy: false,
+        gate: Gate::None,
+        table: Some("ad"),
+        search: &["lambda_ad"],
+        experiment: true,
+        describe: "Q-learning with intrinsic reward λ_AD·Q_AD(q,q') on automaton progress (AD baseline)",
+    },
+    /// Original Automaton Distillation (blended target).
+    AdBlend => MethodInfo {
+        name: "ad_blend",
+        display: "AD (blended target)",
+        role: Role::Baseline,
+        automaton: AutomatonTerm::Blend,
+        policy: false,
+        gate: Gate::None,
+        table: Some("ad_blend"),
+        search: &["w0", "rho"],
+        experiment: true,
+        describe: "original Automaton Distillation: target blends Q_AD with weight w0·ρ^n",
+    },
+    /// Q-learning plus the policy term (eq. 6).
+    Pd => MethodInfo {
+        name: "pd",
+        display: "PD",
+        role: Role::Baseline,
+        automaton: AutomatonTerm::None,
+        policy: true,
+        gate: Gate::None,
+        table: Some("pd"),
+        search: &["lambda_pd"],
+        experiment: true,
+        describe: "Q-learning plus λ_PD(π_T(a|q) − π_S(a|s)) (Policy Distillation baseline)",
+    },
+    /// Algorithm 1 (eqs. 7–10).
+    Cadent => MethodInfo {
+        name: "cadent",
+        display: "CADENT",
+        role: Role::Proposed,
+        automaton: AutomatonTerm::Reward,
+        policy: true,
+        gate: Gate::Volatility,
+        table: Some("cadent"),
+        search: &["lambda_ad", "lambda_pd", "k", "theta", "eta", "v_init"],
+        experiment: true,
+        describe: "CADENT, Algorithm 1: trust-gated mix of TD error and teacher guidance",
+    },
+    /// Ablation "No Trust Gate".
+    CadentFixedTrust => MethodInfo {
+        name: "cadent_fixed_trust",
+        display: "No Trust Gate",
+        role: Role::Ablation(Ablates::Gate),
+        automaton: AutomatonTerm::Reward,
+        policy: true,
+        gate: Gate::Fixed,
+        table: Some("cadent"),
+        search: &[],
+        experiment: false,
+        describe: "ablation: CADENT with fixed trust ω = 0.5 (No Trust Gate)",
+    },
+    /// Ablation "AD Only".
+    CadentAdOnly => MethodInfo {
+        name: "cadent_ad_only",
+        display: "AD Only",
+        role: Role::Ablation(Ablates::PolicyTerm),
+        automaton: AutomatonTerm::Reward,
+        policy: false,
+        gate: Gate::Volatility,
+        table: Some("cadent"),
+        search: &[],
+        experiment: false,
+        describe: "ablation: CADENT with λ_PD = 0 (AD Only)",
+    },
+    /// Ablation "PD Only".
+    CadentPdOnly => MethodInfo {
+        name: "cadent_pd_only",
+        display: "PD Only",
+        role: Role::Ablation(Ablates::AutomatonTerm),
+        automaton: AutomatonTerm::None,
+        policy: true,
+        gate: Gate::Volatility,
+        table: Some("cadent"),
+        search: &[],
+        experiment: false,
+        describe: "ablation: CADENT with λ_AD = 0 (PD Only)",
+    },
+}
+
+impl Method {
+    /// This method's row of [`METHODS`].
+    #[inline]
+    pub fn info(self) -> &'static MethodInfo {
+        &METHODS[self as usize]
+    }
+
+    pub fn name(self) -> &'static str {
+        self.info().name
+    }
+
+    pub fn from_name(s: &str) -> Option<Method> {
+        Method::ALL.iter().copied().find(|m| m.name() == s)
+    }
+
+    /// Uses the volatility tracker and trust gate.
+    pub fn is_gated(self) -> bool {
+        self.info().is_gated()
+    }
+
+    /// Needs a trained teacher.
+    pub fn needs_teacher(self) -> bool {
+        self.info().needs_teacher()
+    }
+
+    /// One-line description for `--help` and the README.
+    pub fn describe(self) -> &'static str {
+        self.info().describe
+    }
+
+    /// CADENT and its ablations (the paper's Figure 6).
+    pub fn ablation_set() -> Vec<Method> {
+        Method::ALL
+            .iter()
+            .copied()
+            .filter(|m| m.info().role == Role::Proposed || m.info().is_ablation())
+            .collect()
+    }
+
+    /// The methods of the default experiment.
+    pub fn experiment_set() -> Vec<Method> {
+        Method::ALL
+            .iter()
+            .copied()
+            .filter(|m| m.info().experiment)
+            .collect()
+    }
+
+    /// The methods `cadent tune` searches (ablations use their table's values).
+    pub fn tuned() -> Vec<Method> {
+        Method::ALL
+            .iter()
+            .copied()
+            .filter(|m| !m.info().search.is_empty())
+            .collect()
+    }
+}
+
+impl std::fmt::Display for Method {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl Serialize for Method {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+impl<'de> Deserialize<'de> for Method {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Method, D::Error> {
+        let s = String::deserialize(d)?;
+        Method::from_name(&s).ok_or_else(|| {
+            serde::de::Error::custom(format!(
+                "unknown method `{s}`: expected one of {}",
+                names().join(", ")
+            ))
+        })
+    }
+}
+
+/// Every method name, in table order.
+pub fn names() -> Vec<&'static str> {
+    METHODS.iter().map(|m| m.name).collect()
+}
+
+/// The row of a method name (`None` for a name no method has, e.g. a
+/// directory of another tool's results).
+pub fn info(name: &str) -> Option<&'static MethodInfo> {
+    METHODS.iter().find(|m| m.name == name)
+}
+
+/// Legend label: the table's display name, else the name itself.
+pub fn display_name(name: &str) -> &str {
+    info(name).map_or(name, |m| m.display)
+}
+
+/// The name of the first method with `role` (the proposed method, the reference).
+pub fn role_name(role: Role) -> &'static str {
+    METHODS
+        .iter()
+        .find(|m| m.role == role)
+        .map(|m| m.name)
+        .expect("the method table has a proposed method and a reference")
+}
+
+/// True for a name whose row is one of CADENT's ablations.
+pub fn is_ablation(name: &str) -> bool {
+    info(name).is_some_and(|m| m.is_ablation())
+}
+
+/// Sort key: table order, then unknown names alphabetically.
+pub fn order_key(name: &str) -> (usize, String) {
+    match METHODS.iter().position(|m| m.name == name) {
+        Some(i) => (i, String::new()),
+        None => (METHODS.len(), name.to_string()),
+    }
+}
+
+/// Sorts method names into table order (unknown names last, alphabetically).
+pub fn sort_names(names: &mut [String]) {
+    names.sort_by_key(|n| order_key(n));
+}
+
+/// The distinct `[transfer.<table>]` names, in table order.
+pub fn tables() -> Vec<&'static str> {
+    let mut out: Vec<&'static str> = Vec::new();
+    for t in METHODS.iter().filter_map(|m| m.table) {
+        if !out.contains(&t) {
+            out.push(t);
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rows_follow_the_enum() {
+        for (i, &m) in Method::ALL.iter().enumerate() {
+            assert_eq!(m as usize, i);
+            assert_eq!(Method::from_name(m.name()), Some(m));
+        }
+        let mut names = names();
+        names.sort();
+        names.dedup();
+        assert_eq!(names.len(), METHODS.len(), "method names are unique");
+    }
+
+    #[test]
+    fn search_keys_are_hyperparameters() {
+        for m in METHODS {
+            for k in m.search {
+                assert!(
+                    super::super::hyper::param(k).is_some_and(|p| p.search.is_some()),
+                    "{}: `{k}` is not a searchable hyperparameter",
+                    m.name
+                );
+            }
+            assert!(m.search.is_empty() || m.table.is_some(), "{}", m.name);
+        }
+    }
+
+    #[test]
+    fn unknown_names_come_last_alphabetically() {
+        let mut v: Vec<String> = ["zeta", "cadent", "alpha", "no_transfer", "pd"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        sort_names(&mut v);
+        assert_eq!(v, ["no_transfer", "pd", "cadent", "alpha", "zeta"]);
+        assert_eq!(display_name("zeta"), "zeta");
+        assert_eq!(display_name("cadent_fixed_trust"), "No Trust Gate");
+    }
+
+    #[test]
+    fn derived_sets() {
+        use Method::*;
+        assert_eq!(Method::tuned(), [Ad, AdBlend, Pd, Cadent]);
+        assert_eq!(
+            Method::ablation_set(),
+            [Cadent, CadentFixedTrust, CadentAdOnly, CadentPdOnly]
+        );
+        assert_eq!(tables(), ["ad", "ad_blend", "pd", "cadent"]);
+    }
+}
