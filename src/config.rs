@@ -197,11 +197,6 @@ impl EnvConfig {
             source: &f.source,
         })
     }
-
-    /// The resolved file as TOML text.
-    pub fn to_toml(&self) -> String {
-        toml::to_string(&self.file).unwrap_or_default()
-    }
 }
 
 fn context<'a>(file: &'a EnvFile, origin: &'a Origin) -> EnvContext<'a> {

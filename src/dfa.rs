@@ -261,11 +261,6 @@ impl Dfa {
         Ok(self.is_accepting(self.run(word)?))
     }
 
-    /// Transitions as `(from, label, to)` indices.
-    pub fn edges(&self) -> &[(usize, usize, usize)] {
-        &self.edges
-    }
-
     /// Graphviz DOT: accepting states double circles, rejecting states grey boxes.
     pub fn to_dot(&self, name: &str) -> String {
         let mut s = format!("digraph \"{name}\" {{\n  rankdir=LR;\n  node [shape=circle, fontname=\"Helvetica\"];\n  __start [shape=point, label=\"\"];\n");

@@ -1,6 +1,7 @@
 //! `cadent experiment`, `cadent ablation` and `cadent plot`.
 
-use super::{check_counts, episodes_override, input_error};
+use super::input_error;
+use super::options::{EnvArgs, RunOpts};
 use anyhow::{Context, Result};
 use cadent::config::EnvConfig;
 use cadent::env::Variant;
@@ -25,27 +26,14 @@ pub struct ExperimentArgs {
     /// Environments (built-in names or files) [default: the paper's four].
     #[arg(value_name = "ENV")]
     pub envs: Vec<String>,
-    /// Number of seeds per method: seeds 0..N.
-    #[arg(long, default_value_t = 5)]
-    pub seeds: u64,
-    /// Student episodes per run [default: each file's learning.episodes].
-    #[arg(long)]
-    pub episodes: Option<u64>,
-    /// Worker threads [default: all cores]. Results do not depend on it.
-    #[arg(long)]
-    pub threads: Option<usize>,
-    /// Results directory.
-    #[arg(long, default_value = "results")]
-    pub out: PathBuf,
+    #[command(flatten)]
+    pub run: RunOpts,
     /// Environment that also gets the ablation (cadent_fixed_trust, cadent_ad_only, cadent_pd_only).
     #[arg(long, default_value = "blind_craftsman")]
     pub ablation_env: String,
     /// Skip the ablation.
     #[arg(long)]
     pub no_ablation: bool,
-    /// Recompute and overwrite finished runs.
-    #[arg(long)]
-    pub force: bool,
     /// Write summaries only, no figures.
     #[arg(long)]
     pub no_figures: bool,
@@ -54,22 +42,9 @@ pub struct ExperimentArgs {
 #[derive(Args, Debug)]
 pub struct AblationArgs {
     #[command(flatten)]
-    pub env: super::EnvArgs,
-    /// Number of seeds per method: seeds 0..N.
-    #[arg(long, default_value_t = 5)]
-    pub seeds: u64,
-    /// Student episodes per run [default: the file's learning.episodes].
-    #[arg(long)]
-    pub episodes: Option<u64>,
-    /// Worker threads [default: all cores]. Results do not depend on it.
-    #[arg(long)]
-    pub threads: Option<usize>,
-    /// Results directory.
-    #[arg(long, default_value = "results")]
-    pub out: PathBuf,
-    /// Recompute and overwrite finished runs.
-    #[arg(long)]
-    pub force: bool,
+    pub env: EnvArgs,
+    #[command(flatten)]
+    pub run: RunOpts,
     /// Write summaries only, no figures.
     #[arg(long)]
     pub no_figures: bool,
@@ -118,11 +93,9 @@ fn report(dir: &Path, figures: bool) -> Result<()> {
 fn teachers(
     cfgs: &[Arc<EnvConfig>],
     layout: &Layout,
-    threads: Option<usize>,
+    run: &RunOpts,
 ) -> Result<Vec<cadent::learn::TeacherArtifact>> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads.unwrap_or(0))
-        .build()?;
+    let pool = run.pool()?;
     println!("teachers: {} environment(s)…", cfgs.len());
     let out: Vec<cadent::Result<(cadent::learn::TeacherArtifact, bool)>> = pool.install(|| {
         cfgs.par_iter()
@@ -154,14 +127,13 @@ fn teachers(
 }
 
 pub fn experiment(a: ExperimentArgs) -> Result<()> {
-    check_counts(a.seeds, a.threads, a.episodes)?;
     let start = std::time::Instant::now();
     let names: Vec<String> = if a.envs.is_empty() {
         PAPER_ENVS.iter().map(|s| s.to_string()).collect()
     } else {
         a.envs.clone()
     };
-    let extra = episodes_override(a.episodes);
+    let extra = a.run.episodes_override();
     let mut cfgs = Vec::new();
     for n in &names {
         let c = EnvConfig::load(n, &extra)?;
@@ -179,9 +151,9 @@ pub fn experiment(a: ExperimentArgs) -> Result<()> {
             a.ablation_env
         );
     }
-    let layout = Layout::new(&a.out);
-    let ts = teachers(&cfgs, &layout, a.threads)?;
-    let seeds: Vec<u64> = (0..a.seeds).collect();
+    let layout = Layout::new(&a.run.out);
+    let ts = teachers(&cfgs, &layout, &a.run)?;
+    let seeds = a.run.seed_list();
     let mut jobs = Vec::new();
     for (c, t) in cfgs.iter().zip(&ts) {
         let mut methods = Method::experiment_set();
@@ -198,11 +170,11 @@ pub fn experiment(a: ExperimentArgs) -> Result<()> {
             Some(t),
             &methods,
             &seeds,
-            a.force,
+            a.run.force,
         )?);
     }
     let req = RunRequest {
-        threads: a.threads,
+        threads: a.run.threads,
         ..Default::default()
     };
     let reports = runner::execute(&jobs, &layout, &req)?;
@@ -218,7 +190,7 @@ pub fn experiment(a: ExperimentArgs) -> Result<()> {
             write_layouts(c, &layout)?;
         }
     }
-    report(&a.out, !a.no_figures)?;
+    report(&a.run.out, !a.no_figures)?;
     println!(
         "experiment finished in {:.1}s",
         start.elapsed().as_secs_f64()
@@ -227,16 +199,14 @@ pub fn experiment(a: ExperimentArgs) -> Result<()> {
 }
 
 pub fn ablation(a: AblationArgs) -> Result<()> {
-    check_counts(a.seeds, a.threads, a.episodes)?;
-    let extra = episodes_override(a.episodes);
-    let cfg = a.env.load(&extra)?;
-    let layout = Layout::new(&a.out);
+    let cfg = a.env.load(&a.run.episodes_override())?;
+    let layout = Layout::new(&a.run.out);
     let (t, _) = runner::ensure_teacher(&cfg, &layout, TeacherRequest::default(), false)?;
     let req = RunRequest {
         methods: Method::ablation_set(),
-        seeds: (0..a.seeds).collect(),
-        force: a.force,
-        threads: a.threads,
+        seeds: a.run.seed_list(),
+        force: a.run.force,
+        threads: a.run.threads,
         ..Default::default()
     };
     let reports = runner::run_methods(&cfg, &layout, Some(&t), &req)?;
@@ -244,7 +214,7 @@ pub fn ablation(a: AblationArgs) -> Result<()> {
     if !a.no_figures {
         write_layouts(&cfg, &layout)?;
     }
-    report(&a.out, !a.no_figures)
+    report(&a.run.out, !a.no_figures)
 }
 
 pub fn plot(a: PlotArgs) -> Result<()> {

@@ -1,10 +1,11 @@
 //! `cadent rollout`: one episode as CSV, one row per step.
 
-use super::{input_error, EnvArgs};
+use super::input_error;
+use super::options::EnvArgs;
 use anyhow::{Context, Result};
 use cadent::config::EnvConfig;
 use cadent::env::Variant;
-use cadent::learn::episode::{derive_seed, streams};
+use cadent::learn::episode::{derive_seed, product_reset, product_step, streams};
 use cadent::store::{self, Layout, QTableFile};
 use clap::{Args, ValueEnum};
 use rand::{Rng, SeedableRng};
@@ -151,9 +152,7 @@ fn play(
         Actor::List(l) => l.len() as u64,
         _ => spec.max_steps as u64,
     });
-    let start = env.reset(seed);
-    let mut s = env.state_index(&start)?;
-    let mut q = cfg.dfa.initial();
+    let (start, mut s, mut q) = product_reset(env, &cfg.dfa, seed)?;
     let mut rows = Vec::new();
     for t in 0..limit {
         let action = match &mut actor {
@@ -168,9 +167,8 @@ fn play(
                 None => r.random_range(0..spec.n_actions()),
             },
         };
-        let step = env.step(action)?;
-        s = env.state_index(&step.obs)?;
-        q = cfg.dfa.advance(q, &step.labels);
+        let (step, tr) = product_step(env, &cfg.dfa, s, q, action)?;
+        (s, q) = (tr.s_next, tr.q_next);
         rows.push(Row {
             t,
             action,

@@ -1,47 +1,37 @@
 //! `cadent tune`: equal-budget hyperparameter search (see `cadent::orchestrate::tune`).
 
-use super::{input_error, EnvArgs};
+use super::input_error;
+use super::options::{method_parser, positive, EnvArgs, RunOpts};
 use anyhow::Result;
-use cadent::learn::Method;
+use cadent::method::Method;
 use cadent::orchestrate::runner::{self, TeacherRequest};
 use cadent::orchestrate::tune::{self, TuneOptions};
 use cadent::store::{atomic_write, Layout};
 use clap::Args;
-use std::path::PathBuf;
 
 #[derive(Args, Debug)]
+#[command(mut_arg("seeds", |a| a
+    .default_value("3")
+    .help("Tuning seeds per trial: seeds 10000..10000+N, disjoint from the evaluation seeds 0..N of run and experiment")))]
+#[command(mut_arg("out", |a| a.help("Results directory (the teacher, and DIR/<env>/tune.json)")))]
+#[command(mut_arg("force", |a| a.help("Recompute every trial (tune does not yet keep finished trials, so it always does)")))]
 pub struct TuneArgs {
     #[command(flatten)]
     pub env: EnvArgs,
-    /// Methods to tune (ad, ad_blend, pd, cadent) [default: all four].
-    #[arg(long = "method", value_delimiter = ',', value_parser = super::method_parser())]
+    /// Methods to tune, comma-separated or repeated [default: every method with a search space].
+    #[arg(long = "method", value_name = "METHOD[,METHOD…]", value_delimiter = ',', value_parser = method_parser())]
     pub methods: Vec<Method>,
     /// Trials per method (trial 0 is the file's current values): the same budget for every method.
-    #[arg(long, default_value_t = 16)]
+    #[arg(long, default_value_t = 16, value_parser = positive::<usize>)]
     pub trials: usize,
-    /// Tuning seeds per trial (seeds 10000.., disjoint from evaluation seeds).
-    #[arg(long, default_value_t = 3)]
-    pub seeds: u64,
-    /// Student episodes per run [default: the file's learning.episodes].
-    #[arg(long)]
-    pub episodes: Option<u64>,
     /// Seed of the random search.
     #[arg(long, default_value_t = 0)]
     pub search_seed: u64,
-    /// Worker threads [default: all cores]. Results do not depend on it.
-    #[arg(long)]
-    pub threads: Option<usize>,
-    /// Results directory (teacher, and DIR/<env>/tune.json).
-    #[arg(long, default_value = "results")]
-    pub out: PathBuf,
+    #[command(flatten)]
+    pub run: RunOpts,
 }
 
 pub fn run(a: TuneArgs) -> Result<()> {
-    if a.trials == 0 || a.seeds == 0 || a.threads == Some(0) || a.episodes == Some(0) {
-        return Err(input_error(
-            "--trials, --seeds, --threads and --episodes must be at least 1",
-        ));
-    }
     let methods = if a.methods.is_empty() {
         Method::tuned()
     } else {
@@ -55,22 +45,19 @@ pub fn run(a: TuneArgs) -> Result<()> {
             names.join(", ")
         )));
     }
-    let extra = super::episodes_override(a.episodes);
-    let cfg = a.env.load(&extra)?;
-    let layout = Layout::new(&a.out);
+    let cfg = a.env.load(&a.run.episodes_override())?;
+    let layout = Layout::new(&a.run.out);
     let (teacher, _) = runner::ensure_teacher(&cfg, &layout, TeacherRequest::default(), false)?;
-    let total = (1 + methods.len() * a.trials) as u64 * a.seeds;
+    let total = (1 + methods.len() * a.trials) as u64 * a.run.seeds;
     let pb = runner::progress_bar(total, "tune");
     pb.set_style(indicatif::ProgressStyle::with_template(
         "{msg:>12} [{elapsed_precise}] {wide_bar} {pos}/{len} runs (eta {eta})",
     )?);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(a.threads.unwrap_or(0))
-        .build()?;
+    let pool = a.run.pool()?;
     let opts = TuneOptions {
         methods,
         trials: a.trials,
-        seeds: a.seeds,
+        seeds: a.run.seeds,
         search_seed: a.search_seed,
     };
     let report = pool.install(|| tune::tune(&cfg, &teacher.knowledge, &opts, || pb.inc(1)))?;
@@ -81,7 +68,7 @@ pub fn run(a: TuneArgs) -> Result<()> {
         "{}: {} trials per method × {} seeds × {} episodes; score = mean return over all episodes",
         cfg.name(),
         a.trials,
-        a.seeds,
+        a.run.seeds,
         report.episodes
     );
     println!(

@@ -7,7 +7,7 @@
 //! accepting.
 
 use crate::dfa::Dfa;
-use crate::env::Env;
+use crate::env::{Env, Obs, Step};
 use crate::error::{EnvError, Error, Result};
 use crate::learn::qtable::QTable;
 use crate::learn::update::{Learner, Transition, UpdateInfo};
@@ -93,7 +93,7 @@ impl EpisodeStats {
     }
 }
 
-fn index(env: &dyn Env, obs: &crate::env::Obs) -> Result<usize> {
+fn index(env: &dyn Env, obs: &Obs) -> Result<usize> {
     let s = env.state_index(obs)?;
     debug_assert!(s < env.spec().n_states);
     Ok(s)
@@ -111,15 +111,17 @@ fn check_reward(r: f64) -> Result<()> {
 }
 
 /// One product-MDP step: applies `a` in `(s, q)`, checks the reward, indexes
-/// the next observation and advances the DFA on the step's labels. Returns
-/// the transition and whether the episode ended (terminated, truncated).
-fn product_step(
+/// the next observation and advances the DFA on the step's labels (in the
+/// order the environment reports them). Returns the environment's step (its
+/// observation, labels, terminated and truncated) and the transition.
+#[inline]
+pub fn product_step(
     env: &mut dyn Env,
     dfa: &Dfa,
     s: usize,
     q: usize,
     a: usize,
-) -> Result<(Transition, bool, bool)> {
+) -> Result<(Step, Transition)> {
     let step = env.step(a)?;
     check_reward(step.reward)?;
     let tr = Transition {
@@ -131,7 +133,16 @@ fn product_step(
         q_next: dfa.advance(q, &step.labels),
         terminated: step.terminated,
     };
-    Ok((tr, step.terminated, step.truncated))
+    Ok((step, tr))
+}
+
+/// Starts an episode: resets with `env_seed` and returns the start
+/// observation, its tabular index and the DFA's initial state.
+#[inline]
+pub fn product_reset(env: &mut dyn Env, dfa: &Dfa, env_seed: u64) -> Result<(Obs, usize, usize)> {
+    let obs = env.reset(env_seed);
+    let s = index(env, &obs)?;
+    Ok((obs, s, dfa.initial()))
 }
 
 /// Runs one learning episode. `on_update(t, transition, info)` sees every update.
@@ -144,13 +155,11 @@ pub fn learn_episode(
     rng: &mut ChaCha8Rng,
     mut on_update: impl FnMut(u64, &Transition, &UpdateInfo),
 ) -> Result<EpisodeStats> {
-    let obs = env.reset(env_seed);
-    let mut s = index(env, &obs)?;
-    let mut q = dfa.initial();
+    let (_, mut s, mut q) = product_reset(env, dfa, env_seed)?;
     let mut st = EpisodeStats::default();
     loop {
         let a = learner.q.epsilon_greedy(s, q, epsilon, rng);
-        let (tr, terminated, truncated) = product_step(env, dfa, s, q, a)?;
+        let (step, tr) = product_step(env, dfa, s, q, a)?;
         let info = learner.update(&tr);
         if !info.q_after.is_finite() {
             return Err(Error::Other(format!(
@@ -164,7 +173,7 @@ pub fn learn_episode(
         if info.trust < 0.5 {
             st.low_trust += 1;
         }
-        if st.record(&tr, terminated, truncated) {
+        if st.record(&tr, step.terminated, step.truncated) {
             break;
         }
         (s, q) = (tr.s_next, tr.q_next);
@@ -183,15 +192,13 @@ pub fn greedy_episode(
     rng: &mut ChaCha8Rng,
     mut on_step: impl FnMut(usize, usize, usize, usize),
 ) -> Result<EpisodeStats> {
-    let obs = env.reset(env_seed);
-    let mut s = index(env, &obs)?;
-    let mut q = dfa.initial();
+    let (_, mut s, mut q) = product_reset(env, dfa, env_seed)?;
     let mut st = EpisodeStats::default();
     loop {
         let a = table.greedy(s, q, rng);
-        let (tr, terminated, truncated) = product_step(env, dfa, s, q, a)?;
+        let (step, tr) = product_step(env, dfa, s, q, a)?;
         on_step(s, q, a, tr.q_next);
-        if st.record(&tr, terminated, truncated) {
+        if st.record(&tr, step.terminated, step.truncated) {
             break;
         }
         (s, q) = (tr.s_next, tr.q_next);

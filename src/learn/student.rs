@@ -3,7 +3,7 @@
 use crate::config::EnvConfig;
 use crate::env::Variant;
 use crate::error::{Error, Result};
-use crate::learn::episode::{derive_seed, learn_episode, streams, Epsilon};
+use crate::learn::episode::{derive_seed, learn_episode, streams, EpisodeStats, Epsilon};
 use crate::learn::knowledge::TeacherKnowledge;
 use crate::learn::update::{Hyper, Learner, Transition, UpdateInfo};
 use crate::method::{AutomatonTerm, Method};
@@ -84,7 +84,6 @@ pub struct RunDiagnostics {
 pub struct RunOutcome {
     pub rows: Vec<EpisodeRow>,
     pub diagnostics: RunDiagnostics,
-    pub learner: Learner,
 }
 
 /// One line of `--trace` (one per Q update), enough to check Algorithm 1 line by line.
@@ -200,7 +199,7 @@ pub fn run_student(
     seed: u64,
     episodes: u64,
     teacher: Option<Arc<TeacherKnowledge>>,
-    mut trace: Option<&mut dyn Write>,
+    trace: Option<&mut dyn Write>,
     mut progress: impl FnMut(u64),
 ) -> Result<RunOutcome> {
     if method.needs_teacher() && teacher.is_none() {
@@ -226,11 +225,11 @@ pub fn run_student(
         decay: f.learning.epsilon_decay_episodes,
     };
     let mut rng = ChaCha8Rng::seed_from_u64(derive_seed(seed, streams::AGENT, 0));
-    let mut rows = Vec::with_capacity(episodes as usize);
-    let mut cumulative = 0u64;
-    let (mut updates, mut low, mut trust_sum) = (0u64, 0u64, 0.0f64);
-    let mut trace_err: Option<std::io::Error> = None;
-    let mut first_success = None;
+    let mut tracer = Tracer {
+        out: trace,
+        error: None,
+    };
+    let mut log = RunLog::new(method, episodes);
     for ep in 0..episodes {
         let st = learn_episode(
             &mut *env,
@@ -239,71 +238,113 @@ pub fn run_student(
             eps.at(ep),
             derive_seed(seed, streams::ENV, ep),
             &mut rng,
-            |t, tr, u| {
-                if let Some(w) = trace.as_deref_mut() {
-                    if trace_err.is_none() {
-                        let rec = TraceRecord::new(method, seed, ep, t, tr, u);
-                        let r = serde_json::to_writer(&mut *w, &rec)
-                            .map_err(std::io::Error::other)
-                            .and_then(|_| w.write_all(b"\n"));
-                        if let Err(e) = r {
-                            trace_err = Some(e);
-                        }
-                    }
-                }
-            },
+            |t, tr, u| tracer.record(|| TraceRecord::new(method, seed, ep, t, tr, u)),
         )?;
-        if let Some(e) = trace_err.take() {
+        if let Some(e) = tracer.error.take() {
             return Err(Error::io("writing the trace", e));
         }
-        cumulative += st.steps;
-        updates += st.steps;
-        low += st.low_trust;
-        trust_sum += st.trust_sum;
-        if st.success && first_success.is_none() {
-            first_success = Some((ep, cumulative));
+        log.episode(ep, &st, cfg.dfa.state_name(st.final_q));
+        progress(ep);
+    }
+    Ok(log.finish(&learner, q_allowed))
+}
+
+/// Writes trace records as JSON lines, keeping the first write error.
+struct Tracer<'a> {
+    out: Option<&'a mut dyn Write>,
+    error: Option<std::io::Error>,
+}
+
+impl Tracer<'_> {
+    /// Writes the record `rec()` builds (built only when tracing).
+    #[inline]
+    fn record(&mut self, rec: impl FnOnce() -> TraceRecord) {
+        let (Some(w), None) = (self.out.as_deref_mut(), &self.error) else {
+            return;
+        };
+        let r = serde_json::to_writer(&mut *w, &rec())
+            .map_err(std::io::Error::other)
+            .and_then(|_| w.write_all(b"\n"));
+        if let Err(e) = r {
+            self.error = Some(e);
         }
-        rows.push(EpisodeRow {
+    }
+}
+
+/// The rows and running totals of one run.
+struct RunLog {
+    method: Method,
+    rows: Vec<EpisodeRow>,
+    cumulative: u64,
+    updates: u64,
+    /// Updates with ω < 0.5.
+    low_trust: u64,
+    trust_sum: f64,
+    /// (episode, cumulative steps) of the first success.
+    first_success: Option<(u64, u64)>,
+}
+
+impl RunLog {
+    fn new(method: Method, episodes: u64) -> Self {
+        RunLog {
+            method,
+            rows: Vec::with_capacity(episodes as usize),
+            cumulative: 0,
+            updates: 0,
+            low_trust: 0,
+            trust_sum: 0.0,
+            first_success: None,
+        }
+    }
+
+    fn episode(&mut self, ep: u64, st: &EpisodeStats, final_state: &str) {
+        self.cumulative += st.steps;
+        self.updates += st.steps;
+        self.low_trust += st.low_trust;
+        self.trust_sum += st.trust_sum;
+        if st.success && self.first_success.is_none() {
+            self.first_success = Some((ep, self.cumulative));
+        }
+        self.rows.push(EpisodeRow {
             episode: ep,
             ret: st.ret,
             steps: st.steps,
-            cumulative_steps: cumulative,
+            cumulative_steps: self.cumulative,
             success: st.success as u8,
-            final_dfa_state: cfg.dfa.state_name(st.final_q).to_string(),
+            final_dfa_state: final_state.to_string(),
             intrinsic_return: st.intrinsic,
-            mean_trust: method.is_gated().then(|| st.mean_trust()),
+            mean_trust: self.method.is_gated().then(|| st.mean_trust()),
         });
-        progress(ep);
     }
-    let (q_min, q_max) = learner.q.min_max();
-    let tail = (rows.len() / 10).max(1);
-    let last = &rows[rows.len() - tail..];
-    let final_success_rate = last.iter().map(|r| r.success as f64).sum::<f64>() / tail as f64;
-    let final_mean_return = last.iter().map(|r| r.ret).sum::<f64>() / tail as f64;
-    let gated = method.is_gated();
-    let diagnostics = RunDiagnostics {
-        updates,
-        q_max_abs: learner.q.max_abs(),
-        q_min,
-        q_max,
-        q_allowed,
-        q_out_of_range: q_min < q_allowed.0 || q_max > q_allowed.1,
-        teacher_dominated_share: if gated && updates > 0 {
-            low as f64 / updates as f64
-        } else {
-            0.0
-        },
-        mean_trust: (gated && updates > 0).then(|| trust_sum / updates as f64),
-        first_success_episode: first_success.map(|x| x.0),
-        first_success_steps: first_success.map(|x| x.1),
-        final_success_rate,
-        final_mean_return,
-    };
-    Ok(RunOutcome {
-        rows,
-        diagnostics,
-        learner,
-    })
+
+    fn finish(self, learner: &Learner, q_allowed: (f64, f64)) -> RunOutcome {
+        let rows = self.rows;
+        let (q_min, q_max) = learner.q.min_max();
+        let tail = (rows.len() / 10).max(1);
+        let last = &rows[rows.len() - tail..];
+        let final_success_rate = last.iter().map(|r| r.success as f64).sum::<f64>() / tail as f64;
+        let final_mean_return = last.iter().map(|r| r.ret).sum::<f64>() / tail as f64;
+        let gated = self.method.is_gated() && self.updates > 0;
+        let diagnostics = RunDiagnostics {
+            updates: self.updates,
+            q_max_abs: learner.q.max_abs(),
+            q_min,
+            q_max,
+            q_allowed,
+            q_out_of_range: q_min < q_allowed.0 || q_max > q_allowed.1,
+            teacher_dominated_share: if gated {
+                self.low_trust as f64 / self.updates as f64
+            } else {
+                0.0
+            },
+            mean_trust: gated.then(|| self.trust_sum / self.updates as f64),
+            first_success_episode: self.first_success.map(|x| x.0),
+            first_success_steps: self.first_success.map(|x| x.1),
+            final_success_rate,
+            final_mean_return,
+        };
+        RunOutcome { rows, diagnostics }
+    }
 }
 
 /// The whole CSV text of a run.

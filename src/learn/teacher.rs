@@ -3,7 +3,7 @@
 //! [`TeacherKnowledge`] (paper eqs. 3–4, see [`crate::learn::knowledge`]).
 
 use crate::config::EnvConfig;
-use crate::env::{EnvKind, Variant};
+use crate::env::{Env, EnvKind, Variant};
 use crate::error::{Error, Result};
 use crate::learn::episode::{derive_seed, greedy_episode, learn_episode, streams, Epsilon};
 use crate::learn::knowledge::TeacherKnowledge;
@@ -76,7 +76,7 @@ pub struct TeacherOptions {
 
 /// Greedy evaluation on fixed seeds; returns (success rate, mean return, mean steps).
 fn evaluate(
-    env: &mut dyn crate::env::Env,
+    env: &mut dyn Env,
     cfg: &EnvConfig,
     table: &QTable,
     seed: u64,
@@ -135,61 +135,26 @@ pub fn train_teacher(
         spec.n_actions(),
         None,
     );
-    let eps = Epsilon {
-        start: tc.epsilon_start,
-        end: tc.epsilon_end,
-        decay: tc.epsilon_decay_episodes,
-    };
     let budget = opts.episodes.unwrap_or(tc.episodes);
     if budget == 0 {
         return Err(Error::Input("teacher episodes must be at least 1".into()));
     }
-    let mut rng = ChaCha8Rng::seed_from_u64(derive_seed(opts.seed, streams::AGENT, 0));
-    let mut transitions = BTreeSet::new();
-    let mut curve = Vec::new();
-    let mut evaluations = Vec::new();
-    let mut total_steps = 0;
-    let mut episodes_trained = 0;
-    for ep in 0..budget {
-        let st = learn_episode(
-            &mut *env,
-            &cfg.dfa,
-            &mut learner,
-            eps.at(ep),
-            derive_seed(opts.seed, streams::ENV, ep),
-            &mut rng,
-            |_, tr, _| {
-                if tr.q != tr.q_next {
-                    transitions.insert((tr.s, tr.q, tr.a, tr.q_next));
-                }
-            },
-        )?;
-        total_steps += st.steps;
-        episodes_trained = ep + 1;
-        curve.push(CurvePoint {
-            episode: ep,
-            ret: st.ret,
-            steps: st.steps,
-            success: st.success,
-        });
-        progress(ep);
-        if episodes_trained % tc.eval_every == 0 || episodes_trained == budget {
-            let mut e = evaluate(
-                &mut *env,
-                cfg,
-                &learner.q,
-                opts.seed,
-                tc.eval_episodes,
-                |_, _, _, _| {},
-            )?;
-            e.episode = episodes_trained;
-            let done = e.success_rate >= tc.target_success;
-            evaluations.push(e);
-            if done {
-                break;
-            }
-        }
-    }
+    let mut run = Training::default();
+    run.train(
+        cfg,
+        &mut *env,
+        &mut learner,
+        opts.seed,
+        budget,
+        &mut progress,
+    )?;
+    let Training {
+        mut transitions,
+        curve,
+        evaluations,
+        total_steps,
+        episodes_trained,
+    } = run;
     // Final greedy rollouts: the states π_teacher is averaged over, and more
     // observed automaton transitions for Q_AD.
     let mut visited = BTreeSet::new();
@@ -233,6 +198,83 @@ pub fn train_teacher(
         artifact,
         q: learner.q,
     })
+}
+
+/// What the training loop of a teacher collects.
+#[derive(Default)]
+struct Training {
+    /// Observed automaton transitions `(s, q, a, q')` with `q ≠ q'` (for `Q_AD`).
+    transitions: BTreeSet<(usize, usize, usize, usize)>,
+    curve: Vec<CurvePoint>,
+    evaluations: Vec<Evaluation>,
+    total_steps: u64,
+    episodes_trained: u64,
+}
+
+impl Training {
+    /// Q-learning on the source variant, with a greedy evaluation every
+    /// `eval_every` episodes; stops once an evaluation reaches `target_success`.
+    fn train(
+        &mut self,
+        cfg: &EnvConfig,
+        env: &mut dyn Env,
+        learner: &mut Learner,
+        seed: u64,
+        budget: u64,
+        progress: &mut impl FnMut(u64),
+    ) -> Result<()> {
+        let tc = cfg.file.teacher;
+        let eps = Epsilon {
+            start: tc.epsilon_start,
+            end: tc.epsilon_end,
+            decay: tc.epsilon_decay_episodes,
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(derive_seed(seed, streams::AGENT, 0));
+        for ep in 0..budget {
+            let transitions = &mut self.transitions;
+            let st = learn_episode(
+                env,
+                &cfg.dfa,
+                learner,
+                eps.at(ep),
+                derive_seed(seed, streams::ENV, ep),
+                &mut rng,
+                |_, tr, _| {
+                    if tr.q != tr.q_next {
+                        transitions.insert((tr.s, tr.q, tr.a, tr.q_next));
+                    }
+                },
+            )?;
+            self.total_steps += st.steps;
+            self.episodes_trained = ep + 1;
+            self.curve.push(CurvePoint {
+                episode: ep,
+                ret: st.ret,
+                steps: st.steps,
+                success: st.success,
+            });
+            progress(ep);
+            if self.episodes_trained.is_multiple_of(tc.eval_every)
+                || self.episodes_trained == budget
+            {
+                let mut e = evaluate(
+                    env,
+                    cfg,
+                    &learner.q,
+                    seed,
+                    tc.eval_episodes,
+                    |_, _, _, _| {},
+                )?;
+                e.episode = self.episodes_trained;
+                let done = e.success_rate >= tc.target_success;
+                self.evaluations.push(e);
+                if done {
+                    break;
+                }
+            }
+        }
+        Ok(())
+    }
 }
 
 /// A readable summary of `Q_AD` for the CLI.

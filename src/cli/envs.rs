@@ -1,0 +1,184 @@
+//! `cadent envs` and `cadent dfa`: what the environments are.
+
+use super::options::EnvArgs;
+use anyhow::Result;
+use cadent::config::EnvConfig;
+use cadent::env::{EnvKind, Variant};
+use cadent::method::table;
+use clap::{Args, ValueEnum};
+
+#[derive(Args, Debug)]
+pub struct EnvsArgs {
+    /// Show the observation, action and label tables of this environment.
+    #[arg(value_name = "ENV")]
+    pub env: Option<String>,
+    /// Overrides for ENV (as in `run`).
+    #[arg(long = "set", value_name = "KEY=VALUE", requires = "env")]
+    pub set: Vec<String>,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum DfaFormat {
+    /// Graphviz DOT.
+    Dot,
+    /// A readable table.
+    Text,
+}
+
+#[derive(Args, Debug)]
+pub struct DfaArgs {
+    #[command(flatten)]
+    pub env: EnvArgs,
+    #[arg(long, value_enum, default_value = "text")]
+    pub format: DfaFormat,
+}
+
+pub fn envs(a: EnvsArgs) -> Result<()> {
+    match a.env {
+        Some(env) => detail(&EnvArgs { env, set: a.set }),
+        None => list(),
+    }
+}
+
+pub fn dfa(a: DfaArgs) -> Result<()> {
+    let cfg = a.env.load(&[])?;
+    match a.format {
+        DfaFormat::Dot => print!("{}", cfg.dfa.to_dot(cfg.name())),
+        DfaFormat::Text => print!("{}", cfg.dfa.to_text()),
+    }
+    Ok(())
+}
+
+/// A bound or limit as a reader wants it: integers as integers, other
+/// values to 4 significant digits (`10.32`, `-10.01`, `0.07`).
+pub fn num(v: f64) -> String {
+    if !v.is_finite() || (v == v.trunc() && v.abs() < 1e15) {
+        return format!("{v}");
+    }
+    let digits = (3 - v.abs().log10().floor() as i32).max(0) as usize;
+    let s = format!("{v:.digits$}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" {
+        "0".to_string()
+    } else {
+        s.to_string()
+    }
+}
+
+fn list() -> Result<()> {
+    let header = [
+        "ENV",
+        "VARIANT",
+        "SIZE",
+        "ACTIONS",
+        "OBS",
+        "STATES",
+        "|Q|",
+        "STATES×|Q|",
+        "MAX_STEPS",
+    ];
+    let mut rows: Vec<[String; 9]> = Vec::new();
+    for name in cadent::builtin::env_names() {
+        let cfg = EnvConfig::load(name, &[])?;
+        for v in Variant::ALL {
+            let env = cfg.build(v)?;
+            let s = env.spec();
+            rows.push([
+                name.to_string(),
+                v.name().to_string(),
+                s.size.clone(),
+                s.n_actions().to_string(),
+                s.obs.len().to_string(),
+                s.n_states.to_string(),
+                cfg.dfa.n_states().to_string(),
+                (s.n_states * cfg.dfa.n_states()).to_string(),
+                s.max_steps.to_string(),
+            ]);
+        }
+    }
+    let width: Vec<usize> = (0..9)
+        .map(|i| {
+            rows.iter()
+                .map(|r| r[i].chars().count())
+                .chain([header[i].chars().count()])
+                .max()
+                .unwrap_or(0)
+        })
+        .collect();
+    let line = |cells: &[&str]| {
+        let parts: Vec<String> = cells
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                if i < 3 {
+                    format!("{c:<w$}", w = width[i])
+                } else {
+                    format!("{c:>w$}", w = width[i])
+                }
+            })
+            .collect();
+        println!("{}", parts.join("  ").trim_end());
+    };
+    line(&header);
+    for r in &rows {
+        line(&r.iter().map(String::as_str).collect::<Vec<_>>());
+    }
+    println!();
+    println!("kinds: {}", EnvKind::ALL.map(|k| k.name()).join(", "));
+    println!("methods: {}", table::names().join(", "));
+    Ok(())
+}
+
+/// Markdown tables of one environment's variants.
+fn detail(a: &EnvArgs) -> Result<()> {
+    let cfg = a.load(&[])?;
+    println!("# {}\n\n{}\n", cfg.name(), cfg.file.env.description);
+    for v in Variant::ALL {
+        let env = cfg.build(v)?;
+        let s = env.spec();
+        println!("## {v}: {}\n", s.size);
+        println!(
+            "{} tabular states × {} automaton states × {} actions; step limit {}; return bounds [{}, {}]\n",
+            s.n_states,
+            cfg.dfa.n_states(),
+            s.n_actions(),
+            s.max_steps,
+            num(s.return_bounds.0),
+            num(s.return_bounds.1)
+        );
+        println!("| index | observation | min | max | unit |\n|---|---|---|---|---|");
+        for (i, d) in s.obs.iter().enumerate() {
+            println!(
+                "| {i} | {} | {} | {} | {} |",
+                d.name,
+                num(d.low),
+                num(d.high),
+                d.unit
+            );
+        }
+        println!("\n| action | name |\n|---|---|");
+        for (i, n) in s.actions.iter().enumerate() {
+            println!("| {i} | {n} |");
+        }
+        println!("\nlabels (in reporting order): {}\n", s.labels.join(", "));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::num;
+
+    #[test]
+    fn numbers_at_reading_precision() {
+        assert_eq!(num(10.31663838763766), "10.32");
+        assert_eq!(num(-10.009999999999998), "-10.01");
+        assert_eq!(num(18.439088914585774), "18.44");
+        assert_eq!(num(0.07), "0.07");
+        assert_eq!(num(-1.2), "-1.2");
+        assert_eq!(num(24.0), "24");
+        assert_eq!(num(-100.0), "-100");
+        assert_eq!(num(0.0), "0");
+        assert_eq!(num(1234.5678), "1235");
+    }
+}

@@ -1,0 +1,139 @@
+//! Option groups shared by several commands (flattened into each), so a flag
+//! means the same thing, with the same check, everywhere.
+
+use anyhow::Result;
+use cadent::config::EnvConfig;
+use cadent::method::{table, Method};
+use cadent::orchestrate::runner::TeacherRequest;
+use clap::builder::{PossibleValuesParser, TypedValueParser};
+use clap::Args;
+use std::path::PathBuf;
+
+/// The environment a command loads, and its overrides.
+#[derive(Args, Debug, Clone)]
+pub struct EnvArgs {
+    /// Built-in environment name or path to an environment file.
+    #[arg(value_name = "ENV")]
+    pub env: String,
+    /// Override a key of the environment file: dotted path = TOML value
+    /// (e.g. `learning.alpha=0.2`, `target.slip=0.1`). Repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+}
+
+impl EnvArgs {
+    /// Loads the environment with `--set` and then `extra` overrides.
+    pub fn load(&self, extra: &[String]) -> Result<EnvConfig> {
+        Ok(EnvConfig::load(&self.env, &self.overrides(extra))?)
+    }
+
+    /// `--set` followed by `extra`.
+    pub fn overrides(&self, extra: &[String]) -> Vec<String> {
+        let mut all = self.set.clone();
+        all.extend_from_slice(extra);
+        all
+    }
+}
+
+/// What every command that runs students takes: seeds, episode budget,
+/// threads, results directory, and whether to recompute finished work.
+/// Commands change a default with `mut_arg` (e.g. `sweep` runs 3 seeds).
+#[derive(Args, Debug, Clone)]
+pub struct RunOpts {
+    /// Number of seeds per method: seeds 0..N.
+    #[arg(long, default_value_t = 5, value_parser = positive::<u64>)]
+    pub seeds: u64,
+    /// Student episodes per run [default: the file's learning.episodes].
+    #[arg(long, value_parser = episodes)]
+    pub episodes: Option<u64>,
+    /// Worker threads [default: all cores]. Results do not depend on it.
+    #[arg(long, value_parser = positive::<usize>)]
+    pub threads: Option<usize>,
+    /// Results directory.
+    #[arg(long, default_value = "results")]
+    pub out: PathBuf,
+    /// Recompute and overwrite finished runs (also runs with another configuration).
+    #[arg(long)]
+    pub force: bool,
+}
+
+impl RunOpts {
+    /// `--episodes N` as the override `learning.episodes=N`, so manifests
+    /// record the resolved budget.
+    pub fn episodes_override(&self) -> Vec<String> {
+        self.episodes
+            .map(|e| vec![format!("learning.episodes={e}")])
+            .unwrap_or_default()
+    }
+
+    /// Seeds `0..N`.
+    pub fn seed_list(&self) -> Vec<u64> {
+        (0..self.seeds).collect()
+    }
+
+    /// A thread pool of `--threads` workers (all cores by default).
+    pub fn pool(&self) -> Result<rayon::ThreadPool> {
+        Ok(rayon::ThreadPoolBuilder::new()
+            .num_threads(self.threads.unwrap_or(0))
+            .build()?)
+    }
+}
+
+/// How a command obtains its teacher when it has to train one.
+#[derive(Args, Debug, Clone, Default)]
+pub struct TeacherOpts {
+    /// Train a new teacher even if DIR/<env>/teacher.json exists.
+    #[arg(long)]
+    pub retrain_teacher: bool,
+    /// Teacher seed when a teacher is trained [default: the file's teacher.seed].
+    #[arg(long)]
+    pub teacher_seed: Option<u64>,
+    /// Teacher budget when a teacher is trained [default: the file's teacher.episodes].
+    #[arg(long, value_parser = positive::<u64>)]
+    pub teacher_episodes: Option<u64>,
+}
+
+impl TeacherOpts {
+    pub fn request(&self) -> TeacherRequest {
+        TeacherRequest {
+            seed: self.teacher_seed,
+            episodes: self.teacher_episodes,
+            retrain: self.retrain_teacher,
+        }
+    }
+}
+
+/// A count of at least 1 (seeds, episodes, threads, trials).
+pub fn positive<T>(s: &str) -> std::result::Result<T, String>
+where
+    T: std::str::FromStr + PartialEq + From<u8>,
+    T::Err: std::fmt::Display,
+{
+    match s.parse::<T>() {
+        Ok(n) if n == T::from(0) => Err("must be at least 1".into()),
+        Ok(n) => Ok(n),
+        Err(e) => Err(e.to_string()),
+    }
+}
+
+/// `--episodes`: a count that sets `learning.episodes`.
+fn episodes(s: &str) -> std::result::Result<u64, String> {
+    positive::<u64>(s).map_err(|e| format!("{e} (it sets learning.episodes)"))
+}
+
+/// Parses one method name (the choices are the method table's names);
+/// with `value_delimiter = ','` a flag takes `--method ad,pd` as well as repeats.
+pub fn method_parser() -> impl TypedValueParser<Value = Method> {
+    PossibleValuesParser::new(table::names()).map(|s| Method::from_name(&s).expect("listed"))
+}
+
+/// Removes repeats, keeping the first occurrence's order.
+pub fn dedup(v: Vec<Method>) -> Vec<Method> {
+    let mut out: Vec<Method> = Vec::new();
+    for m in v {
+        if !out.contains(&m) {
+            out.push(m);
+        }
+    }
+    out
+}
