@@ -94,8 +94,14 @@ fn one_thread_and_two_threads_write_identical_files() {
 fn an_interrupted_experiment_resumes_without_recomputing() {
     let d = tempfile::tempdir().unwrap();
     let out = stdout(cadent(d.path()).args(ARGS));
+    // The default methods on both environments, the ablations on one, 2 seeds.
+    let ablations = cadent::Method::ablation_set()
+        .into_iter()
+        .filter(|m| !m.info().experiment)
+        .count();
+    let n = 2 * (2 * cadent::Method::experiment_set().len() + ablations);
     assert!(
-        out.contains("26 runs (26 computed, 0 already finished)"),
+        out.contains(&format!("{n} runs ({n} computed, 0 already finished)")),
         "{out}"
     );
     let summary = std::fs::read(d.path().join("results/summary.md")).unwrap();
@@ -111,7 +117,10 @@ fn an_interrupted_experiment_resumes_without_recomputing() {
     std::fs::remove_file(d.path().join("results/summary.md")).unwrap();
     let out = stdout(cadent(d.path()).args(ARGS));
     assert!(
-        out.contains("26 runs (2 computed, 24 already finished)"),
+        out.contains(&format!(
+            "{n} runs (2 computed, {} already finished)",
+            n - 2
+        )),
         "{out}"
     );
     assert_eq!(
@@ -125,7 +134,10 @@ fn an_interrupted_experiment_resumes_without_recomputing() {
     );
     // A third run recomputes nothing.
     let out = stdout(cadent(d.path()).args(ARGS));
-    assert!(out.contains("(0 computed, 26 already finished)"), "{out}");
+    assert!(
+        out.contains(&format!("(0 computed, {n} already finished)")),
+        "{out}"
+    );
 }
 
 #[test]

@@ -167,6 +167,7 @@ fn hyper(alpha: f64) -> Hyper {
             w0: 0.5,
             rho: 0.99,
             fixed_trust: 0.5,
+            volatility: cadent::method::Volatility::Abs,
         },
     )
 }
@@ -292,6 +293,11 @@ fn distillation_follows_equations_3_and_4() {
         k.policy(2).is_none(),
         "the accepting state is never visited before acting"
     );
+    // Φ(q) is the mean greedy value max_a Q_T(s, a) over the same states.
+    let phi = states.iter().map(|&s| vi.max(s, 0)).sum::<f64>() / states.len() as f64;
+    assert!((k.potential(0) - phi).abs() < 1e-12);
+    assert_eq!(k.potential[2], None, "outside the domain");
+    assert_eq!(k.potential(2), 0.0);
 }
 
 #[test]
@@ -334,11 +340,21 @@ fn trace_replays_to_the_same_q_table() {
                     1.0 / (1.0 + (h.transfer.k * (vol[i] - h.transfer.theta)).exp())
                 };
                 assert_eq!(r.trust, w, "{m}: trust");
+                let own = if m == Method::CadentAdditive {
+                    delta
+                } else {
+                    w * delta
+                };
                 assert_eq!(
                     r.delta_q,
-                    w * delta + (1.0 - w) * (r.r_ad + r.g_pd),
+                    own + (1.0 - w) * (r.r_ad + r.g_pd),
                     "{m}: delta_q"
                 );
+            } else if m == Method::AdPotential {
+                // The shaping term is logged as r_ad, the TD error on the shaped reward.
+                let shaped = r.r + r.r_ad + h.gamma * max_next - r.q_before;
+                assert_eq!(r.td_error, shaped, "{m}: shaped td_error");
+                assert_eq!(r.delta_q, r.td_error, "{m}: delta_q");
             }
             assert_eq!(r.q_after, r.q_before + h.alpha * r.delta_q, "{m}: q_after");
             q.set(r.s, r.q, r.a, r.q_after);

@@ -1,9 +1,11 @@
-//! Every method's update equals its SPEC §2 formula on hand-made transitions,
-//! and Algorithm 1's documented behaviour (gate collapse) is reproduced.
+//! Every method's update equals its formula (docs/METHODS.md §4–5) on
+//! hand-made transitions, and Algorithm 1's documented behaviour (the gate
+//! lock, docs/METHODS.md §8) is reproduced.
 
 use cadent::config::{Learning, Transfer};
 use cadent::learn::update::trust_gate;
 use cadent::learn::{Hyper, Learner, Method, TeacherKnowledge, Transition};
+use cadent::method::Volatility;
 use std::sync::Arc;
 
 const N_S: usize = 4;
@@ -22,6 +24,7 @@ fn transfer() -> Transfer {
         w0: 0.8,
         rho: 0.9,
         fixed_trust: 0.5,
+        volatility: Volatility::Abs,
     }
 }
 
@@ -53,6 +56,7 @@ fn teacher() -> Arc<TeacherKnowledge> {
         q_ad_count: vec![vec![1; N_Q]; N_Q],
         policy,
         policy_count: vec![1, 1, 0],
+        potential: vec![Some(20.0), Some(55.0), None],
     })
 }
 
@@ -219,18 +223,48 @@ fn pd_adds_the_policy_gap() {
 
 /// Algorithm 1: V ← (1−η)V + η|δ|, ω = σ(−k(V−θ)), ΔQ = ωδ + (1−ω)(r_AD + g_PD[a]).
 fn check_gated(m: Method, lambda_ad: f64, lambda_pd: f64, fixed: Option<f64>) {
-    let mut l = learner(m);
-    let x = transfer();
+    check_gated_with(m, Volatility::Abs, lambda_ad, lambda_pd, fixed)
+}
+
+/// Replays Algorithm 1 (or `cadent_additive`) by hand for three rounds of
+/// transitions and compares every term of every update.
+fn check_gated_with(
+    m: Method,
+    volatility: Volatility,
+    lambda_ad: f64,
+    lambda_pd: f64,
+    fixed: Option<f64>,
+) {
+    let x = Transfer {
+        volatility,
+        ..transfer()
+    };
+    let mut h = hyper();
+    h.transfer = x;
+    let mut l = Learner::new(m, h, N_S, N_Q, N_A, Some(teacher()));
+    l.q = learner(m).q;
     let mut vol = vec![x.v_init; N_S * N_Q * N_A];
+    let mut mean = vec![0.0; N_S * N_Q * N_A];
     for round in 0..3 {
         for t in transitions() {
             let e = basics(&l, &t);
             let i = (t.s * N_Q + t.q) * N_A + t.a;
-            vol[i] = (1.0 - x.eta) * vol[i] + x.eta * e.delta.abs();
+            let spread = match volatility {
+                Volatility::Abs => e.delta.abs(),
+                Volatility::Deviation => {
+                    mean[i] = (1.0 - x.eta) * mean[i] + x.eta * e.delta;
+                    (e.delta - mean[i]).abs()
+                }
+            };
+            vol[i] = (1.0 - x.eta) * vol[i] + x.eta * spread;
             let omega = fixed.unwrap_or(1.0 / (1.0 + (x.k * (vol[i] - x.theta)).exp()));
             let ra = r_ad(&t, lambda_ad);
             let g = g_pd(&l, &t, lambda_pd);
-            let dq = omega * e.delta + (1.0 - omega) * (ra + g);
+            let dq = if m == Method::CadentAdditive {
+                e.delta + (1.0 - omega) * (ra + g)
+            } else {
+                omega * e.delta + (1.0 - omega) * (ra + g)
+            };
             let u = l.update(&t);
             close(u.volatility.unwrap(), vol[i]);
             close(u.trust, omega);
@@ -240,6 +274,41 @@ fn check_gated(m: Method, lambda_ad: f64, lambda_pd: f64, fixed: Option<f64>) {
             close(u.q_after, e.q0 + 0.3 * dq);
             assert_eq!(l.volatility()[i], u.volatility.unwrap(), "round {round}");
         }
+    }
+}
+
+#[test]
+fn cadent_additive_always_applies_the_td_error() {
+    check_gated(Method::CadentAdditive, 0.5, 2.0, None);
+}
+
+#[test]
+fn deviation_volatility_tracks_the_spread_around_the_mean_td_error() {
+    check_gated_with(
+        Method::CadentAdditive,
+        Volatility::Deviation,
+        0.5,
+        2.0,
+        None,
+    );
+    check_gated_with(Method::Cadent, Volatility::Deviation, 0.5, 2.0, None);
+}
+
+#[test]
+fn ad_potential_adds_potential_based_shaping() {
+    let mut l = learner(Method::AdPotential);
+    let phi = [20.0, 55.0, 0.0];
+    for t in transitions() {
+        let e = basics(&l, &t);
+        let next = if t.terminated { 0.0 } else { phi[t.q_next] };
+        let f = 0.5 * (0.9 * next - phi[t.q]);
+        let u = l.update(&t);
+        close(u.r_ad, f);
+        close(u.td_error, e.delta + f);
+        close(u.delta_q, e.delta + f);
+        close(u.q_after, e.q0 + 0.3 * (e.delta + f));
+        close(u.intrinsic, f);
+        assert_eq!(u.trust, 1.0);
     }
 }
 
@@ -290,64 +359,96 @@ fn trust_gate_is_a_decreasing_sigmoid_around_theta() {
     assert!(trust_gate(1.0, 3.0, 0.7) < trust_gate(0.9, 3.0, 0.7));
 }
 
-/// SPEC §2, "known behaviour of Algorithm 1": on a single pair with target
-/// 10 (k = 10, θ = 0.5, η = 0.1, α = 0.1), r_AD = 0.1 settles at the target
-/// with ω ≈ 0.99, while r_AD = 1 grows to Q ≈ 2000 after 20,000 visits with ω ≈ 0.
-#[test]
-fn single_pair_gate_collapse_matches_spec() {
-    let run = |r_ad_value: f64| {
-        let x = Transfer {
-            lambda_ad: 1.0,
-            lambda_pd: 0.0,
-            eta: 0.1,
-            k: 10.0,
-            theta: 0.5,
-            v_init: 0.0,
-            tau_s: 1.0,
-            w0: 0.0,
-            rho: 1.0,
-            fixed_trust: 0.5,
-        };
-        let h = Hyper {
-            alpha: 0.1,
-            gamma: 0.0,
-            transfer: x,
-        };
-        let mut q_ad = vec![vec![0.0; 2]; 2];
-        q_ad[0][1] = r_ad_value;
-        let k = Arc::new(TeacherKnowledge {
-            n_q: 2,
-            n_actions: 1,
-            q_ad,
-            q_ad_count: vec![vec![1; 2]; 2],
-            policy: vec![None, None],
-            policy_count: vec![0, 0],
-        });
-        let mut l = Learner::new(Method::CadentAdOnly, h, 1, 2, 1, Some(k));
-        let t = Transition {
-            s: 0,
-            q: 0,
-            a: 0,
-            r: 10.0,
-            s_next: 0,
-            q_next: 1,
-            terminated: true,
-        };
-        let mut last = None;
-        for _ in 0..20_000 {
-            last = Some(l.update(&t));
-        }
-        let u = last.unwrap();
-        (u.q_after, u.trust)
+/// The gate lock (docs/METHODS.md §8): on a single pair with target 10
+/// (k = 10, θ = 0.5, η = 0.1, α = 0.1, 20,000 visits), r_AD = 0.1 settles at
+/// the target with ω ≈ 0.99, while r_AD = 1 grows to Q ≈ 2000 with ω ≈ 0.
+/// `cadent_additive` cannot lock: it stays within r_AD of the target (AD's
+/// fixed point is target + r_AD), and with the deviation volatility within 1%.
+fn single_pair(m: Method, volatility: Volatility, r_ad_value: f64) -> (f64, f64) {
+    let x = Transfer {
+        lambda_ad: 1.0,
+        lambda_pd: 0.0,
+        eta: 0.1,
+        k: 10.0,
+        theta: 0.5,
+        v_init: 0.0,
+        tau_s: 1.0,
+        w0: 0.0,
+        rho: 1.0,
+        fixed_trust: 0.5,
+        volatility,
     };
-    let (q, w) = run(0.1);
-    assert!((q - 10.0).abs() < 0.2, "settles near the target: {q}");
-    assert!(w > 0.98, "trust ≈ 0.99: {w}");
-    let (q, w) = run(1.0);
-    assert!((1900.0..2100.0).contains(&q), "grows without bound: {q}");
-    assert!(w < 1e-15, "gate collapsed: {w}");
+    let h = Hyper {
+        alpha: 0.1,
+        gamma: 0.0,
+        transfer: x,
+    };
+    let mut q_ad = vec![vec![0.0; 2]; 2];
+    q_ad[0][1] = r_ad_value;
+    let k = Arc::new(TeacherKnowledge {
+        n_q: 2,
+        n_actions: 1,
+        q_ad,
+        q_ad_count: vec![vec![1; 2]; 2],
+        policy: vec![None, None],
+        policy_count: vec![0, 0],
+        potential: vec![None, None],
+    });
+    let mut l = Learner::new(m, h, 1, 2, 1, Some(k));
+    let t = Transition {
+        s: 0,
+        q: 0,
+        a: 0,
+        r: 10.0,
+        s_next: 0,
+        q_next: 1,
+        terminated: true,
+    };
+    let mut last = None;
+    for _ in 0..20_000 {
+        last = Some(l.update(&t));
+    }
+    let u = last.unwrap();
+    (u.q_after, u.trust)
 }
 
+#[test]
+fn single_pair_gate_lock() {
+    use Method::{CadentAdOnly, CadentAdditive};
+    use Volatility::{Abs, Deviation};
+    let (q, w) = single_pair(CadentAdOnly, Abs, 0.1);
+    assert!((q - 10.0).abs() < 0.2, "settles near the target: {q}");
+    assert!(w > 0.98, "trust ≈ 0.99: {w}");
+    let (q, w) = single_pair(CadentAdOnly, Abs, 1.0);
+    assert!((1900.0..2100.0).contains(&q), "grows without bound: {q}");
+    assert!(w < 1e-15, "gate collapsed: {w}");
+    let (q, _) = single_pair(CadentAdOnly, Abs, 5.0);
+    assert!((9_500.0..10_500.0).contains(&q), "r_AD = 5: {q}");
+
+    // cadent_additive: within r_AD of the target (abs), within 1% (deviation).
+    for r_ad in [0.1, 1.0, 5.0] {
+        let (q, _) = single_pair(CadentAdditive, Abs, r_ad);
+        assert!(
+            (10.0..=10.0 + r_ad + 1e-9).contains(&q),
+            "abs, r_AD = {r_ad}: {q}"
+        );
+        let (q, w) = single_pair(CadentAdditive, Deviation, r_ad);
+        assert!((q - 10.0).abs() < 0.1, "deviation, r_AD = {r_ad}: {q}");
+        assert!(
+            w > 0.99,
+            "deviation: the gate trusts the settled student: {w}"
+        );
+    }
+    // The values docs/METHODS.md quotes.
+    let (q, _) = single_pair(CadentAdditive, Abs, 1.0);
+    assert!((q - 10.99).abs() < 0.01, "{q}");
+    let (q, _) = single_pair(CadentAdditive, Abs, 5.0);
+    assert!((q - 15.0).abs() < 0.01, "{q}");
+    let (q, _) = single_pair(CadentAdditive, Deviation, 1.0);
+    assert!((q - 10.01).abs() < 0.005, "{q}");
+    let (q, _) = single_pair(CadentAdditive, Deviation, 5.0);
+    assert!((q - 10.03).abs() < 0.005, "{q}");
+}
 #[test]
 fn per_method_transfer_tables_override_the_shared_values() {
     let sets = [

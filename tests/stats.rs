@@ -580,6 +580,7 @@ fn reads_what_the_runner_writes() {
             first_success_steps: Some(300),
             final_success_rate: 1.0,
             final_mean_return: 99.0,
+            gate: None,
         };
         let mdir = dir.path().join("runner_env").join(method);
         std::fs::create_dir_all(&mdir).unwrap();

@@ -27,6 +27,12 @@ pub struct TeacherKnowledge {
     pub policy: Vec<Option<Vec<f64>>>,
     /// Number of distinct states averaged into each `π_teacher(· | q)`.
     pub policy_count: Vec<u64>,
+    /// The automaton potential `Φ(q)`: the mean over the same states of the
+    /// teacher's greedy value `max_a Q_T(s, a)`; `None` outside the teacher's
+    /// domain (the shaping then uses 0). Empty in artifacts written before
+    /// it existed (retrain the teacher to use `ad_potential`).
+    #[serde(default)]
+    pub potential: Vec<Option<f64>>,
 }
 
 impl TeacherKnowledge {
@@ -40,8 +46,19 @@ impl TeacherKnowledge {
         self.policy[q].as_deref()
     }
 
-    /// Made-up knowledge for benchmarks and tests: `Q_AD(q, q+1) = 10`, and a
-    /// policy preferring action 0 in every automaton state.
+    /// `Φ(q)`, 0 outside the teacher's domain.
+    #[inline]
+    pub fn potential(&self, q: usize) -> f64 {
+        self.potential.get(q).copied().flatten().unwrap_or(0.0)
+    }
+
+    /// Whether the artifact carries the potential (written by this version).
+    pub fn has_potential(&self) -> bool {
+        self.potential.len() == self.n_q
+    }
+
+    /// Made-up knowledge for benchmarks and tests: `Q_AD(q, q+1) = 10`, a
+    /// policy preferring action 0 in every automaton state, and `Φ(q) = 10q`.
     pub fn synthetic(n_q: usize, n_actions: usize) -> Self {
         let mut q_ad = vec![vec![0.0; n_q]; n_q];
         for (q, row) in q_ad.iter_mut().enumerate().take(n_q.saturating_sub(1)) {
@@ -56,12 +73,13 @@ impl TeacherKnowledge {
             q_ad_count: vec![vec![1; n_q]; n_q],
             policy: vec![Some(p); n_q],
             policy_count: vec![1; n_q],
+            potential: (0..n_q).map(|q| Some(10.0 * q as f64)).collect(),
         }
     }
 
-    /// Distils knowledge from a teacher table (eqs. 3–4). `transitions` are
-    /// the observed `(s, q, a, q')` with `q ≠ q'`; `visited` the `(s, q)` of
-    /// greedy rollouts.
+    /// Distils knowledge from a teacher table (eqs. 3–4, and the potential
+    /// `Φ`). `transitions` are the observed `(s, q, a, q')` with `q ≠ q'`;
+    /// `visited` the `(s, q)` of greedy rollouts.
     pub fn distil(
         table: &QTable,
         transitions: &BTreeSet<(usize, usize, usize, usize)>,
@@ -88,6 +106,7 @@ impl TeacherKnowledge {
             })
             .collect();
         let mut pol = vec![vec![0.0; n_a]; n_q];
+        let mut value = vec![0.0; n_q];
         let mut pcount = vec![0u64; n_q];
         let mut buf = [0.0; MAX_ACTIONS];
         for &(s, q) in visited {
@@ -95,12 +114,18 @@ impl TeacherKnowledge {
             for (p, b) in pol[q].iter_mut().zip(&buf[..n_a]) {
                 *p += b;
             }
+            value[q] += table.max(s, q);
             pcount[q] += 1;
         }
         let policy = pol
             .into_iter()
             .zip(&pcount)
             .map(|(p, &n)| (n > 0).then(|| p.into_iter().map(|v| v / n as f64).collect()))
+            .collect();
+        let potential = value
+            .into_iter()
+            .zip(&pcount)
+            .map(|(v, &n)| (n > 0).then(|| v / n as f64))
             .collect();
         TeacherKnowledge {
             n_q,
@@ -109,6 +134,7 @@ impl TeacherKnowledge {
             q_ad_count: count,
             policy,
             policy_count: pcount,
+            potential,
         }
     }
 }

@@ -6,6 +6,7 @@ pub mod knowledge;
 pub mod qtable;
 pub mod student;
 pub mod teacher;
+pub mod telemetry;
 pub mod update;
 
 pub use crate::method::Method;

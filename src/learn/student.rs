@@ -5,6 +5,7 @@ use crate::env::Variant;
 use crate::error::{Error, Result};
 use crate::learn::episode::{derive_seed, learn_episode, streams, EpisodeStats, Epsilon};
 use crate::learn::knowledge::TeacherKnowledge;
+use crate::learn::telemetry::{GateSums, GateTelemetry};
 use crate::learn::update::{Hyper, Learner, Transition, UpdateInfo};
 use crate::method::{AutomatonTerm, Method};
 use rand::SeedableRng;
@@ -77,6 +78,9 @@ pub struct RunDiagnostics {
     pub final_success_rate: f64,
     /// Mean extrinsic return over the last 10% of episodes.
     pub final_mean_return: f64,
+    /// The trust gate's telemetry (gated methods; absent otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gate: Option<GateTelemetry>,
 }
 
 /// Result of one run.
@@ -179,6 +183,18 @@ pub fn q_allowed_range(
         AutomatonTerm::None => 0.0,
         AutomatonTerm::Reward => x.lambda_ad.abs() * sum_ad,
         AutomatonTerm::Blend => max_ad,
+        // Shaping moves the fixed point by −λ_AD·Φ(q) (Ng et al. 1999).
+        AutomatonTerm::Potential => {
+            x.lambda_ad.abs()
+                * teacher
+                    .map(|t| {
+                        t.potential
+                            .iter()
+                            .flatten()
+                            .fold(0.0f64, |m, v| m.max(v.abs()))
+                    })
+                    .unwrap_or(0.0)
+        }
     } + if info.policy {
         x.lambda_pd.abs() / (1.0 - g)
     } else {
@@ -230,6 +246,9 @@ pub fn run_student(
         error: None,
     };
     let mut log = RunLog::new(method, episodes);
+    let mut gate = method
+        .is_gated()
+        .then(|| GateSums::new(f.rewards.subgoal.abs()));
     for ep in 0..episodes {
         let st = learn_episode(
             &mut *env,
@@ -238,7 +257,12 @@ pub fn run_student(
             eps.at(ep),
             derive_seed(seed, streams::ENV, ep),
             &mut rng,
-            |t, tr, u| tracer.record(|| TraceRecord::new(method, seed, ep, t, tr, u)),
+            |t, tr, u| {
+                tracer.record(|| TraceRecord::new(method, seed, ep, t, tr, u));
+                if let Some(g) = &mut gate {
+                    g.add(tr.r, u.td_error, u.trust);
+                }
+            },
         )?;
         if let Some(e) = tracer.error.take() {
             return Err(Error::io("writing the trace", e));
@@ -246,7 +270,7 @@ pub fn run_student(
         log.episode(ep, &st, cfg.dfa.state_name(st.final_q));
         progress(ep);
     }
-    Ok(log.finish(&learner, q_allowed))
+    Ok(log.finish(&learner, q_allowed, gate.map(|g| g.finish())))
 }
 
 /// Writes trace records as JSON lines, keeping the first write error.
@@ -317,7 +341,12 @@ impl RunLog {
         });
     }
 
-    fn finish(self, learner: &Learner, q_allowed: (f64, f64)) -> RunOutcome {
+    fn finish(
+        self,
+        learner: &Learner,
+        q_allowed: (f64, f64),
+        gate: Option<GateTelemetry>,
+    ) -> RunOutcome {
         let rows = self.rows;
         let (q_min, q_max) = learner.q.min_max();
         let tail = (rows.len() / 10).max(1);
@@ -342,6 +371,7 @@ impl RunLog {
             first_success_steps: self.first_success.map(|x| x.1),
             final_success_rate,
             final_mean_return,
+            gate,
         };
         RunOutcome { rows, diagnostics }
     }

@@ -15,6 +15,12 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
 
+/// The artifact format: `/2` added the potential `Φ(q)` to the knowledge.
+/// A teacher is deterministic given its configuration, seed and budget, so
+/// an artifact of an older format is retrained to the same table and
+/// re-distilled rather than refused.
+pub const TEACHER_FORMAT: &str = "cadent-teacher/2";
+
 /// One greedy evaluation during teacher training.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Evaluation {
@@ -38,7 +44,7 @@ pub struct CurvePoint {
 /// The saved teacher (`DIR/<env>/teacher.json`), self-describing.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TeacherArtifact {
-    /// `cadent-teacher/1`.
+    /// [`TEACHER_FORMAT`].
     pub format: String,
     pub crate_version: String,
     pub env: String,
@@ -173,7 +179,7 @@ pub fn train_teacher(
     )?;
     let knowledge = TeacherKnowledge::distil(&learner.q, &transitions, &visited, tc.tau);
     let artifact = TeacherArtifact {
-        format: "cadent-teacher/1".into(),
+        format: TEACHER_FORMAT.into(),
         crate_version: env!("CARGO_PKG_VERSION").into(),
         env: cfg.name().to_string(),
         kind: f.env.kind,
@@ -295,6 +301,16 @@ pub fn describe_knowledge(a: &TeacherArtifact) -> String {
             "  {:>12} -> {:<12} {:>10.3}  ({n})\n",
             a.dfa_states[q], a.dfa_states[q2], v
         ));
+    }
+    out.push_str("Φ(q) (mean greedy teacher value over its states in q):\n");
+    for q in 0..k.n_q {
+        match k.potential.get(q).copied().flatten() {
+            Some(v) => out.push_str(&format!("  {:>12}: {v:.3}\n", a.dfa_states[q])),
+            None => out.push_str(&format!(
+                "  {:>12}: (not visited by the greedy teacher; 0)\n",
+                a.dfa_states[q]
+            )),
+        }
     }
     out.push_str("π_teacher(a | q):\n");
     for q in 0..k.n_q {

@@ -9,18 +9,23 @@
 //! | `no_transfer` | `Q += α δ` (eq. 2) |
 //! | `ad` | `Q += α (r + r_AD + γ max Q(s') − Q)`, `r_AD = λ_AD Q_AD(q,q')` if `q ≠ q'` (eq. 5) |
 //! | `ad_blend` | `Q += α (w Q_AD(q,q') + (1−w)(r + γ max Q(s')) − Q)` if `q ≠ q'`, `w = w0 ρ^n` |
+//! | `ad_potential` | `Q += α (r + F + γ max Q(s') − Q)`, `F = λ_AD(γΦ(q') − Φ(q))`, `Φ(q') = 0` after a terminating step |
 //! | `pd` | `Q += α (δ + λ_PD (π_T(a∣q) − π_S(a∣s)))`, `π_S = softmax(Q(s,·)/τ_S)` (eq. 6) |
 //! | `cadent` | Algorithm 1: `V ← (1−η)V + η|δ|` (eq. 7), `ω = σ(−k(V−θ))` (eq. 8), `ΔQ = ω δ + (1−ω)(r_AD + g_PD[a])` (eq. 9), `Q += α ΔQ` (eq. 10) |
 //! | `cadent_fixed_trust` | as `cadent` with `ω ≡ fixed_trust` (0.5) |
 //! | `cadent_ad_only` | as `cadent` with `λ_PD = 0` |
 //! | `cadent_pd_only` | as `cadent` with `λ_AD = 0` |
+//! | `cadent_additive` | V, ω, r_AD, g_PD as `cadent`; `ΔQ = δ + (1−ω)(r_AD + g_PD[a])` |
 //!
-//! Every update touches only `(s, q, a)` (and, for gated methods, its volatility).
+//! Gated methods read the volatility the `volatility` key chooses: the
+//! paper's EMA of `|δ|` (default) or the EMA of `|δ − m|` around the running
+//! mean `m` of δ (docs/METHODS.md §5). Every update touches only `(s, q, a)`
+//! (and, for gated methods, its volatility).
 
 use crate::config::Learning;
 use crate::learn::knowledge::TeacherKnowledge;
 use crate::learn::qtable::{softmax, QTable, MAX_ACTIONS};
-use crate::method::{AutomatonTerm, Gate, Method, Transfer};
+use crate::method::{AutomatonTerm, Gate, Method, Transfer, Volatility};
 use serde::Serialize;
 use std::sync::Arc;
 
@@ -92,6 +97,8 @@ pub struct Learner {
     pub q: QTable,
     /// `V(s, q, a)`, same layout as `q` (empty unless gated).
     volatility: Vec<f64>,
+    /// Running mean of the TD error per pair (only for `volatility = "deviation"`).
+    td_mean: Vec<f64>,
     /// Student counts of automaton transitions `n(q, q')` (`ad_blend`).
     counts: Vec<u64>,
     teacher: Option<Arc<TeacherKnowledge>>,
@@ -123,6 +130,11 @@ impl Learner {
         } else {
             Vec::new()
         };
+        let td_mean = if method.is_gated() && hp.transfer.volatility == Volatility::Deviation {
+            vec![0.0; q.values().len()]
+        } else {
+            Vec::new()
+        };
         // A term the method does not use has scale 0 (the ablations).
         let info = method.info();
         let lambda_ad = if info.automaton == AutomatonTerm::None {
@@ -140,6 +152,7 @@ impl Learner {
             hp,
             q,
             volatility,
+            td_mean,
             counts: vec![0; n_q * n_q],
             teacher,
             lambda_ad,
@@ -150,6 +163,40 @@ impl Learner {
     /// The volatility table (empty unless gated).
     pub fn volatility(&self) -> &[f64] {
         &self.volatility
+    }
+
+    /// The volatility tracker's step (eq. 7) at flat offset `off`; returns
+    /// the new `V`. `abs`: `V ← (1−η)V + η|δ|` (the paper). `deviation`:
+    /// `m ← (1−η)m + ηδ`, then `V ← (1−η)V + η|δ − m|`.
+    #[inline]
+    fn track_volatility(&mut self, off: usize, delta: f64) -> f64 {
+        let eta = self.hp.transfer.eta;
+        let x = match self.hp.transfer.volatility {
+            Volatility::Abs => delta.abs(),
+            Volatility::Deviation => {
+                let m = (1.0 - eta) * self.td_mean[off] + eta * delta;
+                self.td_mean[off] = m;
+                (delta - m).abs()
+            }
+        };
+        let v = (1.0 - eta) * self.volatility[off] + eta * x;
+        self.volatility[off] = v;
+        v
+    }
+
+    /// The shaping term `λ_AD(γΦ(q') − Φ(q))` of `ad_potential`, with
+    /// `Φ(q') = 0` when the step terminated.
+    #[inline]
+    fn shaping(&self, t: &Transition, gamma: f64) -> f64 {
+        let Some(k) = &self.teacher else {
+            return 0.0;
+        };
+        let next = if t.terminated {
+            0.0
+        } else {
+            k.potential(t.q_next)
+        };
+        self.lambda_ad * (gamma * next - k.potential(t.q))
     }
 
     /// `λ_AD·Q_AD(q, q')` when `q ≠ q'` (eq. 5), else 0.
@@ -250,14 +297,25 @@ impl Learner {
                 info.delta_q = delta + g;
                 info.intrinsic = g;
             }
+            Method::AdPotential => {
+                // Potential-based shaping F = λ_AD(γΦ(q') − Φ(q)), Φ := 0
+                // after a terminating step.
+                let shaping = self.shaping(t, gamma);
+                let delta = t.r + shaping + bootstrap - q_before;
+                info.td_error = delta;
+                info.r_ad = shaping;
+                info.delta_q = delta;
+                info.intrinsic = shaping;
+            }
             Method::Cadent
             | Method::CadentFixedTrust
             | Method::CadentAdOnly
-            | Method::CadentPdOnly => {
-                // Algorithm 1, line by line.
+            | Method::CadentPdOnly
+            | Method::CadentAdditive => {
+                // Algorithm 1, line by line: δ, V (eq. 7), ω (eq. 8),
+                // r_AD (eq. 5), g_PD (eq. 6), ΔQ (eq. 9).
                 let delta = t.r + bootstrap - q_before;
-                let v = (1.0 - transfer.eta) * self.volatility[off] + transfer.eta * delta.abs();
-                self.volatility[off] = v;
+                let v = self.track_volatility(off, delta);
                 let omega = if self.method.info().gate == Gate::Fixed {
                     transfer.fixed_trust
                 } else {
@@ -270,7 +328,13 @@ impl Learner {
                 info.trust = omega;
                 info.r_ad = r_ad;
                 info.g_pd = g;
-                info.delta_q = omega * delta + (1.0 - omega) * (r_ad + g);
+                info.delta_q = if self.method == Method::CadentAdditive {
+                    // The student's own TD error always applies in full; the
+                    // gate scales only the teacher's guidance.
+                    delta + (1.0 - omega) * (r_ad + g)
+                } else {
+                    omega * delta + (1.0 - omega) * (r_ad + g)
+                };
                 info.intrinsic = r_ad + g;
             }
         }

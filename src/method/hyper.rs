@@ -75,12 +75,22 @@ const fn search(low: f64, high: f64, log: bool) -> Option<SearchRange> {
 }
 
 macro_rules! hyperparameters {
-    ($( #[doc = $doc:literal] $name:ident : $check:expr, $search:expr; )*) => {
+    (
+        $( #[doc = $doc:literal] $name:ident : $check:expr, $search:expr; )*
+        choices {
+            $( #[doc = $cdoc:literal] $cname:ident : $cty:ty; )*
+        }
+    ) => {
         /// The transfer hyperparameters of one method (validated values).
         #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
         #[serde(deny_unknown_fields)]
         pub struct Transfer {
             $( #[doc = $doc] pub $name: f64, )*
+            $(
+                #[doc = $cdoc]
+                #[serde(default, skip_serializing_if = "is_default")]
+                pub $cname: $cty,
+            )*
         }
 
         /// A `[transfer.<table>]`: values that replace the shared ones.
@@ -92,20 +102,60 @@ macro_rules! hyperparameters {
                 #[serde(default, skip_serializing_if = "Option::is_none")]
                 pub $name: Option<f64>,
             )*
+            $(
+                #[doc = $cdoc]
+                #[serde(default, skip_serializing_if = "Option::is_none")]
+                pub $cname: Option<$cty>,
+            )*
         }
 
         impl TransferOverride {
             /// `base` with these values applied.
             pub fn apply(&self, base: Transfer) -> Transfer {
-                Transfer { $( $name: self.$name.unwrap_or(base.$name), )* }
+                Transfer {
+                    $( $name: self.$name.unwrap_or(base.$name), )*
+                    $( $cname: self.$cname.unwrap_or(base.$cname), )*
+                }
             }
 
-            /// The values as a [`Transfer`] when every one is set, else the
-            /// name of the first one missing.
+            /// The values as a [`Transfer`] when every number is set (a
+            /// choice left out takes its default), else the name of the
+            /// first number missing.
             pub fn complete(&self) -> Result<Transfer, &'static str> {
-                Ok(Transfer { $( $name: self.$name.ok_or(stringify!($name))?, )* })
+                Ok(Transfer {
+                    $( $name: self.$name.ok_or(stringify!($name))?, )*
+                    $( $cname: self.$cname.unwrap_or_default(), )*
+                })
+            }
+
+            /// Reads a choice-valued key of a `[transfer]` table.
+            fn set_choice<'de, A: MapAccess<'de>>(
+                &mut self,
+                key: &str,
+                map: &mut A,
+            ) -> Result<bool, A::Error> {
+                $(
+                    if key == stringify!($cname) {
+                        self.$cname = Some(map.next_value()?);
+                        return Ok(true);
+                    }
+                )*
+                Ok(false)
+            }
+
+            /// Writes the choices that differ from their defaults.
+            fn serialize_choices<M: SerializeMap>(t: &Transfer, m: &mut M) -> Result<(), M::Error> {
+                $(
+                    if !is_default(&t.$cname) {
+                        m.serialize_entry(stringify!($cname), &t.$cname)?;
+                    }
+                )*
+                Ok(())
             }
         }
+
+        /// The choice-valued keys, in declaration order.
+        pub static CHOICES: &[&str] = &[$( stringify!($cname) ),*];
 
         /// Every hyperparameter, in declaration order (the order of checks,
         /// of serialized files and of `--help`).
@@ -143,6 +193,28 @@ hyperparameters! {
     rho: Check::Closed(0.0, 1.0), search(0.9, 0.9999, false);
     /// Fixed trust ω of the `cadent_fixed_trust` ablation (paper: 0.5), in [0, 1].
     fixed_trust: Check::Closed(0.0, 1.0), None;
+    choices {
+        /// The volatility `V` the trust gate reads (eq. 7): `abs` (the paper) or `deviation`.
+        volatility: Volatility;
+    }
+}
+
+/// What the volatility tracker of a gated method averages (eq. 7).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Volatility {
+    /// The paper's `V ← (1−η)V + η|δ|`: large wherever the TD error is large,
+    /// including at a fixed point of a shaped update (`δ = −r_AD` there).
+    #[default]
+    Abs,
+    /// `m ← (1−η)m + ηδ`, `V ← (1−η)V + η|δ − m|`: the spread of δ around its
+    /// own running mean, which goes to 0 at any fixed point, so the teacher's
+    /// term fades where the student's estimate has settled.
+    Deviation,
+}
+
+fn is_default<T: Default + PartialEq>(v: &T) -> bool {
+    *v == T::default()
 }
 
 /// The hyperparameter called `name`.
@@ -216,6 +288,7 @@ fn transfer_keys() -> &'static [&'static str] {
         PARAMS
             .iter()
             .map(|p| p.name)
+            .chain(CHOICES.iter().copied())
             .chain(table::tables())
             .collect()
     });
@@ -228,6 +301,7 @@ impl Serialize for TransferFile {
         for p in PARAMS {
             m.serialize_entry(p.name, &(p.get)(&self.base))?;
         }
+        TransferOverride::serialize_choices(&self.base, &mut m)?;
         for (name, o) in &self.tables {
             m.serialize_entry(name, o)?;
         }
@@ -253,6 +327,8 @@ impl<'de> Deserialize<'de> for TransferFile {
                             return Err(de::Error::duplicate_field(PARAMS[i].name));
                         }
                         (PARAMS[i].set)(&mut base, map.next_value()?);
+                    } else if base.set_choice(&key, &mut map)? {
+                        continue;
                     } else if let Some(&name) = table::tables().iter().find(|t| **t == key) {
                         if tables.iter().any(|(n, _)| *n == name) {
                             return Err(de::Error::duplicate_field(name));

@@ -3,7 +3,7 @@
 pub mod hyper;
 pub mod table;
 
-pub use hyper::{Param, Transfer, TransferFile, TransferOverride, PARAMS};
+pub use hyper::{Param, Transfer, TransferFile, TransferOverride, Volatility, PARAMS};
 pub use table::{
     display_name, info, Ablates, AutomatonTerm, Gate, Method, MethodInfo, Role, METHODS,
 };

@@ -25,6 +25,9 @@ pub enum Role {
     Proposed,
     /// One of CADENT's ablations: the method with one component removed.
     Ablation(Ablates),
+    /// A method beyond the paper whose results the paper's claims are also
+    /// checked for, beside the proposed method's.
+    Extension,
 }
 
 /// The component an ablation removes from CADENT.
@@ -47,6 +50,9 @@ pub enum AutomatonTerm {
     Reward,
     /// Blended into the TD target with a decaying weight `w0·ρ^n` (original AD).
     Blend,
+    /// As a potential `Φ(q)` for policy-invariant shaping
+    /// `λ_AD(γΦ(q') − Φ(q))` (Ng, Harada & Russell 1999).
+    Potential,
 }
 
 /// The trust gate of a method.
@@ -168,6 +174,19 @@ method_table! {
         experiment: true,
         describe: "original Automaton Distillation: target blends Q_AD with weight w0·ρ^n",
     },
+    /// Potential-based automaton shaping.
+    AdPotential => MethodInfo {
+        name: "ad_potential",
+        display: "AD (potential shaping)",
+        role: Role::Baseline,
+        automaton: AutomatonTerm::Potential,
+        policy: false,
+        gate: Gate::None,
+        table: Some("ad_potential"),
+        search: &["lambda_ad"],
+        experiment: true,
+        describe: "Q-learning with potential-based shaping λ_AD(γΦ(q') − Φ(q)), Φ from the teacher's greedy values (policy-invariant)",
+    },
     /// Q-learning plus the policy term (eq. 6).
     Pd => MethodInfo {
         name: "pd",
@@ -193,6 +212,19 @@ method_table! {
         search: &["lambda_ad", "lambda_pd", "k", "theta", "eta", "v_init"],
         experiment: true,
         describe: "CADENT, Algorithm 1: trust-gated mix of TD error and teacher guidance",
+    },
+    /// CADENT with the TD error always applied; the gate scales the teacher only.
+    CadentAdditive => MethodInfo {
+        name: "cadent_additive",
+        display: "CADENT (additive gate)",
+        role: Role::Extension,
+        automaton: AutomatonTerm::Reward,
+        policy: true,
+        gate: Gate::Volatility,
+        table: Some("cadent_additive"),
+        search: &["lambda_ad", "lambda_pd", "k", "theta", "eta", "v_init"],
+        experiment: true,
+        describe: "CADENT whose gate scales only the teacher's term: ΔQ = δ + (1−ω)(r_AD + g_PD) (cannot lock)",
     },
     /// Ablation "No Trust Gate".
     CadentFixedTrust => MethodInfo {
@@ -416,11 +448,24 @@ mod tests {
     #[test]
     fn derived_sets() {
         use Method::*;
-        assert_eq!(Method::tuned(), [Ad, AdBlend, Pd, Cadent]);
+        assert_eq!(
+            Method::tuned(),
+            [Ad, AdBlend, AdPotential, Pd, Cadent, CadentAdditive]
+        );
         assert_eq!(
             Method::ablation_set(),
             [Cadent, CadentFixedTrust, CadentAdOnly, CadentPdOnly]
         );
-        assert_eq!(tables(), ["ad", "ad_blend", "pd", "cadent"]);
+        assert_eq!(
+            tables(),
+            [
+                "ad",
+                "ad_blend",
+                "ad_potential",
+                "pd",
+                "cadent",
+                "cadent_additive"
+            ]
+        );
     }
 }

@@ -11,8 +11,8 @@ use crate::env::Variant;
 use crate::error::{Error, Result};
 use crate::learn::knowledge::TeacherKnowledge;
 use crate::learn::student::{csv_text, run_student};
-use crate::learn::teacher::{train_teacher, TeacherArtifact, TeacherOptions};
-use crate::learn::Method;
+use crate::learn::teacher::{train_teacher, TeacherArtifact, TeacherOptions, TEACHER_FORMAT};
+use crate::method::{AutomatonTerm, Method};
 use crate::store::{
     self, atomic_write, run_hash, sha256_hex, Layout, RunManifest, RunState, TeacherRef,
 };
@@ -63,7 +63,12 @@ pub fn ensure_teacher(
             let same_seed = req.seed.is_none() || old.seed == seed;
             let same_budget = req.episodes.is_none() || req.episodes == Some(old.budget);
             if same_cfg && same_seed && same_budget {
-                return Ok((old, false));
+                if old.format == TEACHER_FORMAT {
+                    return Ok((old, false));
+                }
+                // An older artifact format: training is deterministic, so the
+                // same seed and budget give the same teacher, distilled anew.
+                return train_and_save(cfg, layout, old.seed, old.budget, quiet);
             }
             let why = if !same_cfg {
                 "a different configuration of the source task or teacher".to_string()
@@ -79,6 +84,17 @@ pub fn ensure_teacher(
         }
     }
     let budget = req.episodes.unwrap_or(cfg.file.teacher.episodes);
+    train_and_save(cfg, layout, seed, budget, quiet)
+}
+
+/// Trains a teacher and saves it with the automaton's DOT file.
+fn train_and_save(
+    cfg: &EnvConfig,
+    layout: &Layout,
+    seed: u64,
+    budget: u64,
+    quiet: bool,
+) -> Result<(TeacherArtifact, bool)> {
     let pb = if quiet {
         ProgressBar::hidden()
     } else {
@@ -88,7 +104,7 @@ pub fn ensure_teacher(
         cfg,
         TeacherOptions {
             seed,
-            episodes: req.episodes,
+            episodes: Some(budget),
         },
         |_| pb.inc(1),
     )?;
@@ -162,6 +178,15 @@ pub fn plan(
                     k.n_actions,
                     cfg.dfa.n_states(),
                     spec.n_actions()
+                )));
+            }
+            if methods
+                .iter()
+                .any(|m| m.info().automaton == AutomatonTerm::Potential)
+                && !k.has_potential()
+            {
+                return Err(Error::Input(format!(
+                    "the teacher artifact of {env} has no automaton potential Φ (it predates it); pass --retrain-teacher"
                 )));
             }
             Some(Arc::new(k.clone()))

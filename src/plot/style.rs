@@ -1,7 +1,6 @@
 //! Colours, fonts, sizes and number formats shared by every figure.
 
 use crate::analysis::summary::fnv1a;
-use crate::method::METHODS;
 use plotters::style::RGBColor;
 
 /// Font family of all text.
@@ -24,31 +23,32 @@ pub const BAND_ALPHA: f64 = 0.18;
 /// Text colour of subtitles.
 pub const SUBTLE: RGBColor = RGBColor(70, 70, 70);
 
-/// Colour per known method (the Tableau 10 palette, in [`METHODS`] order):
-/// the same method has the same colour in every figure.
-const METHOD_COLORS: [RGBColor; 8] = [
-    RGBColor(127, 127, 127), // no_transfer: grey
-    RGBColor(31, 119, 180),  // ad: blue
-    RGBColor(23, 190, 207),  // ad_blend: cyan
-    RGBColor(44, 160, 44),   // pd: green
-    RGBColor(214, 39, 40),   // cadent: red
-    RGBColor(255, 127, 14),  // cadent_fixed_trust: orange
-    RGBColor(148, 103, 189), // cadent_ad_only: purple
-    RGBColor(140, 86, 75),   // cadent_pd_only: brown
+/// Colour per known method (the Tableau 10 palette): the same method has
+/// the same colour in every figure.
+const METHOD_COLORS: [(&str, RGBColor); 10] = [
+    ("no_transfer", RGBColor(127, 127, 127)),       // grey
+    ("ad", RGBColor(31, 119, 180)),                 // blue
+    ("ad_blend", RGBColor(23, 190, 207)),           // cyan
+    ("ad_potential", RGBColor(188, 189, 34)),       // olive
+    ("pd", RGBColor(44, 160, 44)),                  // green
+    ("cadent", RGBColor(214, 39, 40)),              // red
+    ("cadent_additive", RGBColor(227, 119, 194)),   // pink
+    ("cadent_fixed_trust", RGBColor(255, 127, 14)), // orange
+    ("cadent_ad_only", RGBColor(148, 103, 189)),    // purple
+    ("cadent_pd_only", RGBColor(140, 86, 75)),      // brown
 ];
 
-/// Colours for methods not in [`METHODS`], picked by a stable hash of the name.
-const EXTRA_COLORS: [RGBColor; 4] = [
-    RGBColor(227, 119, 194),
-    RGBColor(188, 189, 34),
+/// Colours for other methods, picked by a stable hash of the name.
+const EXTRA_COLORS: [RGBColor; 3] = [
     RGBColor(0, 0, 0),
     RGBColor(255, 187, 120),
+    RGBColor(174, 199, 232),
 ];
 
 /// The colour of a method.
 pub fn method_color(name: &str) -> RGBColor {
-    match METHODS.iter().position(|m| m.name == name) {
-        Some(i) => METHOD_COLORS[i],
+    match METHOD_COLORS.iter().find(|(n, _)| *n == name) {
+        Some((_, c)) => *c,
         None => EXTRA_COLORS[(fnv1a(name) % EXTRA_COLORS.len() as u64) as usize],
     }
 }
@@ -87,6 +87,7 @@ pub fn tick_label(v: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::method::METHODS;
 
     #[test]
     fn tick_labels() {
@@ -100,9 +101,15 @@ mod tests {
 
     #[test]
     fn colours_are_distinct_and_stable() {
-        let mut seen: Vec<RGBColor> = METHODS.iter().map(|m| method_color(m.name)).collect();
-        seen.dedup();
-        assert_eq!(seen.len(), METHODS.len());
+        let seen: Vec<RGBColor> = METHODS.iter().map(|m| method_color(m.name)).collect();
+        for (i, c) in seen.iter().enumerate() {
+            assert!(
+                !seen[..i].contains(c),
+                "{} shares a colour",
+                METHODS[i].name
+            );
+            assert!(!EXTRA_COLORS.contains(c));
+        }
         assert_eq!(method_color("my_method"), method_color("my_method"));
     }
 }
