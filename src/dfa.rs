@@ -178,6 +178,11 @@ impl Dfa {
         Ok(dfa)
     }
 
+    /// Transitions as `(from, label, to)` indices, in file order.
+    pub fn edges(&self) -> &[(usize, usize, usize)] {
+        &self.edges
+    }
+
     /// States reachable from the initial state.
     pub fn reachable(&self) -> Vec<bool> {
         let n = self.states.len();
