@@ -268,6 +268,7 @@ impl Dfa {
 
     /// Graphviz DOT: accepting states double circles, rejecting states grey boxes.
     pub fn to_dot(&self, name: &str) -> String {
+        let name = dot_escape(name);
         let mut s = format!("digraph \"{name}\" {{\n  rankdir=LR;\n  node [shape=circle, fontname=\"Helvetica\"];\n  __start [shape=point, label=\"\"];\n");
         for (i, st) in self.states.iter().enumerate() {
             let attrs = if self.accepting[i] {
@@ -277,6 +278,7 @@ impl Dfa {
             } else {
                 "shape=circle"
             };
+            let st = dot_escape(st);
             s.push_str(&format!("  q{i} [label=\"{st}\", {attrs}];\n"));
         }
         s.push_str(&format!("  __start -> q{};\n", self.initial));
@@ -292,7 +294,8 @@ impl Dfa {
             }
         }
         for ((f, t), ls) in merged {
-            s.push_str(&format!("  q{f} -> q{t} [label=\"{}\"];\n", ls.join(", ")));
+            let label = dot_escape(&ls.join(", "));
+            s.push_str(&format!("  q{f} -> q{t} [label=\"{label}\"];\n"));
         }
         s.push_str("}\n");
         s
@@ -333,6 +336,20 @@ impl Dfa {
         }
         s
     }
+}
+
+/// A string inside DOT double quotes: `\` and `"` escaped, line breaks as `\n`.
+fn dot_escape(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        match c {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            '\n' => out.push_str("\\n"),
+            c => out.push(c),
+        }
+    }
+    out
 }
 
 #[cfg(test)]

@@ -436,7 +436,6 @@ fn the_dfa_dot_a_teacher_writes_is_the_exported_one() {
 /// State names are free text in an environment file; the DOT must stay
 /// valid (quotes and backslashes escaped) and name the states as written.
 #[test]
-#[ignore = "bug: dfa::Dfa::to_dot writes state names into quoted DOT strings without escaping; a state named `the \"start\"` gives `label=\"the \"start\"\"`, which is not valid DOT"]
 fn dot_export_escapes_state_names() {
     let d = tempfile::tempdir().unwrap();
     let text = cadent::builtin::env_file("dungeon_quest")

@@ -353,7 +353,7 @@ fn another_teacher_budget_is_refused_or_retrained() {
     let o = refused(dir, &run_args_budget("ad", "60"), &[]);
     assert!(o.stderr.contains(TEACHER), "{}", o.stderr);
     assert!(
-        o.stderr.contains("a different episode budget"),
+        o.stderr.contains("a budget of 40 episodes (requested 60)"),
         "{}",
         o.stderr
     );
@@ -388,7 +388,6 @@ fn another_teacher_budget_is_refused_or_retrained() {
 /// writes nothing (README: "2 bad input (… nothing is written)"). Today the
 /// teacher is retrained and saved first, and only then is the run refused.
 #[test]
-#[ignore = "bug: orchestrate::runner::ensure_teacher replaces teacher.json/teacher-q.bin before plan() refuses the finished run (exit 2), so the refused command destroys the old teacher"]
 fn a_retrain_refused_by_a_finished_run_writes_nothing() {
     let d = tempfile::tempdir().unwrap();
     let dir = d.path();
@@ -411,7 +410,6 @@ fn a_retrain_refused_by_a_finished_run_writes_nothing() {
 /// teacher like `--teacher-seed` does: a teacher trained with another seed
 /// is not silently reused.
 #[test]
-#[ignore = "bug: orchestrate::runner::ensure_teacher compares the seed and budget only when given as --teacher-seed/--teacher-episodes; with --set teacher.seed=5 a seed-0 teacher is reused although the resolved configuration (recorded in the manifest) says seed 5"]
 fn the_files_teacher_seed_is_not_silently_ignored() {
     let d = tempfile::tempdir().unwrap();
     let dir = d.path();

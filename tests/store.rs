@@ -519,7 +519,6 @@ fn a_killed_teacher_write_never_pairs_two_teachers() {
 /// (`ensure_teacher` writes teacher-q.bin, teacher.json, then dfa.dot): the
 /// next run reuses the teacher and must still write the automaton.
 #[test]
-#[ignore = "bug: orchestrate::runner::ensure_teacher writes DIR/<env>/dfa.dot only when it trains a teacher; after a kill between teacher.json and dfa.dot (or a deleted dfa.dot) every later run reuses the teacher and dfa.dot is never written again"]
 fn a_run_killed_after_saving_the_teacher_still_writes_dfa_dot() {
     let d = tempfile::tempdir().unwrap();
     let args = [

@@ -6,7 +6,7 @@ use anyhow::{Context, Result};
 use cadent::config::EnvConfig;
 use cadent::env::Variant;
 use cadent::learn::Method;
-use cadent::orchestrate::runner::{self, RunRequest, TeacherRequest};
+use cadent::orchestrate::runner::{self, ObtainedTeacher, RunRequest, TeacherRequest};
 use cadent::store::Layout;
 use clap::Args;
 use rayon::prelude::*;
@@ -94,17 +94,18 @@ fn teachers(
     cfgs: &[Arc<EnvConfig>],
     layout: &Layout,
     run: &RunOpts,
-) -> Result<Vec<cadent::learn::TeacherArtifact>> {
+) -> Result<Vec<ObtainedTeacher>> {
     let pool = run.pool()?;
     println!("teachers: {} environment(s)…", cfgs.len());
-    let out: Vec<cadent::Result<(cadent::learn::TeacherArtifact, bool)>> = pool.install(|| {
+    let out: Vec<cadent::Result<ObtainedTeacher>> = pool.install(|| {
         cfgs.par_iter()
-            .map(|c| runner::ensure_teacher(c, layout, TeacherRequest::default(), true))
+            .map(|c| runner::obtain_teacher(c, layout, TeacherRequest::default(), true))
             .collect()
     });
     let mut ts = Vec::new();
     for (c, r) in cfgs.iter().zip(out) {
-        let (t, trained) = r.with_context(|| format!("teacher of {}", c.name()))?;
+        let obtained = r.with_context(|| format!("teacher of {}", c.name()))?;
+        let (t, trained) = (&obtained.artifact, obtained.is_new());
         println!(
             "  {:<26} greedy success {:.2} after {} episodes{}{}",
             c.name(),
@@ -121,7 +122,7 @@ fn teachers(
                 "  WARNING: below target success"
             }
         );
-        ts.push(t);
+        ts.push(obtained);
     }
     Ok(ts)
 }
@@ -167,11 +168,15 @@ pub fn experiment(a: ExperimentArgs) -> Result<()> {
         jobs.extend(runner::plan(
             c,
             &layout,
-            Some(t),
+            Some(&t.artifact),
             &methods,
             &seeds,
             a.run.force,
         )?);
+    }
+    // Every run is planned (and a conflict refused) before anything is written.
+    for (c, t) in cfgs.iter().zip(&ts) {
+        t.save(c, &layout)?;
     }
     let req = RunRequest {
         threads: a.run.threads,
@@ -201,7 +206,7 @@ pub fn experiment(a: ExperimentArgs) -> Result<()> {
 pub fn ablation(a: AblationArgs) -> Result<()> {
     let cfg = a.env.load(&a.run.episodes_override())?;
     let layout = Layout::new(&a.run.out);
-    let (t, _) = runner::ensure_teacher(&cfg, &layout, TeacherRequest::default(), false)?;
+    let t = runner::obtain_teacher(&cfg, &layout, TeacherRequest::default(), false)?;
     let req = RunRequest {
         methods: Method::ablation_set(),
         seeds: a.run.seed_list(),

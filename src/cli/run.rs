@@ -89,16 +89,15 @@ pub fn run(a: RunArgs) -> Result<()> {
     };
     let layout = Layout::new(&a.run.out);
     let teacher = if methods.iter().any(|m| m.needs_teacher()) {
-        let (t, trained) = runner::ensure_teacher(&cfg, &layout, a.teacher.request(), false)
+        let t = runner::obtain_teacher(&cfg, &layout, a.teacher.request(), false)
             .context("obtaining the teacher")?;
-        if trained {
-            print_teacher(&t, &layout);
-        } else {
+        let art = &t.artifact;
+        if !t.is_new() {
             println!(
                 "reusing teacher {} (seed {}, greedy success {:.2})",
-                layout.teacher(&t.env).display(),
-                t.seed,
-                t.greedy_success
+                layout.teacher(&art.env).display(),
+                art.seed,
+                art.greedy_success
             );
         }
         Some(t)
@@ -115,6 +114,9 @@ pub fn run(a: RunArgs) -> Result<()> {
     };
     let start = std::time::Instant::now();
     let reports = runner::run_methods(&cfg, &layout, teacher.as_ref(), &req)?;
+    if let Some(t) = teacher.as_ref().filter(|t| t.is_new()) {
+        print_teacher(&t.artifact, &layout);
+    }
     print_summary(&cfg, &reports);
     let computed = reports.iter().filter(|r| r.computed).count();
     println!(

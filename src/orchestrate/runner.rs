@@ -12,6 +12,7 @@ use crate::error::{Error, Result};
 use crate::learn::knowledge::TeacherKnowledge;
 use crate::learn::student::{csv_text, run_student};
 use crate::learn::teacher::{train_teacher, TeacherArtifact, TeacherOptions, TEACHER_FORMAT};
+use crate::learn::QTable;
 use crate::method::{AutomatonTerm, Method};
 use crate::store::{
     self, atomic_write, run_hash, sha256_hex, Layout, RunManifest, RunState, TeacherRef,
@@ -46,36 +47,70 @@ pub fn progress_bar(total: u64, what: &str) -> ProgressBar {
     pb
 }
 
+/// A teacher ready for students: reused from disk, or trained now and not
+/// yet saved (see [`ObtainedTeacher::save`]).
+pub struct ObtainedTeacher {
+    pub artifact: TeacherArtifact,
+    /// The table of a teacher trained now (`None` when reused).
+    trained: Option<QTable>,
+}
+
+impl ObtainedTeacher {
+    /// Trained by this command (rather than reused from disk).
+    pub fn is_new(&self) -> bool {
+        self.trained.is_some()
+    }
+
+    /// Saves a teacher trained now (teacher-q.bin, then teacher.json), and
+    /// writes the automaton's `dfa.dot` beside it if it is missing or stale.
+    /// Call it after planning, so a command refused by the plan writes nothing.
+    pub fn save(&self, cfg: &EnvConfig, layout: &Layout) -> Result<()> {
+        if let Some(q) = &self.trained {
+            store::write_teacher(layout, &self.artifact, q)?;
+        }
+        let dot = cfg.dfa.to_dot(cfg.name());
+        let path = layout.dfa_dot(cfg.name());
+        if std::fs::read(&path).ok().as_deref() != Some(dot.as_bytes()) {
+            atomic_write(&path, dot.as_bytes())?;
+        }
+        Ok(())
+    }
+}
+
 /// Reuses `DIR/<env>/teacher.json` when it was trained for this
-/// configuration (and the requested seed and budget), else trains and saves
-/// one. Returns the artifact and whether it was trained now.
-pub fn ensure_teacher(
+/// configuration with the requested seed and budget (the `--teacher-seed` and
+/// `--teacher-episodes` flags, else the file's `teacher.seed` and
+/// `teacher.episodes`), else trains one in memory. Nothing is written: see
+/// [`ObtainedTeacher::save`].
+pub fn obtain_teacher(
     cfg: &EnvConfig,
     layout: &Layout,
     req: TeacherRequest,
     quiet: bool,
-) -> Result<(TeacherArtifact, bool)> {
+) -> Result<ObtainedTeacher> {
     let path = layout.teacher(cfg.name());
     let seed = req.seed.unwrap_or(cfg.file.teacher.seed);
+    let budget = req.episodes.unwrap_or(cfg.file.teacher.episodes);
     if !req.retrain {
         if let Some(old) = store::read_teacher(&path)? {
             let same_cfg = old.teacher_hash == cfg.teacher_hash();
-            let same_seed = req.seed.is_none() || old.seed == seed;
-            let same_budget = req.episodes.is_none() || req.episodes == Some(old.budget);
-            if same_cfg && same_seed && same_budget {
+            if same_cfg && old.seed == seed && old.budget == budget {
                 if old.format == TEACHER_FORMAT {
-                    return Ok((old, false));
+                    return Ok(ObtainedTeacher {
+                        artifact: old,
+                        trained: None,
+                    });
                 }
                 // An older artifact format: training is deterministic, so the
                 // same seed and budget give the same teacher, distilled anew.
-                return train_and_save(cfg, layout, old.seed, old.budget, quiet);
+                return train(cfg, seed, budget, quiet);
             }
             let why = if !same_cfg {
                 "a different configuration of the source task or teacher".to_string()
-            } else if !same_seed {
+            } else if old.seed != seed {
                 format!("seed {} (requested {seed})", old.seed)
             } else {
-                "a different episode budget".to_string()
+                format!("a budget of {} episodes (requested {budget})", old.budget)
             };
             return Err(Error::Input(format!(
                 "{} holds a teacher trained with {why}; pass --retrain-teacher to replace it, or use another --out",
@@ -83,18 +118,26 @@ pub fn ensure_teacher(
             )));
         }
     }
-    let budget = req.episodes.unwrap_or(cfg.file.teacher.episodes);
-    train_and_save(cfg, layout, seed, budget, quiet)
+    train(cfg, seed, budget, quiet)
 }
 
-/// Trains a teacher and saves it with the automaton's DOT file.
-fn train_and_save(
+/// [`obtain_teacher`] and [`ObtainedTeacher::save`] at once, for commands
+/// that plan nothing that could refuse them afterwards. Returns the artifact
+/// and whether it was trained now.
+pub fn ensure_teacher(
     cfg: &EnvConfig,
     layout: &Layout,
-    seed: u64,
-    budget: u64,
+    req: TeacherRequest,
     quiet: bool,
 ) -> Result<(TeacherArtifact, bool)> {
+    let t = obtain_teacher(cfg, layout, req, quiet)?;
+    t.save(cfg, layout)?;
+    let new = t.is_new();
+    Ok((t.artifact, new))
+}
+
+/// Trains a teacher in memory.
+fn train(cfg: &EnvConfig, seed: u64, budget: u64, quiet: bool) -> Result<ObtainedTeacher> {
     let pb = if quiet {
         ProgressBar::hidden()
     } else {
@@ -109,13 +152,10 @@ fn train_and_save(
         |_| pb.inc(1),
     )?;
     pb.finish_and_clear();
-    let artifact = trained.artifact;
-    store::write_teacher(layout, &artifact, &trained.q)?;
-    atomic_write(
-        &layout.dfa_dot(cfg.name()),
-        cfg.dfa.to_dot(cfg.name()).as_bytes(),
-    )?;
-    Ok((artifact, true))
+    Ok(ObtainedTeacher {
+        artifact: trained.artifact,
+        trained: Some(trained.q),
+    })
 }
 
 /// What to run.
@@ -235,15 +275,21 @@ pub fn plan(
     Ok(jobs)
 }
 
-/// Runs every (method, seed) of `req` on the target variant of one environment.
+/// Runs every (method, seed) of `req` on the target variant of one
+/// environment: plans first (so a refused command writes nothing), then saves
+/// a teacher trained now, then runs.
 pub fn run_methods(
     cfg: &EnvConfig,
     layout: &Layout,
-    teacher: Option<&TeacherArtifact>,
+    teacher: Option<&ObtainedTeacher>,
     req: &RunRequest,
 ) -> Result<Vec<RunReport>> {
     let cfg = Arc::new(cfg.clone());
-    let jobs = plan(&cfg, layout, teacher, &req.methods, &req.seeds, req.force)?;
+    let artifact = teacher.map(|t| &t.artifact);
+    let jobs = plan(&cfg, layout, artifact, &req.methods, &req.seeds, req.force)?;
+    if let Some(t) = teacher {
+        t.save(&cfg, layout)?;
+    }
     execute(&jobs, layout, req)
 }
 
