@@ -182,7 +182,7 @@ pub fn experiment(a: ExperimentArgs) -> Result<()> {
         threads: a.run.threads,
         ..Default::default()
     };
-    let reports = runner::execute(&jobs, &layout, &req)?;
+    let reports = runner::execute(&jobs, &req)?;
     let computed = reports.iter().filter(|r| r.computed).count();
     println!(
         "{} runs ({} computed, {} already finished)",

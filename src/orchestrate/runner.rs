@@ -183,9 +183,11 @@ pub struct RunReport {
     pub manifest: RunManifest,
 }
 
-/// One planned (environment, method, seed) run.
+/// One planned (environment, method, seed) run, with the results tree it
+/// lands in.
 pub struct Job {
     cfg: Arc<EnvConfig>,
+    layout: Layout,
     knowledge: Option<Arc<TeacherKnowledge>>,
     teacher: Option<TeacherRef>,
     method: Method,
@@ -259,6 +261,7 @@ pub fn plan(
             };
             jobs.push(Job {
                 cfg: cfg.clone(),
+                layout: layout.clone(),
                 knowledge: if method.needs_teacher() {
                     knowledge.clone()
                 } else {
@@ -290,14 +293,14 @@ pub fn run_methods(
     if let Some(t) = teacher {
         t.save(&cfg, layout)?;
     }
-    execute(&jobs, layout, req)
+    execute(&jobs, req)
 }
 
 /// Runs planned jobs over a thread pool (`req.threads`), writing each run's
 /// CSV and manifest atomically. Finished runs are reused (with `req.trace`,
 /// recomputed for the trace only and checked against the files). The first
 /// error is returned after the other runs finish.
-pub fn execute(jobs: &[Job], layout: &Layout, req: &RunRequest) -> Result<Vec<RunReport>> {
+pub fn execute(jobs: &[Job], req: &RunRequest) -> Result<Vec<RunReport>> {
     let todo: Vec<&Job> = jobs
         .iter()
         .filter(|j| j.reuse.is_none() || req.trace.is_some())
@@ -325,7 +328,7 @@ pub fn execute(jobs: &[Job], layout: &Layout, req: &RunRequest) -> Result<Vec<Ru
         jobs.par_iter()
             .enumerate()
             .map(|(i, job)| -> Result<RunReport> {
-                let r = run_job(job, layout, trace_part(i), &pb);
+                let r = run_job(job, trace_part(i), &pb);
                 if job.reuse.is_none() || req.trace.is_some() {
                     let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
                     pb.set_message(format!("{d}/{n_todo} runs"));
@@ -363,12 +366,7 @@ pub fn execute(jobs: &[Job], layout: &Layout, req: &RunRequest) -> Result<Vec<Ru
     }
 }
 
-fn run_job(
-    job: &Job,
-    layout: &Layout,
-    trace: Option<PathBuf>,
-    pb: &ProgressBar,
-) -> Result<RunReport> {
+fn run_job(job: &Job, trace: Option<PathBuf>, pb: &ProgressBar) -> Result<RunReport> {
     let cfg = &job.cfg;
     let env = cfg.name().to_string();
     let report = |computed, manifest| RunReport {
@@ -430,6 +428,7 @@ fn run_job(
         diagnostics: out.diagnostics,
         config: cfg.file.clone(),
     };
+    let layout = &job.layout;
     atomic_write(&layout.run_csv(&env, job.method, job.seed), csv.as_bytes())?;
     let json = serde_json::to_string_pretty(&manifest).expect("serializable");
     atomic_write(

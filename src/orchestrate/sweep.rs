@@ -156,7 +156,7 @@ pub fn sweep(
     // same pool settings (runs inside a tree are parallel).
     let mut reports: Vec<Vec<RunReport>> = Vec::new();
     for (j, l) in jobs.iter().zip(&layouts) {
-        reports.push(runner::execute(j, l, req)?);
+        reports.push(runner::execute(j, req)?);
         let _ = crate::store::atomic_write(
             &l.dfa_dot(base.name()),
             base.dfa.to_dot(base.name()).as_bytes(),
