@@ -22,6 +22,9 @@ pub const PAPER_ENVS: [&str; 4] = [
 ];
 
 #[derive(Args, Debug)]
+#[command(mut_arg("seeds", |a| a
+    .default_value("10")
+    .help("Number of seeds per method: seeds 0..N (`--seeds 5` is the paper's protocol)")))]
 pub struct ExperimentArgs {
     /// Environments (built-in names or files) [default: the paper's four].
     #[arg(value_name = "ENV")]
