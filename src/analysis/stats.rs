@@ -53,15 +53,21 @@ pub fn mean(xs: &[f64]) -> f64 {
     xs.iter().sum::<f64>() / xs.len() as f64
 }
 
-/// Sample standard deviation (divisor `n − 1`); 0 when `n < 2`.
-pub fn sample_std(xs: &[f64]) -> f64 {
+/// Sample variance (divisor `n − 1`): `Σ (x − mean)² / (n − 1)`, summed in
+/// index order; 0 when `n < 2`.
+pub fn sample_variance(xs: &[f64]) -> f64 {
     let n = xs.len();
     if n < 2 {
         return 0.0;
     }
     let m = mean(xs);
     let ss: f64 = xs.iter().map(|x| (x - m) * (x - m)).sum();
-    (ss / (n - 1) as f64).sqrt()
+    ss / (n - 1) as f64
+}
+
+/// Sample standard deviation (divisor `n − 1`); 0 when `n < 2`.
+pub fn sample_std(xs: &[f64]) -> f64 {
+    sample_variance(xs).sqrt()
 }
 
 /// Standard error of the mean: `sample_std / √n`; 0 when `n < 2`.
@@ -81,6 +87,7 @@ pub struct MeanSe {
 }
 
 impl MeanSe {
+    /// Mean and standard error `sample_std / √n` (the summaries' rounding).
     pub fn of(xs: &[f64]) -> MeanSe {
         MeanSe {
             mean: mean(xs),
@@ -88,6 +95,36 @@ impl MeanSe {
             n: xs.len(),
         }
     }
+
+    /// The same mean and sample variance, with the standard error rounded as
+    /// `√(variance / n)`: mathematically equal to [`MeanSe::of`], but the
+    /// square root of one quotient differs from the quotient of two square
+    /// roots in the last bits for about 40% of inputs. `cadent sweep` and
+    /// `cadent tune` have always reported this rounding, so their JSON stays
+    /// byte-identical; the summaries use [`MeanSe::of`].
+    pub fn of_by_variance(xs: &[f64]) -> MeanSe {
+        let se = if xs.len() < 2 {
+            0.0
+        } else {
+            (sample_variance(xs) / xs.len() as f64).sqrt()
+        };
+        MeanSe {
+            mean: mean(xs),
+            se,
+            n: xs.len(),
+        }
+    }
+}
+
+/// 64-bit FNV-1a: a stable hash for deriving generator seeds (and figure
+/// colours) from names.
+pub fn fnv1a(text: &str) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in text.bytes() {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
 }
 
 /// Mean and standard error across runs at each index: `runs[r][i]` →
@@ -417,6 +454,48 @@ pub fn bootstrap_two_sample(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn fnv_is_stable() {
+        // Reference value of FNV-1a 64 for "a".
+        assert_eq!(fnv1a("a"), 0xaf63_dc4c_8601_ec8c);
+    }
+
+    /// The formula `cadent sweep` and `cadent tune` used before they shared
+    /// this module (kept verbatim as the reference).
+    fn old_orchestrate_mean_se(xs: &[f64]) -> (f64, f64) {
+        let n = xs.len() as f64;
+        let m = xs.iter().sum::<f64>() / n;
+        if xs.len() < 2 {
+            return (m, 0.0);
+        }
+        let var = xs.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0);
+        (m, (var / n).sqrt())
+    }
+
+    #[test]
+    fn of_by_variance_is_bit_identical_to_the_old_orchestrate_formula() {
+        use rand::SeedableRng;
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut differs_from_of = 0;
+        for _ in 0..20_000 {
+            let n = rng.random_range(1..8);
+            let xs: Vec<f64> = (0..n).map(|_| rng.random_range(-100.0..100.0)).collect();
+            let a = MeanSe::of_by_variance(&xs);
+            let (m, se) = old_orchestrate_mean_se(&xs);
+            assert_eq!(
+                (a.mean.to_bits(), a.se.to_bits()),
+                (m.to_bits(), se.to_bits())
+            );
+            let b = MeanSe::of(&xs);
+            assert_eq!(a.mean.to_bits(), b.mean.to_bits());
+            differs_from_of += (a.se != b.se) as usize;
+        }
+        // Why there are two roundings: they do differ in the last bits.
+        assert!(differs_from_of > 0);
+        let x = [-0.6900000000000261, -0.10000000000000142];
+        assert_ne!(MeanSe::of(&x).se, MeanSe::of_by_variance(&x).se);
+    }
 
     #[test]
     fn mean_crossing_agrees_with_brute_force_on_random_curves() {

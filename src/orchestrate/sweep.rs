@@ -1,5 +1,6 @@
-//! Domain-shift study (SPEC §4): vary one target parameter over a range, run
-//! the methods at each value, and measure transfer gain against the shift.
+//! Domain-shift study (`docs/METHODS.md` §7): vary one target parameter over
+//! a range, run the methods at each value, and measure transfer gain against
+//! the shift.
 //!
 //! The teacher is trained once on the unchanged source variant (a `target.…`
 //! key does not change [`EnvConfig::teacher_hash`]). Each value's runs live in
@@ -10,8 +11,12 @@
 //! seed, between its mean extrinsic return over all episodes (the area under
 //! its reward-per-episode curve divided by the episode count) and that of
 //! `no_transfer` with the same seed; the point is the mean over seeds, with
-//! its standard error.
+//! its standard error ([`MeanSe::of_by_variance`]). The returns are read back
+//! from the run CSVs with the analysis reader ([`read_run_csv`]), so a
+//! corrupted CSV is an error naming its file and line.
 
+use crate::analysis::results::read_run_csv;
+use crate::analysis::stats::{self, MeanSe};
 use crate::config::EnvConfig;
 use crate::error::{Error, Result};
 use crate::learn::{Method, TeacherArtifact};
@@ -65,16 +70,6 @@ pub fn current_value(cfg: &EnvConfig, key: &str) -> Option<f64> {
         .or_else(|| cur.as_integer().map(|i| i as f64))
 }
 
-fn mean_se(xs: &[f64]) -> (f64, f64) {
-    let n = xs.len() as f64;
-    let m = xs.iter().sum::<f64>() / n;
-    if xs.len() < 2 {
-        return (m, 0.0);
-    }
-    let var = xs.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0);
-    (m, (var / n).sqrt())
-}
-
 /// What a sweep varies and runs.
 #[derive(Clone, Debug)]
 pub struct SweepPlan {
@@ -97,30 +92,78 @@ pub fn sweep(
     teacher: &TeacherArtifact,
     req: &RunRequest,
 ) -> Result<SweepReport> {
-    let (key, values, methods, seeds) = (
-        plan.key.as_str(),
-        &plan.values[..],
-        &plan.methods[..],
-        &plan.seeds[..],
-    );
+    check_plan(plan)?;
+    let cfgs = value_configs(base, base_overrides, plan)?;
+    let mut jobs = Vec::new();
+    let mut layouts = Vec::new();
+    for (c, &v) in cfgs.iter().zip(&plan.values) {
+        let l = Layout::new(value_dir(layout, base.name(), &plan.key, v));
+        jobs.push(runner::plan(
+            c,
+            &l,
+            Some(teacher),
+            &plan.methods,
+            &plan.seeds,
+            req.force,
+        )?);
+        layouts.push(l);
+    }
+    // Each value has its own layout, so execute them one tree at a time on the
+    // same pool settings (runs inside a tree are parallel).
+    let mut reports: Vec<Vec<RunReport>> = Vec::new();
+    for (j, l) in jobs.iter().zip(&layouts) {
+        reports.push(runner::execute(j, l, req)?);
+        let _ = crate::store::atomic_write(
+            &l.dfa_dot(base.name()),
+            base.dfa.to_dot(base.name()).as_bytes(),
+        );
+    }
+    let mut points = Vec::new();
+    for ((&v, rs), l) in plan.values.iter().zip(&reports).zip(&layouts) {
+        points.extend(gain_points(base.name(), plan, v, rs, l)?);
+    }
+    Ok(SweepReport {
+        env: base.name().to_string(),
+        key: plan.key.clone(),
+        default_value: current_value(base, &plan.key),
+        values: plan.values.clone(),
+        seeds: plan.seeds.clone(),
+        points,
+    })
+}
+
+/// The key is a target key, the values finite, and `no_transfer` is run.
+fn check_plan(plan: &SweepPlan) -> Result<()> {
+    let key = plan.key.as_str();
     if !key.starts_with("target.") {
         return Err(Error::Input(format!(
             "--param `{key}`: a domain-shift sweep varies the target variant; use a `target.…` key (e.g. target.physics.gravity)"
         )));
     }
-    if values.is_empty() || values.iter().any(|v| !v.is_finite()) {
+    if plan.values.is_empty() || plan.values.iter().any(|v| !v.is_finite()) {
         return Err(Error::Input(
             "--values: give one or more finite numbers".into(),
         ));
     }
-    if !methods.contains(&Method::NoTransfer) {
+    if !plan.methods.contains(&Method::NoTransfer) {
         return Err(Error::Input(
             "the sweep needs no_transfer as the reference of the gain".into(),
         ));
     }
+    Ok(())
+}
+
+/// The configuration of every value (the base file re-read with
+/// `base_overrides` and `key=value`); the source task must not change.
+fn value_configs(
+    base: &EnvConfig,
+    base_overrides: &[String],
+    plan: &SweepPlan,
+) -> Result<Vec<Arc<EnvConfig>>> {
+    let key = plan.key.as_str();
     let source = base.origin.clone();
     let mut cfgs = Vec::new();
-    for &v in values {
+    for &v in &plan.values {
         let mut o = base_overrides.to_vec();
         o.push(format!("{key}={v}"));
         let text = match &source {
@@ -138,85 +181,52 @@ pub fn sweep(
         }
         cfgs.push(Arc::new(cfg));
     }
-    let mut jobs = Vec::new();
-    let mut layouts = Vec::new();
-    for (c, &v) in cfgs.iter().zip(values) {
-        let l = Layout::new(value_dir(layout, base.name(), key, v));
-        jobs.push(runner::plan(
-            c,
-            &l,
-            Some(teacher),
-            methods,
-            seeds,
-            req.force,
-        )?);
-        layouts.push(l);
-    }
-    // Each value has its own layout, so execute them one tree at a time on the
-    // same pool settings (runs inside a tree are parallel).
-    let mut reports: Vec<Vec<RunReport>> = Vec::new();
-    for (j, l) in jobs.iter().zip(&layouts) {
-        reports.push(runner::execute(j, l, req)?);
-        let _ = crate::store::atomic_write(
-            &l.dfa_dot(base.name()),
-            base.dfa.to_dot(base.name()).as_bytes(),
-        );
-    }
+    Ok(cfgs)
+}
+
+/// The gain of every method at one value, from the runs in `layout`.
+fn gain_points(
+    env: &str,
+    plan: &SweepPlan,
+    value: f64,
+    reports: &[RunReport],
+    layout: &Layout,
+) -> Result<Vec<GainPoint>> {
+    // Mean return over all episodes (read back from the CSV), and the final
+    // success rate of the manifest.
+    let ret = |m: Method, s: u64| -> Result<(f64, f64)> {
+        let r = reports
+            .iter()
+            .find(|r| r.method == m && r.seed == s)
+            .expect("planned run");
+        let run = read_run_csv(&layout.run_csv(env, m, s), m.name(), s)?;
+        Ok((
+            stats::mean(&run.returns),
+            r.manifest.diagnostics.final_success_rate,
+        ))
+    };
+    let seeds = &plan.seeds;
     let mut points = Vec::new();
-    for (i, &v) in values.iter().enumerate() {
-        let rs = &reports[i];
-        let ret = |m: Method, s: u64| -> Result<(f64, f64)> {
-            let r = rs
-                .iter()
-                .find(|r| r.method == m && r.seed == s)
-                .expect("planned run");
-            let csv = layouts[i].run_csv(base.name(), m, s);
-            let text = std::fs::read_to_string(&csv)
-                .map_err(|e| Error::io(format!("reading {}", csv.display()), e))?;
-            let mut sum = 0.0;
-            let mut n = 0usize;
-            for line in text.lines().skip(1) {
-                let x: f64 = line
-                    .split(',')
-                    .nth(1)
-                    .and_then(|t| t.parse().ok())
-                    .ok_or_else(|| Error::Other(format!("{}: bad line", csv.display())))?;
-                sum += x;
-                n += 1;
-            }
-            Ok((
-                sum / n.max(1) as f64,
-                r.manifest.diagnostics.final_success_rate,
-            ))
-        };
-        for &m in methods.iter().filter(|&&m| m != Method::NoTransfer) {
-            let mut per_seed = Vec::new();
-            let mut succ = 0.0;
-            for &s in seeds {
-                let (a, sr) = ret(m, s)?;
-                let (b, _) = ret(Method::NoTransfer, s)?;
-                per_seed.push(a - b);
-                succ += sr / seeds.len() as f64;
-            }
-            let (mean, standard_error) = mean_se(&per_seed);
-            points.push(GainPoint {
-                value: v,
-                method: m,
-                per_seed,
-                mean,
-                standard_error,
-                final_success: succ,
-            });
+    for &m in plan.methods.iter().filter(|&&m| m != Method::NoTransfer) {
+        let mut per_seed = Vec::new();
+        let mut succ = 0.0;
+        for &s in seeds {
+            let (a, sr) = ret(m, s)?;
+            let (b, _) = ret(Method::NoTransfer, s)?;
+            per_seed.push(a - b);
+            succ += sr / seeds.len() as f64;
         }
+        let gain = MeanSe::of_by_variance(&per_seed);
+        points.push(GainPoint {
+            value,
+            method: m,
+            per_seed,
+            mean: gain.mean,
+            standard_error: gain.se,
+            final_success: succ,
+        });
     }
-    Ok(SweepReport {
-        env: base.name().to_string(),
-        key: key.to_string(),
-        default_value: current_value(base, key),
-        values: values.to_vec(),
-        seeds: seeds.to_vec(),
-        points,
-    })
+    Ok(points)
 }
 
 /// Writes the report as JSON and the gain-against-shift figure (SVG and PNG).

@@ -1,6 +1,6 @@
-//! Hyperparameter search with an equal budget per method (SPEC §2: the
-//! defaults of k, θ, η, λ_AD and λ_PD are chosen per environment by a
-//! documented search that gives every method the same budget).
+//! Hyperparameter search with an equal budget per method (`docs/METHODS.md`
+//! §6: the defaults of k, θ, η, λ_AD and λ_PD are chosen per environment by
+//! a documented search that gives every method the same budget).
 //!
 //! Protocol of [`tune`]:
 //! - every transfer method family (`ad`, `ad_blend`, `pd`, `cadent`) gets the
@@ -17,6 +17,7 @@
 //! - the best trial per method is reported as a `[transfer.<method>]` table.
 //!   The CADENT ablations use `cadent`'s table, so they are not tuned separately.
 
+use crate::analysis::stats::MeanSe;
 use crate::config::{EnvConfig, TransferOverride};
 use crate::error::Result;
 use crate::learn::student::run_student;
@@ -82,16 +83,6 @@ pub struct TuneOptions {
     pub trials: usize,
     pub seeds: u64,
     pub search_seed: u64,
-}
-
-fn mean_se(xs: &[f64]) -> (f64, f64) {
-    let n = xs.len() as f64;
-    let m = xs.iter().sum::<f64>() / n;
-    if xs.len() < 2 {
-        return (m, 0.0);
-    }
-    let var = xs.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0);
-    (m, (var / n).sqrt())
 }
 
 /// (method, trial, searched values, override table) of one trial.
@@ -166,14 +157,14 @@ pub fn tune(
         .zip(&per)
         .map(|((m, trial, values, _), rs)| {
             let scores: Vec<f64> = rs.iter().map(|r| r.0).collect();
-            let (mean, se) = mean_se(&scores);
+            let score = MeanSe::of_by_variance(&scores);
             Trial {
                 method: *m,
                 trial: *trial,
                 values: values.clone(),
                 scores,
-                mean,
-                standard_error: se,
+                mean: score.mean,
+                standard_error: score.se,
                 disqualified: rs.iter().any(|r| r.1),
                 final_success: rs.iter().map(|r| r.2).sum::<f64>() / rs.len() as f64,
             }
