@@ -8,6 +8,8 @@ use cadent::analysis::stats::{self, Crossing, StepCurve};
 use cadent::analysis::summary::{summarize_env, StatsConfig, Verdict};
 use cadent::analysis::synthetic::{write_env, SyntheticEnv, SyntheticMethod};
 use cadent::analysis::{write_report_with, EnvResults, ReportOptions};
+use cadent::learn::student::{csv_text, EpisodeRow, RunDiagnostics};
+use cadent::Method;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::collections::BTreeMap;
@@ -199,6 +201,43 @@ fn env_of(runs: Vec<RunData>) -> EnvResults {
     }
 }
 
+/// Diagnostics of a run whose Q-table is in range unless `out_of_range`.
+fn diagnostics(out_of_range: bool, q_max: f64, share: f64) -> RunDiagnostics {
+    RunDiagnostics {
+        updates: 100,
+        q_max_abs: q_max,
+        q_min: -3.0,
+        q_max,
+        q_allowed: (-30.0, 103.0),
+        q_out_of_range: out_of_range,
+        teacher_dominated_share: share,
+        mean_trust: None,
+        first_success_episode: None,
+        first_success_steps: None,
+        final_success_rate: 0.0,
+        final_mean_return: 0.0,
+    }
+}
+
+/// A manifest of the store's type, as `cadent run` writes it beside `csv`.
+fn manifest(env: &str, method: &str, seed: u64, csv: &str, d: RunDiagnostics) -> RunManifest {
+    RunManifest {
+        format: "cadent-run/1".into(),
+        crate_version: env!("CARGO_PKG_VERSION").into(),
+        env: env.into(),
+        method: Method::from_name(method).unwrap(),
+        seed,
+        episodes: csv.lines().count().saturating_sub(1) as u64,
+        run_hash: "test".into(),
+        config_hash: "test".into(),
+        teacher: None,
+        csv_sha256: cadent::store::sha256_hex(csv.as_bytes()),
+        wall_time_s: 0.0,
+        diagnostics: d,
+        config: cadent::EnvConfig::load("dungeon_quest", &[]).unwrap().file,
+    }
+}
+
 /// No smoothing (window 1), 10-episode segments of 1 episode, few resamples.
 fn cfg() -> StatsConfig {
     StatsConfig {
@@ -366,11 +405,13 @@ fn seeds_of_different_length_are_truncated_with_a_warning() {
 #[test]
 fn q_out_of_range_is_reported_not_hidden() {
     let mut bad = run("cadent", 1, &[0.0, 100.0], &[5, 5]);
-    bad.manifest = Some(RunManifest {
-        q_out_of_range: Some(true),
-        q_max_abs: Some(2000.0),
-        ..RunManifest::default()
-    });
+    bad.manifest = Some(manifest(
+        "hand",
+        "cadent",
+        1,
+        "",
+        diagnostics(true, 2000.0, 0.1),
+    ));
     let env = env_of(vec![
         run("cadent", 0, &[0.0, 100.0], &[5, 5]),
         bad,
@@ -543,11 +584,10 @@ fn corrupted_and_missing_results_are_input_errors() {
 }
 
 /// Files written with the runner's own types (`EpisodeRow`, `csv_text`,
-/// `RunDiagnostics`, diagnostics nested in the manifest) are read as
-/// intended: a drift in the writer's format fails here.
+/// `RunManifest` with its `RunDiagnostics`) are read as intended: a drift in
+/// the writer's format fails here.
 #[test]
 fn reads_what_the_runner_writes() {
-    use cadent::learn::student::{csv_text, EpisodeRow, RunDiagnostics};
     let dir = tempfile::tempdir().unwrap();
     for (method, gated, oor) in [("no_transfer", false, false), ("cadent", true, true)] {
         let mut cum = 0;
@@ -567,28 +607,15 @@ fn reads_what_the_runner_writes() {
                 }
             })
             .collect();
-        let diagnostics = RunDiagnostics {
-            updates: cum,
-            q_max_abs: if oor { 2500.0 } else { 90.0 },
-            q_min: -3.0,
-            q_max: if oor { 2500.0 } else { 90.0 },
-            q_allowed: (-30.0, 103.0),
-            q_out_of_range: oor,
-            teacher_dominated_share: if gated { 0.4 } else { 0.0 },
-            mean_trust: gated.then_some(0.3),
-            first_success_episode: Some(11),
-            first_success_steps: Some(300),
-            final_success_rate: 1.0,
-            final_mean_return: 99.0,
-        };
+        let q_max = if oor { 2500.0 } else { 90.0 };
+        let d = diagnostics(oor, q_max, if gated { 0.4 } else { 0.0 });
         let mdir = dir.path().join("runner_env").join(method);
         std::fs::create_dir_all(&mdir).unwrap();
-        std::fs::write(mdir.join("seed-0.csv"), csv_text(&rows)).unwrap();
-        let manifest = serde_json::json!({
-            "format": "cadent-run/1", "env": "runner_env", "method": method, "seed": 0,
-            "episodes": 20, "diagnostics": diagnostics, "config": {"opaque": true},
-        });
-        std::fs::write(mdir.join("seed-0.json"), manifest.to_string()).unwrap();
+        let csv = csv_text(&rows);
+        std::fs::write(mdir.join("seed-0.csv"), &csv).unwrap();
+        let m = manifest("runner_env", method, 0, &csv, d);
+        let json = serde_json::to_string_pretty(&m).unwrap();
+        std::fs::write(mdir.join("seed-0.json"), json).unwrap();
     }
     let tree = load_results(dir.path()).unwrap();
     let env = &tree.envs[0];
@@ -597,9 +624,10 @@ fn reads_what_the_runner_writes() {
     assert_eq!(cadent.mean_trust[19], Some(0.1 + 19.0 / 40.0));
     assert_eq!(env.methods["no_transfer"][0].mean_trust[0], None);
     let m = cadent.manifest.as_ref().unwrap();
-    assert_eq!(m.q_out_of_range, Some(true));
-    assert_eq!(m.q_allowed, Some((-30.0, 103.0)));
-    assert_eq!(m.teacher_dominated_share, Some(0.4));
+    assert_eq!(m.method, Method::Cadent);
+    assert!(m.diagnostics.q_out_of_range);
+    assert_eq!(m.diagnostics.q_allowed, (-30.0, 103.0));
+    assert_eq!(m.diagnostics.teacher_dominated_share, 0.4);
     let s = summarize_env(env, &cfg()).unwrap();
     let c = s.method("cadent").unwrap();
     assert_eq!(c.q_out_of_range_seeds, [0]);
@@ -615,6 +643,59 @@ fn reads_what_the_runner_writes() {
         .warnings
         .iter()
         .any(|w| w.contains("Q in [-3, 2500], allowed [-30, 103]")));
+}
+
+/// A manifest that is not the store's `RunManifest`, or lies at another
+/// run's path, is an input error naming the file and the field.
+#[test]
+fn manifests_must_be_the_runs_own() {
+    let dir = tempfile::tempdir().unwrap();
+    synthetic(dir.path());
+    let path = dir.path().join("synthetic_quest/pd/seed-1.json");
+    let good = std::fs::read_to_string(&path).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&good).unwrap();
+    v["diagnostics"]["q_allowed"] = serde_json::json!([1.0]);
+    std::fs::write(&path, v.to_string()).unwrap();
+    let e = load_results(dir.path()).unwrap_err();
+    let msg = e.to_string();
+    assert!(e.is_input(), "{msg}");
+    assert!(
+        msg.contains("seed-1.json") && msg.contains("field `diagnostics.q_allowed`"),
+        "{msg}"
+    );
+    v["diagnostics"]["q_allowed"] = serde_json::json!([-200.0, 110.0]);
+    v["seed"] = serde_json::json!(4);
+    std::fs::write(&path, v.to_string()).unwrap();
+    let msg = load_results(dir.path()).unwrap_err().to_string();
+    assert!(
+        msg.contains("field `seed` is 4 but the file lies at seed-1"),
+        "{msg}"
+    );
+}
+
+/// Without manifests and teacher the summary is built from the CSVs alone;
+/// the Q-range is then unknown rather than "none".
+#[test]
+fn manifests_are_optional() {
+    let dir = tempfile::tempdir().unwrap();
+    synthetic(dir.path());
+    let env = dir.path().join("synthetic_quest");
+    std::fs::remove_file(env.join("teacher.json")).unwrap();
+    for m in std::fs::read_dir(&env).unwrap().flatten() {
+        for f in std::fs::read_dir(m.path()).into_iter().flatten().flatten() {
+            if f.path().extension().is_some_and(|e| e == "json") {
+                std::fs::remove_file(f.path()).unwrap();
+            }
+        }
+    }
+    let report = write_report_with(dir.path(), &summary_only()).unwrap();
+    let s = &report.summaries[0];
+    let ca = s.method("cadent").unwrap();
+    assert!(ca.q_out_of_range_seeds.is_empty() && ca.q_max_abs.is_none());
+    assert_eq!(ca.seeds_without_manifest, [0, 1, 2]);
+    let md = std::fs::read_to_string(dir.path().join("summary.md")).unwrap();
+    assert!(md.contains("unknown (no manifests)"), "{md}");
+    assert!(md.contains("no `teacher.json` in the results"), "{md}");
 }
 
 #[test]

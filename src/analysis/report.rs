@@ -13,13 +13,14 @@
 //! `summary.json`, `summary.md` and SVG files (no timestamps or absolute
 //! paths; fixed orders; seeded bootstrap).
 
-use super::results::{load_results, write_atomic};
+use super::results::load_results;
 use super::stats::{Crossing, Interval, MeanSe};
 use super::summary::{seeds_text, summarize_env, ClaimUnit, EnvSummary, StatsConfig};
 use crate::error::{Error, Result};
 use crate::method::table::{self as methods, is_ablation};
 use crate::plot::dfa::{write_dfa_figures, DfaFigures};
 use crate::plot::figures::{suite_figures, write_env_figures, write_figures};
+use crate::store::atomic_write as write_atomic;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 

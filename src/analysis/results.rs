@@ -1,16 +1,20 @@
-//! Reading a results directory written by `cadent run` / `cadent experiment`.
+//! Reading a results directory written by `cadent run` / `cadent experiment`,
+//! with the writer's own types: every CSV row deserializes (serde, the `csv`
+//! crate) into the [`EpisodeRow`] the runner writes, every manifest into the
+//! [`RunManifest`] of [`crate::store`].
 //!
 //! # Layout
 //!
 //! ```text
 //! DIR/<env>/<method>/seed-<n>.csv    one row per episode (header below)
-//! DIR/<env>/<method>/seed-<n>.json   the run's manifest (opaque JSON, a few fields read)
-//! DIR/<env>/teacher.json             the teacher artifact (opaque; presence reported)
+//! DIR/<env>/<method>/seed-<n>.json   the run's manifest (store::RunManifest), optional
+//! DIR/<env>/teacher.json             the teacher artifact (opaque; a few fields reported)
 //! DIR/<env>/dfa.dot                  the task automaton as Graphviz DOT
 //! ```
 //!
-//! CSV header (columns are found by name; their order does not matter, extra
-//! columns are ignored):
+//! CSV header ([`CSV_HEADER`]; columns are found by name, so their order does
+//! not matter and extra columns are ignored; every row has as many fields as
+//! the header; fields are trimmed):
 //!
 //! | column | meaning | type |
 //! |---|---|---|
@@ -18,16 +22,17 @@
 //! | `return` | extrinsic (environment) return of the episode | finite float |
 //! | `steps` | environment steps in the episode | integer ≥ 0 |
 //! | `cumulative_steps` | steps of this and all earlier episodes | integer = running sum of `steps` |
-//! | `success` | task completed (accepting DFA state) | `0`/`1` or `false`/`true` |
+//! | `success` | task completed (accepting DFA state) | `0` or `1` |
 //! | `final_dfa_state` | DFA state name at episode end | text |
 //! | `intrinsic_return` | sum of the method's intrinsic terms | finite float |
 //! | `mean_trust` | mean gate value ω over the episode's updates | finite float in [0, 1], or empty |
 //!
-//! Manifest fields read (all optional, others ignored): `method`, `seed`,
-//! `env` (checked against the path when present), and the diagnostics
-//! `q_max_abs`, `q_min`, `q_max`, `q_allowed` (`[lo, hi]`), `q_out_of_range`
-//! (bool), `teacher_dominated_share`, each either at the top level or inside
-//! a `diagnostics` object (as `cadent run` writes them, see `store::RunManifest`).
+//! A manifest, when present, must be a whole [`RunManifest`] as `cadent run`
+//! writes it; its `env`, `method` and `seed` must match where it lies. The
+//! statistics use its diagnostics (`q_max_abs`, `q_min`, `q_max`,
+//! `q_allowed`, `q_out_of_range`, `teacher_dominated_share`). Without
+//! manifests the report is still built from the CSVs alone; what only a
+//! manifest knows (the Q-range) is then reported as unknown.
 //!
 //! From `teacher.json`: `greedy_success`, `target_success`, `solved`,
 //! `episodes_trained` (all optional; the rest is opaque).
@@ -38,11 +43,13 @@
 //! averaged into a figure.
 
 use crate::error::{Error, Result};
+pub use crate::learn::student::{EpisodeRow, CSV_HEADER};
+pub use crate::store::RunManifest;
 use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
 
-/// The columns every run CSV must have.
+/// The columns every run CSV must have (the names of [`CSV_HEADER`]).
 pub const CSV_COLUMNS: [&str; 8] = [
     "episode",
     "return",
@@ -53,26 +60,6 @@ pub const CSV_COLUMNS: [&str; 8] = [
     "intrinsic_return",
     "mean_trust",
 ];
-
-/// The manifest fields statistics use (the rest of the manifest is opaque).
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct RunManifest {
-    pub method: Option<String>,
-    pub seed: Option<u64>,
-    pub env: Option<String>,
-    /// Largest |Q| over the run's Q-table.
-    pub q_max_abs: Option<f64>,
-    /// Smallest and largest Q-value of the final table.
-    pub q_min: Option<f64>,
-    pub q_max: Option<f64>,
-    /// The range the rewards allow.
-    pub q_allowed: Option<(f64, f64)>,
-    /// The Q-table left the range the rewards allow (SPEC §2): the run is
-    /// flagged in the summary and in figure legends.
-    pub q_out_of_range: Option<bool>,
-    /// Share of updates with ω < 0.5 (gated methods).
-    pub teacher_dominated_share: Option<f64>,
-}
 
 /// One run: (environment, method, seed), column-wise.
 #[derive(Debug, Clone, PartialEq)]
@@ -133,8 +120,33 @@ impl RunData {
     pub fn q_out_of_range(&self) -> bool {
         self.manifest
             .as_ref()
-            .and_then(|m| m.q_out_of_range)
-            .unwrap_or(false)
+            .is_some_and(|m| m.diagnostics.q_out_of_range)
+    }
+
+    /// The run of `rows` (as the runner writes them), without a manifest.
+    pub fn from_rows(method: &str, seed: u64, rows: Vec<EpisodeRow>) -> RunData {
+        let mut run = RunData {
+            method: method.to_string(),
+            seed,
+            returns: Vec::with_capacity(rows.len()),
+            steps: Vec::with_capacity(rows.len()),
+            cumulative_steps: Vec::with_capacity(rows.len()),
+            success: Vec::with_capacity(rows.len()),
+            final_dfa_state: Vec::with_capacity(rows.len()),
+            intrinsic_return: Vec::with_capacity(rows.len()),
+            mean_trust: Vec::with_capacity(rows.len()),
+            manifest: None,
+        };
+        for r in rows {
+            run.returns.push(r.ret);
+            run.steps.push(r.steps);
+            run.cumulative_steps.push(r.cumulative_steps);
+            run.success.push(r.success == 1);
+            run.final_dfa_state.push(r.final_dfa_state);
+            run.intrinsic_return.push(r.intrinsic_return);
+            run.mean_trust.push(r.mean_trust);
+        }
+        run
     }
 }
 
@@ -297,256 +309,162 @@ fn has_runs(env_dir: &Path) -> Result<bool> {
     Ok(false)
 }
 
-/// Splits one CSV line into fields (RFC 4180 quoting: `"a,b"` and `""`).
-fn split_csv_line(line: &str) -> std::result::Result<Vec<String>, String> {
-    let mut fields = Vec::new();
-    let mut cur = String::new();
-    let mut chars = line.chars().peekable();
-    let mut quoted = false;
-    let mut at_field_start = true;
-    while let Some(c) = chars.next() {
-        if quoted {
-            if c == '"' {
-                if chars.peek() == Some(&'"') {
-                    cur.push('"');
-                    chars.next();
-                } else {
-                    quoted = false;
-                }
-            } else {
-                cur.push(c);
-            }
-        } else if c == ',' {
-            fields.push(std::mem::take(&mut cur));
-            at_field_start = true;
-            continue;
-        } else if c == '"' && at_field_start {
-            quoted = true;
-        } else {
-            cur.push(c);
-        }
-        at_field_start = false;
-    }
-    if quoted {
-        return Err("unterminated quoted field".into());
-    }
-    fields.push(cur);
-    Ok(fields)
-}
-
 /// Reads one run CSV (see the module doc for the columns and checks).
 pub fn read_run_csv(path: &Path, method: &str, seed: u64) -> Result<RunData> {
-    let text = read_text(path)?;
-    parse_run_csv(&text, &path.display().to_string(), method, seed)
+    let file =
+        fs::File::open(path).map_err(|e| Error::io(format!("reading {}", path.display()), e))?;
+    let rows = read_rows(std::io::BufReader::new(file), &path.display().to_string())?;
+    Ok(RunData::from_rows(method, seed, rows))
 }
 
-/// Parses the text of a run CSV; `file` names it in errors.
-pub fn parse_run_csv(text: &str, file: &str, method: &str, seed: u64) -> Result<RunData> {
-    let bad = |line: usize, msg: String| Error::Input(format!("{file}:{line}: {msg}"));
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty());
-    let (_, header) = lines
-        .next()
-        .ok_or_else(|| Error::Input(format!("{file}: empty file (expected a CSV header)")))?;
-    let header = split_csv_line(header.trim_start_matches('\u{feff}')).map_err(|e| bad(1, e))?;
-    let mut col = [0usize; 8];
-    for (k, name) in CSV_COLUMNS.iter().enumerate() {
-        col[k] = header
-            .iter()
-            .position(|h| h.trim() == *name)
-            .ok_or_else(|| {
-                bad(
-                    1,
-                    format!(
-                        "missing column `{name}` (expected columns: {})",
-                        CSV_COLUMNS.join(",")
-                    ),
-                )
-            })?;
+/// Reads and checks the rows of a run CSV from `input`; `file` names it in
+/// errors (`file:line: column `name`: …`).
+pub fn read_rows(input: impl std::io::Read, file: &str) -> Result<Vec<EpisodeRow>> {
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_reader(input);
+    let headers = reader.headers().map_err(|e| csv_error(file, e))?.clone();
+    check_header(&headers, file)?;
+    let mut rows: Vec<EpisodeRow> = Vec::new();
+    for record in reader.records() {
+        let record = record.map_err(|e| csv_error(file, e))?;
+        let line = record.position().map_or(0, csv::Position::line);
+        let at = |msg: String| Error::Input(format!("{file}:{line}: {msg}"));
+        let row: EpisodeRow = record
+            .deserialize(Some(&headers))
+            .map_err(|e| at(field_error(&headers, &record, &e)))?;
+        check_row(&row, rows.last()).map_err(at)?;
+        rows.push(row);
     }
-    let mut run = RunData {
-        method: method.to_string(),
-        seed,
-        returns: Vec::new(),
-        steps: Vec::new(),
-        cumulative_steps: Vec::new(),
-        success: Vec::new(),
-        final_dfa_state: Vec::new(),
-        intrinsic_return: Vec::new(),
-        mean_trust: Vec::new(),
-        manifest: None,
-    };
-    for (i, line) in lines {
-        let ln = i + 1;
-        let fields = split_csv_line(line.trim_end_matches('\r')).map_err(|e| bad(ln, e))?;
-        if fields.len() < header.len() {
-            return Err(bad(
-                ln,
-                format!("{} fields, the header has {}", fields.len(), header.len()),
-            ));
-        }
-        let field = |k: usize| fields[col[k]].trim();
-        let int = |k: usize| -> Result<u64> {
-            field(k).parse::<u64>().map_err(|_| {
-                bad(
-                    ln,
-                    format!(
-                        "column `{}`: `{}` is not a non-negative integer",
-                        CSV_COLUMNS[k],
-                        field(k)
-                    ),
-                )
-            })
-        };
-        let float = |k: usize| -> Result<f64> {
-            let v = field(k).parse::<f64>().map_err(|_| {
-                bad(
-                    ln,
-                    format!(
-                        "column `{}`: `{}` is not a number",
-                        CSV_COLUMNS[k],
-                        field(k)
-                    ),
-                )
-            })?;
-            if v.is_finite() {
-                Ok(v)
-            } else {
-                Err(bad(
-                    ln,
-                    format!("column `{}`: {v} is not finite", CSV_COLUMNS[k]),
-                ))
-            }
-        };
-        let episode = int(0)?;
-        if episode != run.returns.len() as u64 {
-            return Err(bad(
-                ln,
-                format!(
-                    "column `episode`: expected episode {} (episodes are numbered from 0, consecutively), found {episode}",
-                    run.returns.len()
-                ),
-            ));
-        }
-        let ret = float(1)?;
-        let steps = int(2)?;
-        let cum = int(3)?;
-        let expected = run.cumulative_steps.last().copied().unwrap_or(0) + steps;
-        if cum != expected {
-            return Err(bad(
-                ln,
-                format!(
-                    "column `cumulative_steps`: {cum} is not the running sum of `steps` ({expected})"
-                ),
-            ));
-        }
-        let success = match field(4) {
-            "1" | "true" => true,
-            "0" | "false" => false,
-            other => {
-                return Err(bad(
-                    ln,
-                    format!("column `success`: `{other}` is not 0/1 or false/true"),
-                ))
-            }
-        };
-        let trust = if field(7).is_empty() {
-            None
-        } else {
-            let t = float(7)?;
-            if !(0.0..=1.0).contains(&t) {
-                return Err(bad(
-                    ln,
-                    format!("column `mean_trust`: {t} is out of range: must be in [0, 1]"),
-                ));
-            }
-            Some(t)
-        };
-        run.returns.push(ret);
-        run.steps.push(steps);
-        run.cumulative_steps.push(cum);
-        run.success.push(success);
-        run.final_dfa_state.push(field(5).to_string());
-        run.intrinsic_return.push(float(6)?);
-        run.mean_trust.push(trust);
-    }
-    if run.is_empty() {
+    if rows.is_empty() {
         return Err(Error::Input(format!("{file}: no episodes (only a header)")));
     }
-    Ok(run)
+    Ok(rows)
 }
 
-/// Reads the fields of a manifest that statistics use.
+/// Every column of [`CSV_COLUMNS`] is in the header.
+fn check_header(headers: &csv::StringRecord, file: &str) -> Result<()> {
+    if headers.iter().all(str::is_empty) {
+        return Err(Error::Input(format!(
+            "{file}: empty file (expected a CSV header)"
+        )));
+    }
+    match CSV_COLUMNS
+        .iter()
+        .find(|c| !headers.iter().any(|h| h == **c))
+    {
+        Some(name) => Err(Error::Input(format!(
+            "{file}:1: missing column `{name}` (expected columns: {})",
+            CSV_COLUMNS.join(",")
+        ))),
+        None => Ok(()),
+    }
+}
+
+/// A record-level error of the `csv` reader (fields per row, UTF-8, I/O).
+fn csv_error(file: &str, e: csv::Error) -> Error {
+    let line = e.position().map_or(0, csv::Position::line);
+    match e.into_kind() {
+        csv::ErrorKind::Io(e) => Error::io(format!("reading {file}"), e),
+        csv::ErrorKind::UnequalLengths {
+            expected_len, len, ..
+        } => Error::Input(format!(
+            "{file}:{line}: {len} fields, the header has {expected_len}"
+        )),
+        csv::ErrorKind::Utf8 { err, .. } => Error::Input(format!(
+            "{file}:{line}: field {}: not valid UTF-8",
+            err.field() + 1
+        )),
+        other => Error::Input(format!("{file}:{line}: {other:?}")),
+    }
+}
+
+/// The message for a field that does not deserialize into [`EpisodeRow`]:
+/// the column, its text and the type it must have.
+fn field_error(headers: &csv::StringRecord, record: &csv::StringRecord, e: &csv::Error) -> String {
+    let csv::ErrorKind::Deserialize { err, .. } = e.kind() else {
+        return e.to_string();
+    };
+    let Some(i) = err.field().map(|i| i as usize) else {
+        return err.kind().to_string();
+    };
+    let column = headers.get(i).unwrap_or("?");
+    let text = record.get(i).unwrap_or("");
+    let want = match column {
+        "return" | "intrinsic_return" | "mean_trust" => "a number",
+        "success" => "0 or 1",
+        "final_dfa_state" => "text",
+        _ => "a non-negative integer",
+    };
+    format!("column `{column}`: `{text}` is not {want}")
+}
+
+/// The checks of one row against the row before (see the module doc).
+fn check_row(row: &EpisodeRow, prev: Option<&EpisodeRow>) -> std::result::Result<(), String> {
+    let index = prev.map_or(0, |p| p.episode + 1);
+    if row.episode != index {
+        return Err(format!(
+            "column `episode`: expected episode {index} (episodes are numbered from 0, consecutively), found {}",
+            row.episode
+        ));
+    }
+    finite("return", row.ret)?;
+    let expected = prev
+        .map_or(0, |p| p.cumulative_steps)
+        .checked_add(row.steps);
+    if expected != Some(row.cumulative_steps) {
+        return Err(format!(
+            "column `cumulative_steps`: {} is not the running sum of `steps` ({})",
+            row.cumulative_steps,
+            expected.map_or("overflow".to_string(), |x| x.to_string())
+        ));
+    }
+    if row.success > 1 {
+        return Err(format!("column `success`: `{}` is not 0 or 1", row.success));
+    }
+    if let Some(t) = row.mean_trust {
+        finite("mean_trust", t)?;
+        if !(0.0..=1.0).contains(&t) {
+            return Err(format!(
+                "column `mean_trust`: {t} is out of range: must be in [0, 1]"
+            ));
+        }
+    }
+    finite("intrinsic_return", row.intrinsic_return)
+}
+
+fn finite(column: &str, v: f64) -> std::result::Result<(), String> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(format!("column `{column}`: {v} is not finite"))
+    }
+}
+
+/// Reads a run manifest: the whole [`RunManifest`] `cadent run` writes.
+/// Errors name the file, the field and the line/column.
 pub fn read_manifest(path: &Path) -> Result<RunManifest> {
     let text = read_text(path)?;
-    let v: serde_json::Value = serde_json::from_str(&text)
-        .map_err(|e| Error::Input(format!("{}: not valid JSON: {e}", path.display())))?;
-    manifest_from_json(&v, &path.display().to_string())
+    parse_manifest(&text, &path.display().to_string())
 }
 
-/// Extracts the [`RunManifest`] fields from a manifest's JSON.
-pub fn manifest_from_json(v: &serde_json::Value, file: &str) -> Result<RunManifest> {
-    let obj = v
-        .as_object()
-        .ok_or_else(|| Error::Input(format!("{file}: a manifest must be a JSON object")))?;
-    let diagnostics = obj.get("diagnostics").and_then(|d| d.as_object());
-    // A field at the top level, else inside `diagnostics`.
-    let get = |key: &str| -> Option<(String, &serde_json::Value)> {
-        if let Some(x) = obj.get(key).filter(|x| !x.is_null()) {
-            return Some((key.to_string(), x));
-        }
-        diagnostics
-            .and_then(|d| d.get(key))
-            .filter(|x| !x.is_null())
-            .map(|x| (format!("diagnostics.{key}"), x))
-    };
-    let wrong = |key: &str, want: &str, found: &serde_json::Value| {
+/// Parses a manifest's JSON text; `file` names it in errors.
+pub fn parse_manifest(text: &str, file: &str) -> Result<RunManifest> {
+    let bad = |field: String, e: &serde_json::Error| {
         Error::Input(format!(
-            "{file}: field `{key}` must be {want}, found {found}"
+            "{file}: not a run manifest as `cadent run` writes it: {field}{e}; remove the run's manifests to build the report from the CSVs alone (the Q-range is then unknown)"
         ))
     };
-    let string = |key: &str| -> Result<Option<String>> {
-        get(key)
-            .map(|(k, x)| {
-                x.as_str()
-                    .map(str::to_string)
-                    .ok_or_else(|| wrong(&k, "a string", x))
-            })
-            .transpose()
-    };
-    let finite = |k: &str, x: &serde_json::Value| {
-        x.as_f64()
-            .filter(|f| f.is_finite())
-            .ok_or_else(|| wrong(k, "a finite number", x))
-    };
-    let float =
-        |key: &str| -> Result<Option<f64>> { get(key).map(|(k, x)| finite(&k, x)).transpose() };
-    let q_allowed = get("q_allowed")
-        .map(|(k, x)| match x.as_array().map(Vec::as_slice) {
-            Some([lo, hi]) => Ok((finite(&k, lo)?, finite(&k, hi)?)),
-            _ => Err(wrong(&k, "a pair [lo, hi]", x)),
-        })
-        .transpose()?;
-    Ok(RunManifest {
-        method: string("method")?,
-        seed: get("seed")
-            .map(|(k, x)| {
-                x.as_u64()
-                    .ok_or_else(|| wrong(&k, "a non-negative integer", x))
-            })
-            .transpose()?,
-        env: string("env")?,
-        q_max_abs: float("q_max_abs")?,
-        q_min: float("q_min")?,
-        q_max: float("q_max")?,
-        q_allowed,
-        q_out_of_range: get("q_out_of_range")
-            .map(|(k, x)| x.as_bool().ok_or_else(|| wrong(&k, "true or false", x)))
-            .transpose()?,
-        teacher_dominated_share: float("teacher_dominated_share")?,
-    })
+    let mut de = serde_json::Deserializer::from_str(text);
+    let manifest = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let field = match e.path().to_string().as_str() {
+            "." => String::new(),
+            p => format!("field `{p}`: "),
+        };
+        bad(field, e.inner())
+    })?;
+    de.end().map_err(|e| bad(String::new(), &e))?;
+    Ok(manifest)
 }
 
 /// What the report shows about the teacher (from `teacher.json`).
@@ -580,37 +498,44 @@ fn check_manifest(m: &RunManifest, path: &Path, env: &str, method: &str, seed: u
             path.display()
         )))
     };
-    if let Some(s) = m.seed {
-        if s != seed {
-            return mismatch("seed", s.to_string(), format!("seed-{seed}"));
-        }
+    if m.seed != seed {
+        return mismatch("seed", m.seed.to_string(), format!("seed-{seed}"));
     }
-    if let Some(x) = &m.method {
-        if x != method {
-            return mismatch("method", format!("`{x}`"), format!("method `{method}`"));
-        }
+    if m.method.name() != method {
+        return mismatch(
+            "method",
+            format!("`{}`", m.method),
+            format!("method `{method}`"),
+        );
     }
-    if let Some(x) = &m.env {
-        if x != env {
-            return mismatch("env", format!("`{x}`"), format!("env `{env}`"));
-        }
+    if m.env != env {
+        return mismatch("env", format!("`{}`", m.env), format!("env `{env}`"));
     }
     Ok(())
 }
-
-pub use crate::store::{atomic_write as write_atomic, temp_path_for};
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    const HEADER: &str =
-        "episode,return,steps,cumulative_steps,success,final_dfa_state,intrinsic_return,mean_trust";
+    fn parse(text: &str) -> Result<RunData> {
+        read_rows(text.as_bytes(), "f.csv").map(|rows| RunData::from_rows("pd", 0, rows))
+    }
+
+    fn err(text: &str) -> String {
+        parse(text).unwrap_err().to_string()
+    }
+
+    #[test]
+    fn columns_are_the_runner_header() {
+        assert_eq!(CSV_COLUMNS.join(","), CSV_HEADER);
+    }
 
     #[test]
     fn parses_rows_and_empty_trust() {
-        let text = format!("{HEADER}\n0,-1.5,10,10,0,start,0,\n1,99.5,5,15,1,\"done\",0.25,0.75\n");
-        let r = parse_run_csv(&text, "f.csv", "cadent", 3).unwrap();
+        let text =
+            format!("{CSV_HEADER}\n0,-1.5,10,10,0,start,0,\n1,99.5,5,15,1,\"done\",0.25,0.75\n");
+        let r = parse(&text).unwrap();
         assert_eq!(r.returns, [-1.5, 99.5]);
         assert_eq!(r.cumulative_steps, [10, 15]);
         assert_eq!(r.success, [false, true]);
@@ -619,19 +544,45 @@ mod tests {
     }
 
     #[test]
+    fn reads_back_what_csv_text_writes() {
+        use crate::learn::student::csv_text;
+        let rows: Vec<EpisodeRow> = (0..5u64)
+            .map(|e| EpisodeRow {
+                episode: e,
+                ret: [-0.1, 100.0, 1e-7, -3.25e12, 0.30000000000000004][e as usize],
+                steps: e * 3,
+                cumulative_steps: 3 * e * (e + 1) / 2,
+                success: (e % 2) as u8,
+                final_dfa_state: format!("q{e}"),
+                intrinsic_return: e as f64 / 3.0,
+                mean_trust: (e > 1).then_some(1.0 / (e as f64)),
+            })
+            .collect();
+        let text = csv_text(&rows);
+        assert_eq!(read_rows(text.as_bytes(), "f.csv").unwrap(), rows);
+    }
+
+    #[test]
     fn columns_found_by_name() {
         let text = "mean_trust,intrinsic_return,final_dfa_state,success,cumulative_steps,steps,return,episode,extra\n,0,q0,1,4,4,2.0,0,x\n";
-        let r = parse_run_csv(text, "f.csv", "pd", 0).unwrap();
+        let r = parse(text).unwrap();
         assert_eq!(r.returns, [2.0]);
         assert_eq!(r.steps, [4]);
     }
 
     #[test]
+    fn rejects_missing_columns_and_empty_files() {
+        let e = err("episode,return,steps,cumulative_steps,success,final_dfa_state,intrinsic_return\n0,1,1,1,0,s,0\n");
+        assert!(e.contains("f.csv:1: missing column `mean_trust`"), "{e}");
+        assert!(err("").contains("empty file"));
+        assert!(err(&format!("{CSV_HEADER}\n")).contains("no episodes"));
+    }
+
+    #[test]
     fn rejects_inconsistent_cumulative_steps() {
-        let text = format!("{HEADER}\n0,1,10,10,0,s,0,\n1,1,5,16,0,s,0,\n");
-        let e = parse_run_csv(&text, "f.csv", "pd", 0)
-            .unwrap_err()
-            .to_string();
+        let e = err(&format!(
+            "{CSV_HEADER}\n0,1,10,10,0,s,0,\n1,1,5,16,0,s,0,\n"
+        ));
         assert!(
             e.contains("f.csv:3") && e.contains("cumulative_steps"),
             "{e}"
@@ -640,16 +591,43 @@ mod tests {
 
     #[test]
     fn rejects_non_finite_and_gaps() {
-        let text = format!("{HEADER}\n0,NaN,10,10,0,s,0,\n");
-        let e = parse_run_csv(&text, "f.csv", "pd", 0)
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("not finite"), "{e}");
-        let text = format!("{HEADER}\n1,1,10,10,0,s,0,\n");
-        let e = parse_run_csv(&text, "f.csv", "pd", 0)
-            .unwrap_err()
-            .to_string();
+        let e = err(&format!("{CSV_HEADER}\n0,NaN,10,10,0,s,0,\n"));
+        assert!(
+            e.contains("f.csv:2: column `return`: NaN is not finite"),
+            "{e}"
+        );
+        let e = err(&format!("{CSV_HEADER}\n1,1,10,10,0,s,0,\n"));
         assert!(e.contains("expected episode 0"), "{e}");
+    }
+
+    #[test]
+    fn errors_name_the_column_and_its_text() {
+        let e = err(&format!(
+            "{CSV_HEADER}\n0,1,10,10,0,s,0,\n1,x,5,15,0,s,0,\n"
+        ));
+        assert!(
+            e.contains("f.csv:3: column `return`: `x` is not a number"),
+            "{e}"
+        );
+        let e = err(&format!("{CSV_HEADER}\n0,1,-1,10,0,s,0,\n"));
+        assert!(
+            e.contains("column `steps`: `-1` is not a non-negative integer"),
+            "{e}"
+        );
+        for bad in ["2", "true"] {
+            let e = err(&format!("{CSV_HEADER}\n0,1,10,10,{bad},s,0,\n"));
+            assert!(
+                e.contains(&format!("column `success`: `{bad}` is not 0 or 1")),
+                "{e}"
+            );
+        }
+        let e = err(&format!("{CSV_HEADER}\n0,1,10,10,0,s,0,1.5\n"));
+        assert!(
+            e.contains("column `mean_trust`: 1.5 is out of range"),
+            "{e}"
+        );
+        let e = err(&format!("{CSV_HEADER}\n0,1,10,10,0,s\n"));
+        assert!(e.contains("f.csv:2: 6 fields, the header has 8"), "{e}");
     }
 
     #[test]
@@ -661,29 +639,13 @@ mod tests {
     }
 
     #[test]
-    fn manifest_fields() {
-        let v: serde_json::Value = serde_json::json!({
-            "method": "cadent", "seed": 2, "q_out_of_range": true, "q_max_abs": 2000.5,
-            "config": {"anything": 1}
-        });
-        let m = manifest_from_json(&v, "m.json").unwrap();
-        assert_eq!(m.q_out_of_range, Some(true));
-        assert_eq!(m.q_max_abs, Some(2000.5));
-        assert_eq!(m.teacher_dominated_share, None);
-        let bad = serde_json::json!({"q_out_of_range": "yes"});
-        assert!(manifest_from_json(&bad, "m.json").is_err());
-        // As `cadent run` writes it: diagnostics nested.
-        let v = serde_json::json!({
-            "method": "pd", "seed": 0,
-            "diagnostics": {"q_max_abs": 3.5, "q_min": -3.5, "q_max": 1.0,
-                            "q_allowed": [-20.0, 110.0], "q_out_of_range": false,
-                            "teacher_dominated_share": 0.0}
-        });
-        let m = manifest_from_json(&v, "m.json").unwrap();
-        assert_eq!(m.q_out_of_range, Some(false));
-        assert_eq!(m.q_allowed, Some((-20.0, 110.0)));
-        let bad = serde_json::json!({"diagnostics": {"q_allowed": [1.0]}});
-        let e = manifest_from_json(&bad, "m.json").unwrap_err().to_string();
-        assert!(e.contains("diagnostics.q_allowed"), "{e}");
+    fn manifest_errors_name_the_field() {
+        let e = parse_manifest("{\"format\": \"cadent-run/1\"}", "m.json")
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("m.json: not a run manifest"), "{e}");
+        assert!(e.contains("missing field"), "{e}");
+        let e = parse_manifest("[1]", "m.json").unwrap_err().to_string();
+        assert!(e.contains("m.json") && e.contains("line 1"), "{e}");
     }
 }

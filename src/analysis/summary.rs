@@ -726,16 +726,20 @@ fn summarize_method(
                 Some(acc.map_or(x, |a| pick(a, x)))
             })
     };
-    let q_max_abs = fold(|m| m.q_max_abs, f64::max);
-    let q_min = fold(|m| m.q_min, f64::min);
-    let q_max = fold(|m| m.q_max, f64::max);
-    let q_allowed = manifests.iter().flatten().find_map(|m| m.q_allowed);
+    let q_max_abs = fold(|m| Some(m.diagnostics.q_max_abs), f64::max);
+    let q_min = fold(|m| Some(m.diagnostics.q_min), f64::min);
+    let q_max = fold(|m| Some(m.diagnostics.q_max), f64::max);
+    let q_allowed = manifests
+        .iter()
+        .flatten()
+        .map(|m| m.diagnostics.q_allowed)
+        .next();
     // `cadent run` writes 0 for ungated methods: only gated ones have a share.
     let gated = methods::info(&p.name).is_some_and(|m| m.is_gated()) || has_any_trust;
     let shares: Vec<f64> = manifests
         .iter()
         .flatten()
-        .filter_map(|m| m.teacher_dominated_share)
+        .map(|m| m.diagnostics.teacher_dominated_share)
         .filter(|_| gated)
         .collect();
 

@@ -8,9 +8,12 @@
 //! `final_steps`. The tree has exactly the layout `cadent run` writes
 //! ([`super::results`]): CSVs, manifests, `teacher.json` and `dfa.dot`.
 
-use super::results::write_atomic;
-use super::summary::fnv1a;
-use crate::error::Result;
+use super::stats::fnv1a;
+use crate::config::{hash_json, EnvConfig, EnvFile};
+use crate::error::{Error, Result};
+use crate::learn::student::{csv_text, EpisodeRow, RunDiagnostics};
+use crate::method::Method;
+use crate::store::{atomic_write, sha256_hex, RunManifest};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::path::Path;
@@ -67,75 +70,32 @@ pub struct SyntheticEnv {
 
 const DFA_STATES: [&str; 3] = ["start", "half", "done"];
 
-/// Writes `spec` under `root/<env>/`.
+/// The built-in environment whose file stands in for the `config` of the
+/// synthetic manifests (renamed to the synthetic environment).
+const CONFIG_OF: &str = "dungeon_quest";
+
+/// Writes `spec` under `root/<env>/`. Every method name must be a method of
+/// the table (the manifests are [`RunManifest`]s, which name a [`Method`]).
 pub fn write_env(root: &Path, spec: &SyntheticEnv) -> Result<()> {
     let dir = root.join(&spec.env);
+    let mut config = EnvConfig::load(CONFIG_OF, &[])?.file;
+    config.env.name = spec.env.clone();
+    config.learning.episodes = spec.episodes as u64;
     for m in &spec.methods {
+        let method = Method::from_name(&m.name).ok_or_else(|| {
+            Error::Input(format!(
+                "synthetic method `{}` is not in the method table",
+                m.name
+            ))
+        })?;
         for (k, &seed) in spec.seeds.iter().enumerate() {
-            let mut rng =
-                ChaCha8Rng::seed_from_u64(spec.seed ^ fnv1a(&format!("{}/{}", m.name, seed)));
-            let n = spec.episodes as f64;
-            let shift = if spec.seeds.len() > 1 {
-                spec.seed_jitter * (2.0 * k as f64 / (spec.seeds.len() - 1) as f64 - 1.0)
-            } else {
-                0.0
-            };
-            let mid = (m.midpoint + shift) * n;
-            let width = (n / 20.0).max(1.0);
-            let mut csv = String::from(
-                "episode,return,steps,cumulative_steps,success,final_dfa_state,intrinsic_return,mean_trust\n",
-            );
-            let mut cum = 0u64;
-            for e in 0..spec.episodes {
-                let p = 1.0 / (1.0 + (-(e as f64 - mid) / width).exp());
-                let ret = m.initial_return
-                    + (m.final_return - m.initial_return) * p
-                    + m.noise * rng.random_range(-1.0..=1.0);
-                let steps = (m.initial_steps + (m.final_steps - m.initial_steps) * p)
-                    .round()
-                    .max(1.0) as u64;
-                cum += steps;
-                let success = rng.random::<f64>() < p;
-                let state = if success {
-                    DFA_STATES[2]
-                } else {
-                    DFA_STATES[(p * 2.0) as usize % 2]
-                };
-                let intrinsic = if m.name == "no_transfer" { 0.0 } else { p };
-                let trust = if m.gated {
-                    format!("{}", 0.2 + 0.7 * p)
-                } else {
-                    String::new()
-                };
-                csv.push_str(&format!(
-                    "{e},{ret},{steps},{cum},{},{state},{intrinsic},{trust}\n",
-                    success as u8
-                ));
-            }
+            let rows = episodes(spec, m, k, seed);
+            let csv = csv_text(&rows);
             let mdir = dir.join(&m.name);
-            write_atomic(&mdir.join(format!("seed-{seed}.csv")), csv.as_bytes())?;
-            let oor = m.q_out_of_range_seeds.contains(&seed);
-            // The diagnostics nested as `cadent run` writes them.
-            let q_max = if oor { 2000.0 } else { m.final_return.abs() };
-            let manifest = serde_json::json!({
-                "format": "synthetic",
-                "env": spec.env,
-                "method": m.name,
-                "seed": seed,
-                "episodes": spec.episodes,
-                "diagnostics": {
-                    "q_max_abs": q_max,
-                    "q_min": m.initial_return.min(0.0),
-                    "q_max": q_max,
-                    "q_allowed": [m.initial_return.min(0.0) * 10.0, m.final_return.abs() * 1.1],
-                    "q_out_of_range": oor,
-                    "teacher_dominated_share": if m.gated { 0.25 } else { 0.0 },
-                },
-            });
-            write_atomic(
-                &mdir.join(format!("seed-{seed}.json")),
-                serde_json::to_string_pretty(&manifest).unwrap().as_bytes(),
-            )?;
+            atomic_write(&mdir.join(format!("seed-{seed}.csv")), csv.as_bytes())?;
+            let manifest = manifest(spec, m, method, seed, &rows, &csv, &config);
+            let json = serde_json::to_string_pretty(&manifest).expect("serializable");
+            atomic_write(&mdir.join(format!("seed-{seed}.json")), json.as_bytes())?;
         }
     }
     let teacher = serde_json::json!({
@@ -145,7 +105,7 @@ pub fn write_env(root: &Path, spec: &SyntheticEnv) -> Result<()> {
         "solved": true,
         "episodes_trained": 1200,
     });
-    write_atomic(
+    atomic_write(
         &dir.join("teacher.json"),
         serde_json::to_string_pretty(&teacher).unwrap().as_bytes(),
     )?;
@@ -153,6 +113,97 @@ pub fn write_env(root: &Path, spec: &SyntheticEnv) -> Result<()> {
         "digraph \"{}\" {{\n  rankdir=LR;\n  q0 [label=\"start\"];\n  q1 [label=\"half\"];\n  q2 [label=\"done\", shape=doublecircle];\n  q0 -> q1 [label=\"a\"];\n  q1 -> q2 [label=\"b\"];\n}}\n",
         spec.env
     );
-    write_atomic(&dir.join("dfa.dot"), dot.as_bytes())?;
+    atomic_write(&dir.join("dfa.dot"), dot.as_bytes())?;
     Ok(())
+}
+
+/// The episodes of method `m` with seed `seed`, the `k`-th seed of `spec`.
+fn episodes(spec: &SyntheticEnv, m: &SyntheticMethod, k: usize, seed: u64) -> Vec<EpisodeRow> {
+    let mut rng = ChaCha8Rng::seed_from_u64(spec.seed ^ fnv1a(&format!("{}/{}", m.name, seed)));
+    let n = spec.episodes as f64;
+    let shift = if spec.seeds.len() > 1 {
+        spec.seed_jitter * (2.0 * k as f64 / (spec.seeds.len() - 1) as f64 - 1.0)
+    } else {
+        0.0
+    };
+    let mid = (m.midpoint + shift) * n;
+    let width = (n / 20.0).max(1.0);
+    let mut cum = 0u64;
+    (0..spec.episodes)
+        .map(|e| {
+            let p = 1.0 / (1.0 + (-(e as f64 - mid) / width).exp());
+            let ret = m.initial_return
+                + (m.final_return - m.initial_return) * p
+                + m.noise * rng.random_range(-1.0..=1.0);
+            let steps = (m.initial_steps + (m.final_steps - m.initial_steps) * p)
+                .round()
+                .max(1.0) as u64;
+            cum += steps;
+            let success = rng.random::<f64>() < p;
+            let state = if success {
+                DFA_STATES[2]
+            } else {
+                DFA_STATES[(p * 2.0) as usize % 2]
+            };
+            EpisodeRow {
+                episode: e as u64,
+                ret,
+                steps,
+                cumulative_steps: cum,
+                success: success as u8,
+                final_dfa_state: state.to_string(),
+                intrinsic_return: if m.name == "no_transfer" { 0.0 } else { p },
+                mean_trust: m.gated.then_some(0.2 + 0.7 * p),
+            }
+        })
+        .collect()
+}
+
+/// The manifest of one synthetic run, with its diagnostics as the statistics
+/// read them (the Q-range flag from `q_out_of_range_seeds`).
+fn manifest(
+    spec: &SyntheticEnv,
+    m: &SyntheticMethod,
+    method: Method,
+    seed: u64,
+    rows: &[EpisodeRow],
+    csv: &str,
+    config: &EnvFile,
+) -> RunManifest {
+    let oor = m.q_out_of_range_seeds.contains(&seed);
+    let q_max = if oor { 2000.0 } else { m.final_return.abs() };
+    let tail = &rows[rows.len() - (rows.len() / 10).max(1)..];
+    let tail_mean = |f: fn(&EpisodeRow) -> f64| tail.iter().map(f).sum::<f64>() / tail.len() as f64;
+    let first_success = rows.iter().find(|r| r.success == 1);
+    let trust: Vec<f64> = rows.iter().filter_map(|r| r.mean_trust).collect();
+    let updates = rows.last().map_or(0, |r| r.cumulative_steps);
+    let config_hash = hash_json(config);
+    RunManifest {
+        format: "cadent-run/1".into(),
+        crate_version: env!("CARGO_PKG_VERSION").into(),
+        env: spec.env.clone(),
+        method,
+        seed,
+        episodes: rows.len() as u64,
+        run_hash: hash_json(&(&config_hash, method, seed)),
+        config_hash,
+        teacher: None,
+        csv_sha256: sha256_hex(csv.as_bytes()),
+        wall_time_s: 0.0,
+        diagnostics: RunDiagnostics {
+            updates,
+            q_max_abs: q_max,
+            q_min: m.initial_return.min(0.0),
+            q_max,
+            q_allowed: (m.initial_return.min(0.0) * 10.0, m.final_return.abs() * 1.1),
+            q_out_of_range: oor,
+            teacher_dominated_share: if m.gated { 0.25 } else { 0.0 },
+            mean_trust: (!trust.is_empty()).then(|| super::stats::mean(&trust)),
+            first_success_episode: first_success.map(|r| r.episode),
+            first_success_steps: first_success.map(|r| r.cumulative_steps),
+            final_success_rate: tail_mean(|r| r.success as f64),
+            final_mean_return: tail_mean(|r| r.ret),
+        },
+        config: config.clone(),
+    }
 }

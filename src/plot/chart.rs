@@ -7,8 +7,8 @@
 //! byte-identical SVG.
 
 use super::style::*;
-use crate::analysis::results::{temp_path_for, write_atomic};
 use crate::error::{Error, Result};
+use crate::store::{atomic_write, temp_path_for};
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
@@ -93,7 +93,7 @@ impl Figure {
 
     /// Writes the figure as SVG to `path` (atomically).
     pub fn write_svg(&self, path: &Path) -> Result<()> {
-        write_atomic(path, self.to_svg()?.as_bytes())
+        atomic_write(path, self.to_svg()?.as_bytes())
     }
 
     /// Writes the figure as PNG to `path` (through a temporary file).

@@ -3,8 +3,8 @@
 //! with Graphviz `dot` when it is installed. When it is not, the outcome says
 //! so, and the report repeats it, rather than failing.
 
-use crate::analysis::results::write_atomic;
 use crate::error::{Error, Result};
+use crate::store::atomic_write;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -73,15 +73,15 @@ fn run_graphviz(graphviz: &Path, format: &str, dot: &str) -> std::result::Result
 /// (normally `dot`) runs.
 pub fn write_dfa_figures(dir: &Path, dot_text: &str, graphviz: &Path) -> Result<DfaFigures> {
     let dot = dir.join("dfa.dot");
-    write_atomic(&dot, dot_text.as_bytes())?;
+    atomic_write(&dot, dot_text.as_bytes())?;
     let rendered = run_graphviz(graphviz, "svg", dot_text)
         .and_then(|svg| Ok((svg, run_graphviz(graphviz, "png", dot_text)?)));
     match rendered {
         Ok((svg_bytes, png_bytes)) => {
             let svg = dir.join("dfa.svg");
             let png = dir.join("dfa.png");
-            write_atomic(&svg, &svg_bytes)?;
-            write_atomic(&png, &png_bytes)?;
+            atomic_write(&svg, &svg_bytes)?;
+            atomic_write(&png, &png_bytes)?;
             Ok(DfaFigures::Rendered { dot, svg, png })
         }
         Err(reason) => {
