@@ -3,7 +3,8 @@
 //! give byte-identical SVGs, and the DFA is exported with or without Graphviz.
 
 use cadent::analysis::synthetic::{write_env, SyntheticEnv, SyntheticMethod};
-use cadent::analysis::{write_report_with, ReportOptions, StatsConfig};
+use cadent::analysis::StatsConfig;
+use cadent::orchestrate::report::{write_report_with, ReportOptions};
 use cadent::plot::chart::{Figure, Panel, Series};
 use cadent::plot::dfa::DfaFigures;
 use cadent::plot::env_figures;

@@ -1,12 +1,18 @@
-//! Experiment results on disk, their statistics, and the report (summary
-//! tables and figures) built from them.
+//! Experiment results on disk ([`results`]), their statistics ([`stats`],
+//! [`aggregate`], [`compare`]), the paper's claims ([`claims`]), the summary
+//! of an environment ([`summary`], the entry point) and the text of
+//! `summary.md` ([`report`]). Nothing here draws or writes figures: that is
+//! [`crate::plot`], and writing a whole report is
+//! [`crate::orchestrate::report`].
 
+pub mod aggregate;
+pub mod claims;
+pub mod compare;
 pub mod report;
 pub mod results;
 pub mod stats;
 pub mod summary;
 pub mod synthetic;
 
-pub use report::{write_report, write_report_with, ReportOptions};
 pub use results::{load_results, EnvResults, ResultsTree, RunData};
 pub use summary::{summarize_env, EnvSummary, StatsConfig};

@@ -1,109 +1,22 @@
-//! The report of a results directory, rebuilt from the run CSVs alone (this
-//! is what `cadent plot DIR` does, and what `cadent experiment` ends with):
-//!
-//! ```text
-//! DIR/summary.md                      claims beside measurements, tables per environment, definitions
-//! DIR/<env>/summary.json              every statistic and curve (serde of EnvSummary)
-//! DIR/<env>/figures/*.svg, *.png      the figures of crate::plot::figures
-//! DIR/<env>/figures/dfa.dot (+ .svg, .png with Graphviz)
-//! DIR/figures/*.svg, *.png            with two or more environments: one panel per environment
-//! ```
-//!
-//! Every file is written atomically, and the same inputs give byte-identical
-//! `summary.json`, `summary.md` and SVG files (no timestamps or absolute
-//! paths; fixed orders; seeded bootstrap).
+//! The text of `summary.md`: the paper's claims beside the measurements,
+//! flagged Q-tables, a section per environment (threshold, teacher,
+//! warnings, the method and comparison tables, links to the figures) and the
+//! definitions. A pure function of the summaries; writing it, with
+//! `summary.json` and the figures, is [`crate::orchestrate::report`].
 
-use super::results::load_results;
 use super::stats::{Crossing, Interval, MeanSe};
-use super::summary::{seeds_text, summarize_env, ClaimUnit, EnvSummary, StatsConfig};
-use crate::error::{Error, Result};
+use super::summary::{seeds_text, ClaimUnit, EnvSummary, StatsConfig};
 use crate::method::table::{self as methods, is_ablation};
-use crate::plot::dfa::{write_dfa_figures, DfaFigures};
-use crate::plot::figures::{suite_figures, write_env_figures, write_figures};
-use crate::store::atomic_write as write_atomic;
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
 
-/// What [`write_report_with`] computes and writes.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ReportOptions {
-    /// How the statistics are computed.
-    pub stats: StatsConfig,
-    /// Write figures (SVG and PNG); `false` writes only the summaries.
-    pub figures: bool,
-    /// The Graphviz executable used for the DFA diagram (`dot`).
-    pub graphviz: PathBuf,
-}
-
-impl Default for ReportOptions {
-    fn default() -> Self {
-        ReportOptions {
-            stats: StatsConfig::default(),
-            figures: true,
-            graphviz: PathBuf::from("dot"),
-        }
-    }
-}
-
-/// What was written.
-#[derive(Debug, Clone)]
-pub struct Report {
-    pub summaries: Vec<EnvSummary>,
-    /// Every file written, in writing order.
-    pub files: Vec<PathBuf>,
-    /// The automaton figures per environment (same order as `summaries`);
-    /// `None` without a `dfa.dot` or when figures are off.
-    pub dfa: Vec<Option<DfaFigures>>,
-}
-
-/// [`write_report_with`] with the default options.
-pub fn write_report(dir: &Path) -> Result<Report> {
-    write_report_with(dir, &ReportOptions::default())
-}
-
-/// Reads every run under `dir`, computes each environment's summary, and
-/// writes `summary.json` per environment, the figures, and `dir/summary.md`.
-pub fn write_report_with(dir: &Path, opts: &ReportOptions) -> Result<Report> {
-    opts.stats.validate()?;
-    let tree = load_results(dir)?;
-    let mut report = Report {
-        summaries: Vec::new(),
-        files: Vec::new(),
-        dfa: Vec::new(),
-    };
-    for env in &tree.envs {
-        let summary = summarize_env(env, &opts.stats)?;
-        let env_dir = dir.join(&env.env);
-        let json_path = env_dir.join("summary.json");
-        let mut json = serde_json::to_string_pretty(&summary)
-            .map_err(|e| Error::Other(format!("serializing the summary of {}: {e}", env.env)))?;
-        json.push('\n');
-        write_atomic(&json_path, json.as_bytes())?;
-        report.files.push(json_path);
-        let mut dfa = None;
-        if opts.figures {
-            let fig_dir = env_dir.join("figures");
-            report.files.extend(write_env_figures(&fig_dir, &summary)?);
-            if let Some(dot) = &env.dfa_dot {
-                let d = write_dfa_figures(&fig_dir, dot, &opts.graphviz)?;
-                report.files.extend(d.files());
-                dfa = Some(d);
-            }
-        }
-        report.summaries.push(summary);
-        report.dfa.push(dfa);
-    }
-    if opts.figures {
-        let suite = suite_figures(&report.summaries);
-        report
-            .files
-            .extend(write_figures(&dir.join("figures"), suite)?);
-    }
-    let md_path = dir.join("summary.md");
-    let md = markdown(&report.summaries, &report.dfa, opts.figures);
-    write_atomic(&md_path, md.as_bytes())?;
-    report.files.push(md_path);
-    Ok(report)
+/// What became of an environment's automaton diagram, as `summary.md` links
+/// it (the figure itself is drawn by [`crate::plot::dfa`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum DfaStatus {
+    /// `dfa.dot`, `dfa.svg` and `dfa.png` are in the figures.
+    Rendered,
+    /// Only `dfa.dot`, for this reason (Graphviz missing or failing).
+    DotOnly { reason: String },
 }
 
 fn num(x: f64) -> String {
@@ -169,8 +82,9 @@ const FIGURES: [(&str, &str); 5] = [
     ("trust_per_episode", "Mean trust per episode"),
 ];
 
-/// The text of `summary.md`.
-pub fn markdown(summaries: &[EnvSummary], dfa: &[Option<DfaFigures>], figures: bool) -> String {
+/// The text of `summary.md`; `dfa` has one entry per summary (`None`
+/// without a `dfa.dot` or without figures).
+pub fn markdown(summaries: &[EnvSummary], dfa: &[Option<DfaStatus>], figures: bool) -> String {
     let mut s = String::new();
     let version = env!("CARGO_PKG_VERSION");
     let _ = writeln!(s, "# cadent results summary\n");
@@ -178,8 +92,30 @@ pub fn markdown(summaries: &[EnvSummary], dfa: &[Option<DfaFigures>], figures: b
         s,
         "Computed by cadent {version} from the run CSVs alone; `cadent plot DIR` recomputes this file, every `<env>/summary.json` and every figure. Definitions are at the end.\n"
     );
+    claims_section(&mut s, summaries);
+    flagged_section(&mut s, summaries);
+    if figures && summaries.len() >= 2 {
+        let _ = writeln!(
+            s,
+            "## Figures across environments\n\nOne panel per environment, as in the paper's Figures 5–7 (ablations are in each environment's own figures):\n"
+        );
+        for (stem, title) in &FIGURES[..3] {
+            let _ = writeln!(
+                s,
+                "[{title}](figures/{stem}.svg) ([PNG](figures/{stem}.png))\n"
+            );
+        }
+    }
+    let _ = writeln!(s, "## Environments\n");
+    for (e, d) in summaries.iter().zip(dfa) {
+        env_section(&mut s, e, d.as_ref(), figures);
+    }
+    definitions(&mut s, summaries.first().map(|e| &e.config));
+    s
+}
 
-    // Claims.
+/// The claims of every environment in one table.
+fn claims_section(s: &mut String, summaries: &[EnvSummary]) {
     let _ = writeln!(s, "## The paper's claims beside the measurements\n");
     let any_claims = summaries.iter().any(|e| !e.claims.is_empty());
     if !any_claims {
@@ -187,48 +123,46 @@ pub fn markdown(summaries: &[EnvSummary], dfa: &[Option<DfaFigures>], figures: b
             s,
             "No environment has `cadent` runs together with a baseline: no claim can be checked.\n"
         );
-    } else {
-        let _ = writeln!(
-            s,
-            "Measured value: the estimate on all seeds, then its 95% bootstrap interval over seeds. Verdict rule: *supported* when the interval excludes no effect and overlaps the claimed range (*larger than claimed* when it lies above it); *partly* when it excludes no effect but lies below the range; *inconclusive* when it includes no effect but reaches the range; *not supported* when it includes no effect and stays below the range; *contradicted* when it lies entirely on the wrong side of zero. Claims without a range need the interval above zero.\n"
-        );
-        let _ = writeln!(
-            s,
-            "| Environment | Claim | CADENT vs | Claimed | Measured [95% CI] | Verdict | Notes |"
-        );
-        let _ = writeln!(s, "|---|---|---|---|---|---|---|");
-        for e in summaries {
-            for c in &e.claims {
-                let f: fn(f64) -> String = match c.unit {
-                    ClaimUnit::Share => pct,
-                    ClaimUnit::Return => signed,
-                };
-                let claimed = match c.claimed {
-                    Some((lo, hi)) => format!("{}–{}", pct(lo), pct(hi)),
-                    None => "> 0".to_string(),
-                };
-                let _ = writeln!(
-                    s,
-                    "| {} | \"{}\" ({}) | {} | {} | {} | **{}** | {} |",
-                    e.env,
-                    c.claim,
-                    c.source,
-                    methods::display_name(&c.baseline),
-                    claimed,
-                    interval(&c.measured, f),
-                    c.verdict.text(),
-                    if c.notes.is_empty() {
-                        String::new()
-                    } else {
-                        c.notes.join("; ")
-                    }
-                );
-            }
-        }
-        let _ = writeln!(s);
+        return;
     }
+    let _ = writeln!(
+        s,
+        "Measured value: the estimate on all seeds, then its 95% bootstrap interval over seeds. Verdict rule: *supported* when the interval excludes no effect and overlaps the claimed range (*larger than claimed* when it lies above it); *partly* when it excludes no effect but lies below the range; *inconclusive* when it includes no effect but reaches the range; *not supported* when it includes no effect and stays below the range; *contradicted* when it lies entirely on the wrong side of zero. Claims without a range need the interval above zero.\n"
+    );
+    let _ = writeln!(
+        s,
+        "| Environment | Claim | CADENT vs | Claimed | Measured [95% CI] | Verdict | Notes |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+    for e in summaries {
+        for c in &e.claims {
+            let f: fn(f64) -> String = match c.unit {
+                ClaimUnit::Share => pct,
+                ClaimUnit::Return => signed,
+            };
+            let claimed = match c.claimed {
+                Some((lo, hi)) => format!("{}–{}", pct(lo), pct(hi)),
+                None => "> 0".to_string(),
+            };
+            let _ = writeln!(
+                s,
+                "| {} | \"{}\" ({}) | {} | {} | {} | **{}** | {} |",
+                e.env,
+                c.claim,
+                c.source,
+                methods::display_name(&c.baseline),
+                claimed,
+                interval(&c.measured, f),
+                c.verdict.text(),
+                c.notes.join("; ")
+            );
+        }
+    }
+    let _ = writeln!(s);
+}
 
-    // Q-tables out of range, up front: they must not go unnoticed.
+/// Q-tables out of range, up front: they must not go unnoticed.
+fn flagged_section(s: &mut String, summaries: &[EnvSummary]) {
     let flagged: Vec<(&str, &str, &[u64], usize)> = summaries
         .iter()
         .flat_map(|e| {
@@ -245,49 +179,54 @@ pub fn markdown(summaries: &[EnvSummary], dfa: &[Option<DfaFigures>], figures: b
                 })
         })
         .collect();
-    if !flagged.is_empty() {
-        let _ = writeln!(s, "## ⚠ Q-tables out of range\n");
+    if flagged.is_empty() {
+        return;
+    }
+    let _ = writeln!(s, "## ⚠ Q-tables out of range\n");
+    let _ = writeln!(
+        s,
+        "These runs' Q-tables left the range the rewards allow (manifest `q_out_of_range`, SPEC §2). They are kept in every statistic, drawn dashed, and marked in the legends.\n"
+    );
+    for (env, method, seeds, n) in flagged {
         let _ = writeln!(
             s,
-            "These runs' Q-tables left the range the rewards allow (manifest `q_out_of_range`, SPEC §2). They are kept in every statistic, drawn dashed, and marked in the legends.\n"
+            "- {env} / {method}: {}/{n} seeds (seed {})",
+            seeds.len(),
+            seeds_text(seeds)
         );
-        for (env, method, seeds, n) in flagged {
-            let _ = writeln!(
-                s,
-                "- {env} / {method}: {}/{n} seeds (seed {})",
-                seeds.len(),
-                seeds_text(seeds)
-            );
-        }
-        let _ = writeln!(s);
     }
-
-    if figures && summaries.len() >= 2 {
-        let _ = writeln!(
-            s,
-            "## Figures across environments\n\nOne panel per environment, as in the paper's Figures 5–7 (ablations are in each environment's own figures):\n"
-        );
-        for (stem, title) in &FIGURES[..3] {
-            let _ = writeln!(
-                s,
-                "[{title}](figures/{stem}.svg) ([PNG](figures/{stem}.png))\n"
-            );
-        }
-    }
-
-    let _ = writeln!(s, "## Environments\n");
-    for (e, d) in summaries.iter().zip(dfa) {
-        env_section(&mut s, e, d.as_ref(), figures);
-    }
-
-    definitions(&mut s, summaries.first().map(|e| &e.config));
-    s
+    let _ = writeln!(s);
 }
 
-fn env_section(s: &mut String, e: &EnvSummary, dfa: Option<&DfaFigures>, figures: bool) {
+/// One environment: its header line, warnings, tables and figure links.
+fn env_section(s: &mut String, e: &EnvSummary, dfa: Option<&DfaStatus>, figures: bool) {
     let _ = writeln!(s, "### {}\n", e.env);
     let t = &e.threshold;
-    let threshold = match t.value {
+    let _ = writeln!(
+        s,
+        "Smoothing window: {} episodes. Threshold ({}%): {}. Teacher: {}.\n",
+        e.smoothing_window,
+        (t.fraction * 100.0).round(),
+        threshold_text(e),
+        teacher_text(e)
+    );
+    for w in &e.warnings {
+        let _ = writeln!(s, "- **Warning:** {w}");
+    }
+    if !e.warnings.is_empty() {
+        let _ = writeln!(s);
+    }
+    methods_table(s, e);
+    comparisons_table(s, e);
+    if figures {
+        figure_links(s, e, dfa);
+    }
+}
+
+/// How the threshold was set, or why it is undefined.
+fn threshold_text(e: &EnvSummary) -> String {
+    let t = &e.threshold;
+    match t.value {
         Some(v) => format!(
             "{} = L + {}·(H − L) with L = {}, the worst initial return ({}), and H = {}, the best final return ({})",
             num(v),
@@ -304,47 +243,38 @@ fn env_section(s: &mut String, e: &EnvSummary, dfa: Option<&DfaFigures>, figures
             num(t.low),
             methods::display_name(&t.low_method)
         ),
-    };
-    let teacher = match &e.teacher {
-        None => "no `teacher.json` in the results".to_string(),
-        Some(t) => {
-            let mut parts = Vec::new();
-            if let Some(g) = t.greedy_success {
-                parts.push(format!("greedy success {}", pct(g)));
-            }
-            if let Some(x) = t.target_success {
-                parts.push(format!("target {}", pct(x)));
-            }
-            match t.solved {
-                Some(true) => parts.push("solved".into()),
-                Some(false) => parts.push("**not solved**".into()),
-                None => {}
-            }
-            if let Some(n) = t.episodes_trained {
-                parts.push(format!("{} training episodes", group(n as i64)));
-            }
-            if parts.is_empty() {
-                "present".to_string()
-            } else {
-                parts.join(", ")
-            }
-        }
-    };
-    let _ = writeln!(
-        s,
-        "Smoothing window: {} episodes. Threshold ({}%): {}. Teacher: {}.\n",
-        e.smoothing_window,
-        (t.fraction * 100.0).round(),
-        threshold,
-        teacher
-    );
-    for w in &e.warnings {
-        let _ = writeln!(s, "- **Warning:** {w}");
     }
-    if !e.warnings.is_empty() {
-        let _ = writeln!(s);
-    }
+}
 
+/// What `teacher.json` says, in words.
+fn teacher_text(e: &EnvSummary) -> String {
+    let Some(t) = &e.teacher else {
+        return "no `teacher.json` in the results".to_string();
+    };
+    let mut parts = Vec::new();
+    if let Some(g) = t.greedy_success {
+        parts.push(format!("greedy success {}", pct(g)));
+    }
+    if let Some(x) = t.target_success {
+        parts.push(format!("target {}", pct(x)));
+    }
+    match t.solved {
+        Some(true) => parts.push("solved".into()),
+        Some(false) => parts.push("**not solved**".into()),
+        None => {}
+    }
+    if let Some(n) = t.episodes_trained {
+        parts.push(format!("{} training episodes", group(n as i64)));
+    }
+    if parts.is_empty() {
+        "present".to_string()
+    } else {
+        parts.join(", ")
+    }
+}
+
+/// The table of methods: one row each.
+fn methods_table(s: &mut String, e: &EnvSummary) {
     let _ = writeln!(
         s,
         "| Method | Seeds | Episodes | Initial return | Final return | IQM final | Final steps/episode | Final success | Episodes to thr. | Steps to thr. | Seeds reaching thr. | Q out of range |"
@@ -393,87 +323,91 @@ fn env_section(s: &mut String, e: &EnvSummary, dfa: Option<&DfaFigures>, figures
         );
     }
     let _ = writeln!(s);
+}
 
-    if !e.comparisons.is_empty() {
+/// The table of comparisons (none without a reference or proposed method).
+fn comparisons_table(s: &mut String, e: &EnvSummary) {
+    if e.comparisons.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        s,
+        "| Method vs baseline | Sample-efficiency ratio | Fewer samples | Censored resamples (method / baseline / both) | Steps/episode reduction | Jumpstart | Asymptotic gain |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+    for c in &e.comparisons {
+        let ratio = match (
+            &c.sample_efficiency_ratio,
+            c.method_censored,
+            c.baseline_censored,
+        ) {
+            (Some(_), true, false) => format!(
+                "≥ {} (method never reached)",
+                interval(&c.sample_efficiency_ratio, num)
+            ),
+            (Some(_), false, true) => format!(
+                "≤ {} (baseline never reached)",
+                interval(&c.sample_efficiency_ratio, num)
+            ),
+            _ => interval(&c.sample_efficiency_ratio, num),
+        };
         let _ = writeln!(
             s,
-            "| Method vs baseline | Sample-efficiency ratio | Fewer samples | Censored resamples (method / baseline / both) | Steps/episode reduction | Jumpstart | Asymptotic gain |"
+            "| {} vs {} | {} | {} | {} / {} / {} of {} | {} | {} | {} |",
+            methods::display_name(&c.method),
+            methods::display_name(&c.baseline),
+            ratio,
+            interval(&c.fewer_samples, pct),
+            c.resamples_method_censored,
+            c.resamples_baseline_censored,
+            c.resamples_both_censored,
+            c.resamples,
+            interval(&c.steps_per_episode_reduction, pct),
+            interval(&c.jumpstart, signed),
+            interval(&c.asymptotic_gain, signed),
         );
-        let _ = writeln!(s, "|---|---|---|---|---|---|---|");
-        for c in &e.comparisons {
-            let ratio = match (
-                &c.sample_efficiency_ratio,
-                c.method_censored,
-                c.baseline_censored,
-            ) {
-                (Some(_), true, false) => format!(
-                    "≥ {} (method never reached)",
-                    interval(&c.sample_efficiency_ratio, num)
-                ),
-                (Some(_), false, true) => format!(
-                    "≤ {} (baseline never reached)",
-                    interval(&c.sample_efficiency_ratio, num)
-                ),
-                _ => interval(&c.sample_efficiency_ratio, num),
-            };
-            let resamples = c.resamples;
+    }
+    let _ = writeln!(s);
+}
+
+/// Links to the environment's figures that exist, and to its automaton.
+fn figure_links(s: &mut String, e: &EnvSummary, dfa: Option<&DfaStatus>) {
+    let _ = writeln!(s, "Figures (SVG and PNG in `{}/figures/`):", e.env);
+    for (stem, title) in FIGURES {
+        let exists = match stem {
+            "ablation" => e.methods.iter().any(|m| is_ablation(&m.method)),
+            "trust_per_episode" => e
+                .methods
+                .iter()
+                .any(|m| m.curves.trust_smoothed_mean.is_some()),
+            _ => true,
+        };
+        if exists {
             let _ = writeln!(
                 s,
-                "| {} vs {} | {} | {} | {} / {} / {} of {} | {} | {} | {} |",
-                methods::display_name(&c.method),
-                methods::display_name(&c.baseline),
-                ratio,
-                interval(&c.fewer_samples, pct),
-                c.resamples_method_censored,
-                c.resamples_baseline_censored,
-                c.resamples_both_censored,
-                resamples,
-                interval(&c.steps_per_episode_reduction, pct),
-                interval(&c.jumpstart, signed),
-                interval(&c.asymptotic_gain, signed),
+                "[{title}]({env}/figures/{stem}.svg) ([PNG]({env}/figures/{stem}.png))",
+                env = e.env
+            );
+            let _ = writeln!(s);
+        }
+    }
+    match dfa {
+        Some(DfaStatus::Rendered) => {
+            let _ = writeln!(
+                s,
+                "DFA: [SVG]({env}/figures/dfa.svg), [PNG]({env}/figures/dfa.png), [DOT]({env}/figures/dfa.dot)\n",
+                env = e.env
             );
         }
-        let _ = writeln!(s);
-    }
-
-    if figures {
-        let _ = writeln!(s, "Figures (SVG and PNG in `{}/figures/`):", e.env);
-        for (stem, title) in FIGURES {
-            let exists = match stem {
-                "ablation" => e.methods.iter().any(|m| is_ablation(&m.method)),
-                "trust_per_episode" => e
-                    .methods
-                    .iter()
-                    .any(|m| m.curves.trust_smoothed_mean.is_some()),
-                _ => true,
-            };
-            if exists {
-                let _ = writeln!(
-                    s,
-                    "[{title}]({env}/figures/{stem}.svg) ([PNG]({env}/figures/{stem}.png))",
-                    env = e.env
-                );
-                let _ = writeln!(s);
-            }
+        Some(DfaStatus::DotOnly { reason }) => {
+            let _ = writeln!(
+                s,
+                "DFA: [DOT]({env}/figures/dfa.dot) only. {reason}.\n",
+                env = e.env
+            );
         }
-        match dfa {
-            Some(DfaFigures::Rendered { .. }) => {
-                let _ = writeln!(
-                    s,
-                    "DFA: [SVG]({env}/figures/dfa.svg), [PNG]({env}/figures/dfa.png), [DOT]({env}/figures/dfa.dot)\n",
-                    env = e.env
-                );
-            }
-            Some(DfaFigures::DotOnly { reason, .. }) => {
-                let _ = writeln!(
-                    s,
-                    "DFA: [DOT]({env}/figures/dfa.dot) only. {reason}.\n",
-                    env = e.env
-                );
-            }
-            None => {
-                let _ = writeln!(s, "DFA: no `dfa.dot` in the results.\n");
-            }
+        None => {
+            let _ = writeln!(s, "DFA: no `dfa.dot` in the results.\n");
         }
     }
 }

@@ -7,7 +7,7 @@
 //! generator explicitly), sums run in a fixed order, and nothing allocates
 //! per element beyond the output, so the same inputs give bit-identical
 //! results. The aggregation per environment that uses these lives in
-//! [`super::summary`].
+//! [`super::aggregate`] and [`super::compare`].
 //!
 //! # Definitions
 //!

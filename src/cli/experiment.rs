@@ -101,11 +101,12 @@ fn write_layouts(cfg: &EnvConfig, layout: &Layout) -> Result<()> {
 }
 
 fn report(dir: &Path, figures: bool) -> Result<()> {
-    let opts = cadent::analysis::ReportOptions {
+    let opts = cadent::orchestrate::report::ReportOptions {
         figures,
         ..Default::default()
     };
-    let r = cadent::analysis::write_report_with(dir, &opts).context("writing the report")?;
+    let r =
+        cadent::orchestrate::report::write_report_with(dir, &opts).context("writing the report")?;
     println!(
         "report: {} files, summary in {}",
         r.files.len(),

@@ -3,6 +3,7 @@
 //! with Graphviz `dot` when it is installed. When it is not, the outcome says
 //! so, and the report repeats it, rather than failing.
 
+use crate::analysis::report::DfaStatus;
 use crate::error::{Error, Result};
 use crate::store::atomic_write;
 use std::io::Write;
@@ -28,6 +29,16 @@ impl DfaFigures {
         match self {
             DfaFigures::Rendered { dot, svg, png } => vec![dot.clone(), svg.clone(), png.clone()],
             DfaFigures::DotOnly { dot, .. } => vec![dot.clone()],
+        }
+    }
+
+    /// What `summary.md` links ([`crate::analysis::report::markdown`]).
+    pub fn status(&self) -> DfaStatus {
+        match self {
+            DfaFigures::Rendered { .. } => DfaStatus::Rendered,
+            DfaFigures::DotOnly { reason, .. } => DfaStatus::DotOnly {
+                reason: reason.clone(),
+            },
         }
     }
 }

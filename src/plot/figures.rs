@@ -21,7 +21,8 @@
 
 use super::chart::{Figure, HLine, Panel, Series};
 use super::style::{method_color, THRESHOLD_COLOR};
-use crate::analysis::summary::{EnvSummary, MethodSummary};
+use crate::analysis::aggregate::MethodSummary;
+use crate::analysis::EnvSummary;
 use crate::error::Result;
 use crate::method::table::is_ablation;
 use crate::method::Role;

@@ -1,6 +1,6 @@
 //! Colours, fonts, sizes and number formats shared by every figure.
 
-use crate::analysis::summary::fnv1a;
+use crate::analysis::stats::fnv1a;
 use crate::method::METHODS;
 use plotters::style::RGBColor;
 
