@@ -58,6 +58,13 @@ fn marker_color(i: usize) -> RGBColor {
     P[i % P.len()]
 }
 
+/// The chart of a scene: its bounds as axes, with `title` above.
+type SceneChart<'a, DB> = ChartContext<
+    'a,
+    DB,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
 fn draw<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     scene: &Scene,
@@ -87,32 +94,55 @@ where
         .y_desc("y")
         .draw()
         .map_err(e)?;
+    draw_world(&mut chart, scene, path).map_err(e)?;
+    draw_markers(&mut chart, scene).map_err(e)?;
     chart
-        .draw_series(
-            scene
-                .boxes
-                .iter()
-                .map(|(a, b, c, d, k)| Rectangle::new([(*a, *b), (*c, *d)], color_of(k).filled())),
-        )
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
         .map_err(e)?;
+    root.present().map_err(e)?;
+    Ok(())
+}
+
+/// The boxes and terrain lines of the scene, then the rollout path.
+fn draw_world<DB: DrawingBackend>(
+    chart: &mut SceneChart<'_, DB>,
+    scene: &Scene,
+    path: &[(f64, f64)],
+) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    chart.draw_series(
+        scene
+            .boxes
+            .iter()
+            .map(|(a, b, c, d, k)| Rectangle::new([(*a, *b), (*c, *d)], color_of(k).filled())),
+    )?;
     for line in &scene.polylines {
-        chart
-            .draw_series(LineSeries::new(
-                line.iter().copied(),
-                color_of("terrain").stroke_width(3),
-            ))
-            .map_err(e)?;
+        chart.draw_series(LineSeries::new(
+            line.iter().copied(),
+            color_of("terrain").stroke_width(3),
+        ))?;
     }
     if path.len() > 1 {
         chart
             .draw_series(LineSeries::new(
                 path.iter().copied(),
                 RGBColor(220, 20, 60).stroke_width(2),
-            ))
-            .map_err(e)?
+            ))?
             .label("rollout")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RGBColor(220, 20, 60)));
     }
+    Ok(())
+}
+
+/// The markers, one colour and legend entry per marker name (in order of
+/// first appearance).
+fn draw_markers<DB: DrawingBackend>(
+    chart: &mut SceneChart<'_, DB>,
+    scene: &Scene,
+) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let mut names: Vec<&str> = Vec::new();
     for (_, _, n) in &scene.markers {
         if !names.contains(&n.as_str()) {
@@ -128,19 +158,10 @@ where
             .map(|m| (m.0, m.1))
             .collect();
         chart
-            .draw_series(pts.iter().map(|&p| Circle::new(p, 6, c.filled())))
-            .map_err(e)?
+            .draw_series(pts.iter().map(|&p| Circle::new(p, 6, c.filled())))?
             .label(name.to_string())
             .legend(move |(x, y)| Circle::new((x + 10, y), 5, c.filled()));
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(e)?;
-    root.present().map_err(e)?;
     Ok(())
 }
 
