@@ -155,6 +155,51 @@ fn plot_rebuilds_the_report_from_csvs_alone() {
     );
 }
 
+/// `cadent plot` needs only the CSVs: without manifests and teacher the
+/// report is still written, and what only a manifest knows (the Q-range) is
+/// reported as unknown.
+#[test]
+fn plot_works_without_manifests_and_teacher() {
+    let d = tempfile::tempdir().unwrap();
+    stdout(cadent(d.path()).args([
+        "run",
+        "dungeon_quest",
+        "--method",
+        "cadent,no_transfer",
+        "--seeds",
+        "2",
+        "--episodes",
+        "5",
+    ]));
+    let env = d.path().join("results/dungeon_quest");
+    std::fs::remove_file(env.join("teacher.json")).unwrap();
+    std::fs::remove_file(env.join("teacher-q.bin")).unwrap();
+    for m in ["cadent", "no_transfer"] {
+        for s in 0..2 {
+            std::fs::remove_file(env.join(format!("{m}/seed-{s}.json"))).unwrap();
+        }
+    }
+    let out = stdout(cadent(d.path()).args(["plot", "results"]));
+    assert!(out.contains("summary in"), "{out}");
+    let md = std::fs::read_to_string(d.path().join("results/summary.md")).unwrap();
+    assert_eq!(
+        md.matches("unknown (no manifests)").count(),
+        2,
+        "one row per method: {md}"
+    );
+    assert!(
+        md.contains("Teacher: no `teacher.json` in the results"),
+        "{md}"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(env.join("summary.json")).unwrap()).unwrap();
+    for m in json["methods"].as_array().unwrap() {
+        assert_eq!(m["seeds_without_manifest"], serde_json::json!([0, 1]));
+        assert!(m["q_max_abs"].is_null() && m["q_allowed"].is_null());
+    }
+    assert!(env.join("figures/reward_per_episode.svg").exists());
+}
+
 #[test]
 fn experiment_rejects_bad_arguments() {
     let d = tempfile::tempdir().unwrap();
