@@ -14,7 +14,7 @@
 //!   `1 − final_steps(M) / final_steps(B)`; all with intervals from the same
 //!   resamples. The transfer metrics are reported for every method against
 //!   the reference (`no_transfer`), and every metric for the proposed method
-//!   (`cadent`) against every other method ([`pairs`]).
+//!   (`cadent`) against every other method (`pairs`).
 //! - **Generator.** Each comparison has its own `ChaCha8Rng`, seeded with
 //!   `bootstrap_seed` XOR a 64-bit FNV-1a hash of `env/method/baseline`, so a
 //!   comparison's interval does not depend on which other methods are present,
