@@ -147,14 +147,14 @@ struct ClaimSpec {
 const CLAIMS: [ClaimSpec; 4] = [
     ClaimSpec {
         claim: "40–60% fewer samples",
-        source: "SPEC §4; paper §5, Key Findings (1)",
+        source: "paper §5, Key Findings (1)",
         metric: Metric::FewerSamples,
         claimed: Some((0.4, 0.6)),
         against: MethodInfo::is_comparison_baseline,
     },
     ClaimSpec {
         claim: "20–40% fewer steps per episode than No Transfer",
-        source: "SPEC §4; paper §5, Steps per Episode",
+        source: "paper §5, Steps per Episode",
         metric: Metric::StepsReduction,
         claimed: Some((0.2, 0.4)),
         against: |m| m.role == Role::Reference,

@@ -185,7 +185,7 @@ fn flagged_section(s: &mut String, summaries: &[EnvSummary]) {
     let _ = writeln!(s, "## ⚠ Q-tables out of range\n");
     let _ = writeln!(
         s,
-        "These runs' Q-tables left the range the rewards allow (manifest `q_out_of_range`, SPEC §2). They are kept in every statistic, drawn dashed, and marked in the legends.\n"
+        "These runs' Q-tables left the range the rewards allow (manifest `q_out_of_range`). They are kept in every statistic, drawn dashed, and marked in the legends.\n"
     );
     for (env, method, seeds, n) in flagged {
         let _ = writeln!(
