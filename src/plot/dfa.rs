@@ -3,8 +3,9 @@
 //! with Graphviz `dot` when it is installed. When it is not, the outcome says
 //! so, and the report repeats it, rather than failing.
 
-use crate::analysis::results::write_atomic;
+use crate::analysis::report::DfaStatus;
 use crate::error::{Error, Result};
+use crate::store::atomic_write;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -28,6 +29,16 @@ impl DfaFigures {
         match self {
             DfaFigures::Rendered { dot, svg, png } => vec![dot.clone(), svg.clone(), png.clone()],
             DfaFigures::DotOnly { dot, .. } => vec![dot.clone()],
+        }
+    }
+
+    /// What `summary.md` links ([`crate::analysis::report::markdown`]).
+    pub fn status(&self) -> DfaStatus {
+        match self {
+            DfaFigures::Rendered { .. } => DfaStatus::Rendered,
+            DfaFigures::DotOnly { reason, .. } => DfaStatus::DotOnly {
+                reason: reason.clone(),
+            },
         }
     }
 }
@@ -73,15 +84,15 @@ fn run_graphviz(graphviz: &Path, format: &str, dot: &str) -> std::result::Result
 /// (normally `dot`) runs.
 pub fn write_dfa_figures(dir: &Path, dot_text: &str, graphviz: &Path) -> Result<DfaFigures> {
     let dot = dir.join("dfa.dot");
-    write_atomic(&dot, dot_text.as_bytes())?;
+    atomic_write(&dot, dot_text.as_bytes())?;
     let rendered = run_graphviz(graphviz, "svg", dot_text)
         .and_then(|svg| Ok((svg, run_graphviz(graphviz, "png", dot_text)?)));
     match rendered {
         Ok((svg_bytes, png_bytes)) => {
             let svg = dir.join("dfa.svg");
             let png = dir.join("dfa.png");
-            write_atomic(&svg, &svg_bytes)?;
-            write_atomic(&png, &png_bytes)?;
+            atomic_write(&svg, &svg_bytes)?;
+            atomic_write(&png, &png_bytes)?;
             Ok(DfaFigures::Rendered { dot, svg, png })
         }
         Err(reason) => {
