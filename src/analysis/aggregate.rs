@@ -37,6 +37,7 @@
 use super::results::{EnvResults, RunData, RunManifest};
 use super::stats::{self, Crossing, MeanSe, StepCurve};
 use crate::error::{Error, Result};
+use crate::learn::telemetry::GateTelemetry;
 use crate::method::table as methods;
 use serde::{Deserialize, Serialize};
 
@@ -179,7 +180,72 @@ pub struct MethodSummary {
     pub q_allowed: Option<(f64, f64)>,
     /// Share of updates with ω < 0.5 (from the manifests).
     pub teacher_dominated_share: Option<MeanSe>,
+    /// Mean extrinsic return over all episodes (the tuning score's definition).
+    pub mean_return: MeanSe,
+    /// Gate telemetry over the seeds whose manifests carry it (gated methods).
+    pub gate: Option<GateSummary>,
     pub curves: MethodCurves,
+}
+
+/// The trust gate's telemetry of one method, mean ± SE over seeds
+/// (docs/METHODS.md §8).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GateSummary {
+    /// Seeds that recorded it.
+    pub seeds: usize,
+    /// `Σ(1−ω)|δ| / Σ|δ|`: the share of the student's own TD signal the gate discarded.
+    pub blocked_td_share: MeanSe,
+    /// Mean ω at the updates whose |reward| is at least the subgoal reward
+    /// (over the seeds that had such updates).
+    pub reward_update_trust: Option<MeanSe>,
+    /// Such updates per seed.
+    pub reward_updates: MeanSe,
+    /// Mean ω per `|δ|` bin: mean ± SE over the seeds with updates in the bin.
+    pub trust_by_td_error: Vec<TrustBinSummary>,
+}
+
+/// One `|δ|` bin of [`GateSummary::trust_by_td_error`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrustBinSummary {
+    pub td_error_low: f64,
+    pub td_error_high: Option<f64>,
+    /// Updates in the bin, summed over seeds.
+    pub updates: u64,
+    /// Mean over seeds of each seed's mean ω in the bin (`None`: no seed had one).
+    pub mean_trust: Option<MeanSe>,
+}
+
+/// Aggregates the gate telemetry of the manifests that have it.
+fn gate_summary(manifests: &[&RunManifest]) -> Option<GateSummary> {
+    let gates: Vec<&GateTelemetry> = manifests
+        .iter()
+        .filter_map(|m| m.diagnostics.gate.as_ref())
+        .collect();
+    let first = gates.first()?;
+    let of = |f: fn(&GateTelemetry) -> Option<f64>| {
+        let v: Vec<f64> = gates.iter().filter_map(|g| f(g)).collect();
+        (!v.is_empty()).then(|| MeanSe::of(&v))
+    };
+    let bins = (0..first.trust_by_td_error.len())
+        .map(|b| {
+            let of_seed: Vec<&crate::learn::telemetry::TrustBin> =
+                gates.iter().filter_map(|g| g.trust_by_td_error.get(b)).collect();
+            let means: Vec<f64> = of_seed.iter().filter_map(|t| t.mean_trust).collect();
+            TrustBinSummary {
+                td_error_low: first.trust_by_td_error[b].td_error_low,
+                td_error_high: first.trust_by_td_error[b].td_error_high,
+                updates: of_seed.iter().map(|t| t.updates).sum(),
+                mean_trust: (!means.is_empty()).then(|| MeanSe::of(&means)),
+            }
+        })
+        .collect();
+    Some(GateSummary {
+        seeds: gates.len(),
+        blocked_td_share: of(|g| Some(g.blocked_td_share))?,
+        reward_update_trust: of(|g| g.reward_update_trust),
+        reward_updates: of(|g| Some(g.reward_updates as f64))?,
+        trust_by_td_error: bins,
+    })
 }
 
 impl MethodSummary {
@@ -352,7 +418,10 @@ pub(super) fn grid(prepared: &[Prepared], points: usize) -> Vec<u64> {
     grid
 }
 
-/// Warnings about the methods: flagged Q-tables and single seeds.
+/// Below this mean trust at the reward-carrying updates, the gate counts as locked.
+pub const LOCKED_TRUST: f64 = 0.1;
+
+/// Warnings about the methods: flagged Q-tables, a locked gate, single seeds.
 pub(super) fn method_warnings(methods: &[MethodSummary], warnings: &mut Vec<String>) {
     for m in methods {
         if !m.q_out_of_range_seeds.is_empty() {
@@ -370,6 +439,17 @@ pub(super) fn method_warnings(methods: &[MethodSummary], warnings: &mut Vec<Stri
                 m.q_out_of_range_seeds.len(),
                 m.seeds.len(),
                 seeds_text(&m.q_out_of_range_seeds)
+            ));
+        }
+        if let Some(t) = m
+            .gate
+            .as_ref()
+            .and_then(|g| g.reward_update_trust)
+            .filter(|t| t.mean < LOCKED_TRUST)
+        {
+            warnings.push(format!(
+                "{}: the trust gate is locked where the task reward is: mean ω at the reward-carrying updates is {:.2e} (< {LOCKED_TRUST}), so the student barely learns from its own TD error there (docs/METHODS.md §8)",
+                m.method, t.mean
             ));
         }
         if m.seeds.len() < 2 {
@@ -499,6 +579,7 @@ struct ManifestFacts {
     q_max: Option<f64>,
     q_allowed: Option<(f64, f64)>,
     teacher_dominated_share: Option<MeanSe>,
+    gate: Option<GateSummary>,
 }
 
 fn manifest_facts(p: &Prepared, has_any_trust: bool) -> ManifestFacts {
@@ -524,6 +605,7 @@ fn manifest_facts(p: &Prepared, has_any_trust: bool) -> ManifestFacts {
         q_max: fold(|m| m.diagnostics.q_max, f64::max),
         q_allowed: manifests.first().map(|m| m.diagnostics.q_allowed),
         teacher_dominated_share: (!shares.is_empty()).then(|| MeanSe::of(&shares)),
+        gate: gate_summary(&manifests),
     }
 }
 
@@ -588,6 +670,13 @@ pub(super) fn summarize_method(
         q_max: facts.q_max,
         q_allowed: facts.q_allowed,
         teacher_dominated_share: facts.teacher_dominated_share,
+        mean_return: MeanSe::of(
+            &runs
+                .iter()
+                .map(|r| stats::mean(&r.returns))
+                .collect::<Vec<_>>(),
+        ),
+        gate: facts.gate,
         curves,
     }
 }
