@@ -12,7 +12,7 @@
 //! - `mountain_car/step`: the classic Gymnasium car (compare Gymnasium's
 //!   MountainCar-v0 at about 9 µs per step, RAPIER-NOTES).
 
-use cadent::env::mountain_car_collection::from_context;
+use cadent::env::mountain_car_collection::{self, MountainCarCollection};
 use cadent::{Env, EnvConfig, Variant};
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use rapier2d::prelude::{PhysicsPipeline, Vector};
@@ -33,7 +33,8 @@ fn mcc(c: &mut Criterion) {
     let cfg = EnvConfig::load("mountain_car_collection", &[]).unwrap();
     let mut g = c.benchmark_group("mcc");
     for v in Variant::ALL {
-        let mut env = from_context(&cfg.context(), v).unwrap();
+        let params = mountain_car_collection::parse(&cfg.context()).unwrap();
+        let mut env = MountainCarCollection::new(params.take(v));
         let mut seed = 0;
         let mut o = env.reset(seed);
         g.bench_function(format!("env_step/{v}"), |b| {

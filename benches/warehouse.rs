@@ -6,7 +6,7 @@
 //!
 //! `cargo bench --bench warehouse`
 
-use cadent::env::warehouse_robotics::{parse_factory, Sim, WarehouseRobotics};
+use cadent::env::warehouse_robotics::{self, Sim, WarehouseRobotics};
 use cadent::env::Env;
 use cadent::{EnvConfig, Variant};
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion};
@@ -31,8 +31,7 @@ fn env(v: Variant) -> WarehouseRobotics {
     .map(|o| format!("{v}.{o}"))
     .collect();
     let cfg = EnvConfig::load("warehouse_robotics", &overrides).unwrap();
-    let ctx = cfg.context();
-    parse_factory(&ctx).unwrap().build_concrete(v)
+    WarehouseRobotics::new(warehouse_robotics::parse(&cfg.context()).unwrap().take(v))
 }
 
 /// A fixed random action sequence (seeded), shared by the env and the bare pipeline.
@@ -46,9 +45,9 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("warehouse");
     for v in Variant::ALL {
         let mut e = env(v);
-        let substeps = e.config().physics.substeps;
-        let push_steps = e.config().physics.push_steps;
-        let force = e.config().physics.push_force as f32;
+        let substeps = e.params().physics.substeps;
+        let push_steps = e.params().physics.push_steps;
+        let force = e.params().physics.push_force as f32;
 
         // The environment's control step (episodes do not end here, see `env`).
         e.reset(0);

@@ -3,11 +3,10 @@
 //! rejection of bad files and maps.
 
 use cadent::config::{EnvConfig, EnvContext, Origin};
+use cadent::env::blind_craftsman::{self, BlindCraftsman};
 use cadent::env::checker::{check_env, CheckOptions};
-use cadent::env::grid::{
-    blind_craftsman, dungeon_quest, map::Map, BlindCraftsman, DungeonQuest, Game, GridEnv,
-    INTERACT, NOOP,
-};
+use cadent::env::dungeon_quest::{self, DungeonQuest};
+use cadent::env::grid::{map::Map, Game, GridEnv, INTERACT, NOOP};
 use cadent::env::{Env, Obs, Step, Variant};
 use cadent::error::Error;
 use rand::{Rng, SeedableRng};

@@ -3,6 +3,7 @@
 
 use cadent::discretize::Discretizer;
 use cadent::env::checker::{check_env, CheckOptions};
+use cadent::env::context::Rewards;
 use cadent::env::mountain_car::{gym_step, obs_dims, MountainCar, Params, FORCE, GRAVITY};
 use cadent::{EnvConfig, Variant};
 
@@ -20,12 +21,20 @@ fn car() -> MountainCar {
     .unwrap();
     let discretizer = Discretizer::new(&spec, &obs_dims(), "test", "source.discretizer").unwrap();
     let params = Params {
+        name: "mountain_car".to_string(),
+        variant: Variant::Source,
+        rewards: Rewards {
+            step: -1.0,
+            subgoal: 0.0,
+            completion: 0.0,
+            failure: 0.0,
+        },
         max_steps: 200,
         force: FORCE,
         gravity: GRAVITY,
         discretizer,
     };
-    MountainCar::new("mountain_car", Variant::Source, params, -1.0, 0.0)
+    MountainCar::new(params)
 }
 
 #[test]

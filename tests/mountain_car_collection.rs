@@ -2,7 +2,7 @@
 //! resets, collection order, battery, and the underpowered engine.
 
 use cadent::env::checker::{check_env, CheckOptions};
-use cadent::env::mountain_car_collection::{from_context, MountainCarCollection, LABELS};
+use cadent::env::mountain_car_collection::{self, MountainCarCollection, LABELS};
 use cadent::{Env, EnvConfig, Obs, Step, Variant};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -17,7 +17,12 @@ fn config(overrides: &[&str]) -> cadent::Result<EnvConfig> {
 }
 
 fn env(v: Variant, overrides: &[&str]) -> MountainCarCollection {
-    from_context(&config(overrides).unwrap().context(), v).unwrap()
+    let cfg = config(overrides).unwrap();
+    MountainCarCollection::new(
+        mountain_car_collection::parse(&cfg.context())
+            .unwrap()
+            .take(v),
+    )
 }
 
 /// Pushes along the velocity (left when at rest): the textbook momentum policy.

@@ -2,8 +2,9 @@
 //! reset exactness and configuration rejection.
 
 use cadent::env::checker::{check_env, CheckOptions};
+use cadent::env::variants::Variants;
 use cadent::env::warehouse_robotics::{
-    parse_factory, Factory, Station, WarehouseRobotics, LABELS, STAGE_DONE,
+    self, Params, Station, WarehouseRobotics, LABELS, STAGE_DONE,
 };
 use cadent::env::{Env, Step};
 use cadent::error::EnvError;
@@ -23,14 +24,14 @@ fn load(overrides: &[&str]) -> EnvConfig {
     EnvConfig::load("warehouse_robotics", &o).expect("built-in file loads")
 }
 
-fn factory_of(cfg: &EnvConfig) -> Factory {
-    let ctx = cfg.context();
-    parse_factory(&ctx).expect("validated")
+/// Both validated variants of a loaded file.
+fn params_of(cfg: &EnvConfig) -> Variants<Params> {
+    warehouse_robotics::parse(&cfg.context()).expect("validated")
 }
 
 fn env_with(overrides: &[&str], v: Variant) -> (EnvConfig, WarehouseRobotics) {
     let cfg = load(overrides);
-    let env = factory_of(&cfg).build_concrete(v);
+    let env = WarehouseRobotics::new(params_of(&cfg).take(v));
     (cfg, env)
 }
 
@@ -46,7 +47,7 @@ fn load_err(overrides: &[&str]) -> cadent::ConfigError {
 /// The cell containing the robot's centre.
 fn cell_of(env: &WarehouseRobotics) -> (usize, usize) {
     let p = env.sim().robot().translation();
-    let c = env.config().cell_size;
+    let c = env.params().cell_size;
     (
         (p.x as f64 / c).floor() as usize,
         (p.y as f64 / c).floor() as usize,
@@ -55,7 +56,7 @@ fn cell_of(env: &WarehouseRobotics) -> (usize, usize) {
 
 /// First move of a shortest 4-connected path from `from` to `to` (BFS on the map).
 fn first_move(env: &WarehouseRobotics, from: (usize, usize), to: (usize, usize)) -> usize {
-    let m = &env.config().map;
+    let m = &env.params().map;
     let idx = |(i, j): (usize, usize)| j * m.width + i;
     let mut prev = vec![usize::MAX; m.width * m.height];
     let mut queue = VecDeque::from([to]);
@@ -92,11 +93,11 @@ fn run_workflow(env: &mut WarehouseRobotics, seed: u64, limit: usize) -> Vec<Ste
     let mut last = NOOP;
     while steps.len() < limit {
         let next = Station::ALL[env.stage() as usize];
-        let goal = env.config().map.station(next);
+        let goal = env.params().map.station(next);
         let mut a = first_move(env, cell_of(env), goal);
         if a == last && !steps.is_empty() && env.last_path() < 0.05 {
             let p = env.sim().robot().translation();
-            let c = env.config().cell_size;
+            let c = env.params().cell_size;
             let (i, j) = cell_of(env);
             a = match a {
                 EAST | WEST if (p.y as f64) < (j as f64 + 0.5) * c => NORTH,
@@ -131,9 +132,9 @@ fn checker_passes_on_both_variants() {
 #[test]
 fn spec_matches_the_documented_layout() {
     let cfg = load(&[]);
-    let f = factory_of(&cfg);
-    let src = f.build_concrete(Variant::Source);
-    let tgt = f.build_concrete(Variant::Target);
+    let p = params_of(&cfg);
+    let src = WarehouseRobotics::new(p.source);
+    let tgt = WarehouseRobotics::new(p.target);
     for env in [&src, &tgt] {
         let s = env.spec();
         assert_eq!(s.actions, ["north", "east", "south", "west", "noop"]);
@@ -145,7 +146,7 @@ fn spec_matches_the_documented_layout() {
         assert_eq!(s.return_bounds.1, 104.0);
         assert!((s.return_bounds.0 + 0.1 * s.max_steps as f64).abs() < 1e-9);
     }
-    let (ms, mt) = (&src.config().map, &tgt.config().map);
+    let (ms, mt) = (&src.params().map, &tgt.params().map);
     assert_eq!((ms.height - 2, ms.width - 2), (6, 8), "source floor 6x8");
     assert_eq!(
         (mt.height - 2, mt.width - 2),
@@ -226,7 +227,7 @@ fn observation_flags_and_rewards_follow_the_stage() {
     let mut seen = vec![];
     while env.stage() < STAGE_DONE {
         let stage = env.stage();
-        let goal = env.config().map.station(Station::ALL[stage as usize]);
+        let goal = env.params().map.station(Station::ALL[stage as usize]);
         let a = first_move(&env, cell_of(&env), goal);
         let s = env.step(a).unwrap();
         let o = s.obs.as_slice();
@@ -247,8 +248,8 @@ fn observation_flags_and_rewards_follow_the_stage() {
         }
         let next = Station::ALL[(env.stage() as usize).min(4)];
         let (cx, cy) = (
-            (env.config().map.station(next).0 as f64 + 0.5) * env.config().cell_size,
-            (env.config().map.station(next).1 as f64 + 0.5) * env.config().cell_size,
+            (env.params().map.station(next).0 as f64 + 0.5) * env.params().cell_size,
+            (env.params().map.station(next).1 as f64 + 0.5) * env.params().cell_size,
         );
         assert!(((cx - o[0]).hypot(cy - o[1]) - o[9]).abs() < 1e-9);
     }
@@ -265,7 +266,7 @@ fn station_out_of_order_gives_nothing_on_target() {
     // reach it first, check that nothing happens, then run the workflow.
     let (cfg, mut env) = env_with(&[], Variant::Target);
     env.reset(1);
-    let goal = env.config().map.station(Station::Item);
+    let goal = env.params().map.station(Station::Item);
     let mut last = None;
     for _ in 0..100 {
         if cell_of(&env) == goal {
@@ -326,7 +327,7 @@ fn battery_empty_is_a_failure() {
 fn the_charging_station_recharges() {
     let (_, mut env) = env_with(&["source.battery.initial=0.5"], Variant::Source);
     env.reset(0);
-    let charger = env.config().map.station(Station::Charger);
+    let charger = env.params().map.station(Station::Charger);
     let mut on_charger = Vec::new();
     for _ in 0..30 {
         let a = if cell_of(&env) == charger {
@@ -358,7 +359,7 @@ fn labels_and_dfa_agree_with_the_env_stage_on_random_play() {
         loop {
             // Biased random play: mostly follow the workflow, sometimes explore.
             let a = if rng.random::<f64>() < 0.6 {
-                let goal = env.config().map.station(Station::ALL[env.stage() as usize]);
+                let goal = env.params().map.station(Station::ALL[env.stage() as usize]);
                 first_move(&env, cell_of(&env), goal)
             } else {
                 rng.random_range(0..5)
@@ -424,16 +425,16 @@ fn trace(env: &mut WarehouseRobotics, seed: u64, actions: &[usize], rebuilt: boo
 fn reset_is_exact() {
     for v in Variant::ALL {
         let cfg = load(&[]);
-        let f = factory_of(&cfg);
+        let p = params_of(&cfg).take(v);
         let mut rng = ChaCha8Rng::seed_from_u64(11);
         let actions: Vec<usize> = (0..150).map(|_| rng.random_range(0..5)).collect();
 
         // The reference: the first episode of a fresh environment.
-        let reference = trace(&mut f.build_concrete(v), 42, &actions, false);
+        let reference = trace(&mut WarehouseRobotics::new(p.clone()), 42, &actions, false);
         assert!(reference.len() > 100);
 
         // The same episode after many others (and an abandoned one) in one env.
-        let mut env = f.build_concrete(v);
+        let mut env = WarehouseRobotics::new(p);
         for ep in 0..5 {
             let other: Vec<usize> = (0..120).map(|_| rng.random_range(0..5)).collect();
             trace(&mut env, ep, &other, false);
@@ -464,9 +465,9 @@ fn reset_is_exact() {
 fn soak(env: &mut WarehouseRobotics, steps: usize, seed: u64) -> f64 {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let spec = env.spec().clone();
-    let (w, h) = (env.config().map.width, env.config().map.height);
-    let c = env.config().cell_size;
-    let r = env.config().physics.robot_radius;
+    let (w, h) = (env.params().map.width, env.params().map.height);
+    let c = env.params().cell_size;
+    let r = env.params().physics.robot_radius;
     let mut worst = 0.0f64;
     let mut ep = 0;
     env.reset(ep);
@@ -499,7 +500,7 @@ fn soak(env: &mut WarehouseRobotics, steps: usize, seed: u64) -> f64 {
         );
         let (i, j) = ((o[0] / c) as usize, (o[1] / c) as usize);
         assert!(
-            !env.config().map.is_blocked(i, j),
+            !env.params().map.is_blocked(i, j),
             "step {t}: centre inside an obstacle"
         );
         let idx = env.state_index(&s.obs).unwrap();
@@ -749,7 +750,7 @@ fn rejects_bad_maps_naming_the_problem() {
 fn scene_draws_obstacles_and_stations() {
     let (_, env) = env_with(&[], Variant::Target);
     let sc = env.scene();
-    let m = &env.config().map;
+    let m = &env.params().map;
     let blocked = (0..m.height)
         .flat_map(|j| (0..m.width).map(move |i| (i, j)))
         .filter(|&(i, j)| m.is_blocked(i, j))
@@ -773,7 +774,7 @@ fn one_push_moves_about_one_cell_and_the_robot_stops() {
         assert!(dx > lo && dx < hi, "{v}: one push moved {dx} m");
         // The residual speed is small next to the push (damping), and a noop
         // after it coasts only a few centimetres.
-        let peak = env.config().physics.terminal_speed();
+        let peak = env.params().physics.terminal_speed();
         assert!(s.obs[2].abs() < 0.1 * peak, "{v}: residual {}", s.obs[2]);
         let n = env.step(NOOP).unwrap();
         assert!(
@@ -788,8 +789,8 @@ fn one_push_moves_about_one_cell_and_the_robot_stops() {
             last = Some(env.step(WEST).unwrap());
         }
         let x = last.unwrap().obs[0];
-        let c = env.config().cell_size;
-        let r = env.config().physics.robot_radius;
+        let c = env.params().cell_size;
+        let r = env.params().physics.robot_radius;
         assert!(
             x > c + r - 0.02 && x < c + r + 0.1,
             "{v}: against the west wall at {x}"

@@ -10,9 +10,13 @@
 pub mod checker;
 pub mod context;
 pub mod grid;
+pub mod registry;
+pub mod variants;
+
+pub mod blind_craftsman;
+pub mod dungeon_quest;
 pub mod mountain_car;
 pub mod mountain_car_collection;
-pub mod registry;
 pub mod warehouse_robotics;
 
 pub use registry::{EnvFactory, EnvKind};

@@ -54,10 +54,12 @@ pub trait EnvFactory: Send + Sync {
 
 /// Parses and validates both variants of `ctx.file` for `kind`.
 pub fn parse(kind: EnvKind, ctx: &EnvContext) -> Result<Box<dyn EnvFactory>, ConfigError> {
-    match kind {
-        EnvKind::BlindCraftsman | EnvKind::DungeonQuest => crate::env::grid::parse(kind, ctx),
-        EnvKind::MountainCar => crate::env::mountain_car::parse(ctx),
-        EnvKind::MountainCarCollection => crate::env::mountain_car_collection::parse(ctx),
-        EnvKind::WarehouseRobotics => crate::env::warehouse_robotics::parse(ctx),
-    }
+    use crate::env::*;
+    Ok(match kind {
+        EnvKind::BlindCraftsman => Box::new(blind_craftsman::parse(ctx)?),
+        EnvKind::DungeonQuest => Box::new(dungeon_quest::parse(ctx)?),
+        EnvKind::MountainCar => Box::new(mountain_car::parse(ctx)?),
+        EnvKind::MountainCarCollection => Box::new(mountain_car_collection::parse(ctx)?),
+        EnvKind::WarehouseRobotics => Box::new(warehouse_robotics::parse(ctx)?),
+    })
 }

@@ -101,9 +101,9 @@ pub trait Game: Clone + Send + Sync + 'static {
     fn failing_words(&self) -> Vec<Vec<&'static str>>;
 }
 
-/// Validated variant settings shared by both games.
+/// The validated variant settings every grid game shares.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Settings {
+pub struct Params {
     /// Step limit.
     pub max_steps: usize,
     /// Probability that a movement action is replaced by a random direction, in [0, 1).
@@ -119,7 +119,7 @@ enum Phase {
     Over,
 }
 
-/// A grid-world environment: one map, one game, one variant's settings.
+/// A grid-world environment: one map, one game, one variant's settings ([`Params`]).
 ///
 /// Cloning is cheap (the map and spec are shared) and copies the whole
 /// dynamic state, including the random generator, so a clone continues
@@ -130,7 +130,7 @@ pub struct GridEnv<G: Game> {
     map: Arc<Map>,
     game: G,
     rewards: Rewards,
-    settings: Settings,
+    params: Params,
     n_inv: usize,
     /// Cell id → `[x, y]` as observation values.
     xy: Arc<[[f64; 2]]>,
@@ -152,7 +152,7 @@ impl<G: Game> GridEnv<G> {
         variant: Variant,
         map: Map,
         game: G,
-        settings: Settings,
+        params: Params,
     ) -> Result<Self, ConfigError> {
         let (name, rewards, file) = (&ctx.name, ctx.rewards, &ctx.label);
         let key = format!("{variant}.map");
@@ -185,7 +185,7 @@ impl<G: Game> GridEnv<G> {
         ];
         obs.extend(game.obs_dims());
         let n_sub = game.max_subgoals() as f64;
-        let steps = settings.max_steps as f64;
+        let steps = params.max_steps as f64;
         let r = rewards;
         let mut end_lo = r.completion.min(0.0);
         let mut end_hi = r.completion.max(0.0);
@@ -202,8 +202,8 @@ impl<G: Game> GridEnv<G> {
             labels: game.labels().iter().map(|s| s.to_string()).collect(),
             obs,
             n_states,
-            max_steps: settings.max_steps,
-            random_start: settings.random_start && map.floor_cells.len() > 1,
+            max_steps: params.max_steps,
+            random_start: params.random_start && map.floor_cells.len() > 1,
             return_bounds: (lo, hi),
             size: format!("{}x{} grid, {}", map.width, map.height, game.size_note()),
         };
@@ -221,7 +221,7 @@ impl<G: Game> GridEnv<G> {
             inv,
             game,
             rewards,
-            settings,
+            params,
             n_inv,
             xy,
             obs,
@@ -241,9 +241,9 @@ impl<G: Game> GridEnv<G> {
         &self.game
     }
 
-    /// The validated settings.
-    pub fn settings(&self) -> Settings {
-        self.settings
+    /// The validated settings of this variant.
+    pub fn params(&self) -> Params {
+        self.params
     }
 
     /// The agent's `(x, y)`.
@@ -338,7 +338,7 @@ impl<G: Game> Env for GridEnv<G> {
 
     fn reset(&mut self, seed: u64) -> Obs {
         self.rng = ChaCha8Rng::seed_from_u64(seed);
-        self.cell = if self.settings.random_start {
+        self.cell = if self.params.random_start {
             let f = &self.map.floor_cells;
             f[self.rng.random_range(0..f.len())]
         } else {
@@ -365,7 +365,7 @@ impl<G: Game> Env for GridEnv<G> {
         let mut terminated = false;
         if action < NOOP {
             let mut dir = action;
-            if self.settings.slip > 0.0 && self.rng.random::<f64>() < self.settings.slip {
+            if self.params.slip > 0.0 && self.rng.random::<f64>() < self.params.slip {
                 dir = self.rng.random_range(0..4);
             }
             self.cell = self.map.next[self.cell as usize][dir];
@@ -395,7 +395,7 @@ impl<G: Game> Env for GridEnv<G> {
             }
         }
         self.steps += 1;
-        let truncated = !terminated && self.steps >= self.settings.max_steps;
+        let truncated = !terminated && self.steps >= self.params.max_steps;
         if terminated || truncated {
             self.phase = Phase::Over;
         }

@@ -1,92 +1,73 @@
-//! Grid worlds: one engine ([`engine`]), ASCII maps ([`map`]), and two games,
-//! [`blind_craftsman`] and [`dungeon_quest`].
+//! The grid engine shared by the grid worlds ([`crate::env::blind_craftsman`],
+//! [`crate::env::dungeon_quest`]): one [`GridEnv`] ([`engine`]) generic over
+//! a game's rules ([`Game`]), ASCII maps ([`map`]), the variant settings every
+//! grid game shares ([`Params`]) and the parser of both variants ([`parse`]).
 //!
-//! Both games share the actions `up, right, down, left, noop, interact`, the
-//! map format, the `slip` and `random_start` options, the reward convention
-//! of SPEC §3 and a native tabular index (reachable cell × inventory code).
-//! [`parse`] validates both variants of a file, including their maps, and
-//! checks that the file's DFA agrees with the game: it must accept every
-//! label word that completes the task (and none of their proper prefixes),
-//! and must not accept a word that fails it.
+//! Every grid game has the actions `up, right, down, left, noop, interact`,
+//! the map format, the `slip` and `random_start` options, the reward
+//! convention of [`Rewards`](crate::env::context::Rewards) and a native
+//! tabular index (reachable cell × inventory code). [`parse`] validates both
+//! variants of a file, including their maps, and checks that the file's DFA
+//! agrees with the game: it must accept every label word that completes the
+//! task (and none of their proper prefixes), and must not accept a word that
+//! fails it.
 
-pub mod blind_craftsman;
-pub mod dungeon_quest;
 pub mod engine;
 pub mod map;
 
-pub use blind_craftsman::BlindCraftsman;
-pub use dungeon_quest::DungeonQuest;
-pub use engine::{Game, GridEnv, Settings, ACTIONS, INTERACT, NOOP};
+pub use engine::{Game, GridEnv, Params, ACTIONS, INTERACT, NOOP};
 
 use crate::dfa::Dfa;
 use crate::env::context::EnvContext;
-use crate::env::registry::{EnvFactory, EnvKind};
+use crate::env::variants::{BuildEnv, Variants};
 use crate::env::{Env, Variant};
-use crate::error::{check::Checker, ConfigError, Result};
+use crate::error::{check::Checker, ConfigError};
 
 /// Largest `max_steps` of a grid variant.
 pub const MAX_STEPS: u64 = 10_000_000;
 
-/// Parses both variants of a grid-world file.
-pub fn parse(kind: EnvKind, ctx: &EnvContext) -> Result<Box<dyn EnvFactory>, ConfigError> {
-    match kind {
-        EnvKind::BlindCraftsman => factory(ctx, blind_craftsman::parse_variant),
-        EnvKind::DungeonQuest => factory(ctx, dungeon_quest::parse_variant),
-        other => Err(ConfigError::new(
-            &ctx.label,
-            "env.kind",
-            format!("`{}` is not a grid world", other.name()),
-        )),
-    }
-}
-
-/// The variant settings shared by both games, range-checked.
-pub(crate) fn settings(
+/// The variant settings every grid game has (`max_steps`, `slip`,
+/// `random_start`), range-checked.
+pub fn params(
     c: &Checker,
     max_steps: u64,
     slip: f64,
     random_start: bool,
-) -> Result<Settings, ConfigError> {
+) -> Result<Params, ConfigError> {
     c.count("max_steps", max_steps, 1, MAX_STEPS)?;
     c.right_open("slip", slip, 0.0, 1.0)?;
-    Ok(Settings {
+    Ok(Params {
         max_steps: max_steps as usize,
         slip,
         random_start,
     })
 }
 
-/// Both variants, validated; `build` clones them.
-struct Factory<G: Game> {
-    source: GridEnv<G>,
-    target: GridEnv<G>,
-}
-
-impl<G: Game> EnvFactory for Factory<G> {
-    fn labels(&self) -> Vec<String> {
-        self.source.spec().labels.clone()
-    }
-
-    fn build(&self, variant: Variant) -> Result<Box<dyn Env>> {
-        Ok(Box::new(match variant {
-            Variant::Source => self.source.clone(),
-            Variant::Target => self.target.clone(),
-        }))
-    }
-}
-
-fn factory<G: Game>(
+/// Parses both variants of a grid-game file with the game's `parse_variant`
+/// and checks the file's DFA against the game's rules in each of them.
+pub fn parse<G: Game>(
     ctx: &EnvContext,
     parse_variant: fn(&EnvContext, Variant) -> Result<GridEnv<G>, ConfigError>,
-) -> Result<Box<dyn EnvFactory>, ConfigError> {
-    let source = parse_variant(ctx, Variant::Source)?;
-    let target = parse_variant(ctx, Variant::Target)?;
-    let labels = source.spec().labels.clone();
+) -> Result<Variants<GridEnv<G>>, ConfigError> {
+    let envs = Variants::BOTH.try_map(|v| parse_variant(ctx, v))?;
+    let labels = envs.source.spec().labels.clone();
     let dfa = Dfa::from_spec(ctx.dfa, &labels, &ctx.label)?;
-    for env in [&source, &target] {
-        check_dfa(&dfa, env.game(), env.spec().variant, &ctx.label)?;
+    for (v, env) in envs.iter() {
+        check_dfa(&dfa, env.game(), v, &ctx.label)?;
     }
-    Ok(Box::new(Factory { source, target }))
+    Ok(envs)
+}
+
+/// A validated grid variant is its own blueprint: building clones it (the
+/// map and spec are shared, so this is cheap).
+impl<G: Game> BuildEnv for GridEnv<G> {
+    fn labels(&self) -> Vec<String> {
+        self.spec().labels.clone()
+    }
+
+    fn build(&self) -> Box<dyn Env> {
+        Box::new(self.clone())
+    }
 }
 
 /// The DFA must agree with the game's own completion and failure on every

@@ -1,32 +1,34 @@
 //! The `[source]` / `[target]` tables of a `mountain_car_collection` file:
-//! typed structs (unknown keys rejected) and their range checks. Every value
-//! of both variants is checked here, before any world is built.
+//! the raw [`VariantFile`] (unknown keys rejected) validated into [`Params`].
+//! Every value of both variants is checked here, before any world is built.
 
+use super::env::obs_names;
 use crate::discretize::{Discretizer, DiscretizerSpec};
-use crate::env::context::EnvContext;
-use crate::env::{ObsDim, Variant};
+use crate::env::context::{EnvContext, Rewards};
+use crate::env::variants::Variants;
+use crate::env::Variant;
 use crate::error::{check::Checker, ConfigError};
 use serde::Deserialize;
 
 /// One variant as written in the file.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct VariantConfig {
+pub struct VariantFile {
     /// Control steps per episode; the step that reaches it is truncated.
     pub max_steps: u64,
     /// `[lo, hi]` (m): the rover starts at rest on the surface at `x` uniform in `[lo, hi)`.
     pub start_x: [f64; 2],
-    pub physics: PhysicsConfig,
-    pub battery: BatteryConfig,
-    pub terrain: TerrainConfig,
-    pub items: ItemsConfig,
+    pub physics: Physics,
+    pub battery: Battery,
+    pub terrain: TerrainSpec,
+    pub items: Items,
     pub discretizer: DiscretizerSpec,
 }
 
 /// `[<variant>.physics]`: every number that changes a trajectory.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct PhysicsConfig {
+pub struct Physics {
     /// Magnitude of gravity (m/s², pointing down).
     pub gravity: f64,
     /// Horizontal engine force of a push (N).
@@ -66,7 +68,7 @@ pub enum OnEmpty {
 /// `[<variant>.battery]`.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct BatteryConfig {
+pub struct Battery {
     /// Engine-on control steps a full battery holds.
     pub capacity: u64,
     /// Charge at reset as a fraction of capacity, in (0, 1].
@@ -78,7 +80,7 @@ pub struct BatteryConfig {
 /// `[<variant>.terrain]`.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct TerrainConfig {
+pub struct TerrainSpec {
     /// Valley floors and hill tops `[x, y]` (m), x strictly increasing; a
     /// half-cosine joins consecutive keypoints, so each is a flat extremum.
     pub keypoints: Vec<[f64; 2]>,
@@ -89,7 +91,7 @@ pub struct TerrainConfig {
 /// `[<variant>.items]`: x positions (m) on the surface; collected in this order.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct ItemsConfig {
+pub struct Items {
     pub power_cell: f64,
     pub sensor_array: f64,
     pub data_crystal: f64,
@@ -98,34 +100,30 @@ pub struct ItemsConfig {
     pub radius: f64,
 }
 
-/// A validated variant, ready to build worlds from.
+/// One validated variant: everything [`super::MountainCarCollection::new`]
+/// needs to build its worlds. The sub-tables are kept as written, range-checked.
 #[derive(Clone, Debug)]
 pub struct Params {
+    /// `env.name`.
+    pub name: String,
+    pub variant: Variant,
+    /// `[rewards]`.
+    pub rewards: Rewards,
     pub max_steps: usize,
     pub start_x: (f64, f64),
-    pub physics: PhysicsConfig,
-    pub battery: BatteryConfig,
-    pub terrain: TerrainConfig,
-    pub items: ItemsConfig,
+    pub physics: Physics,
+    pub battery: Battery,
+    pub terrain: TerrainSpec,
+    pub items: Items,
     pub discretizer: Discretizer,
-}
-
-/// Rewards of the file's `[rewards]` table, as this environment uses them.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RewardCfg {
-    pub step: f64,
-    pub subgoal: f64,
-    pub completion: f64,
-    pub failure: f64,
 }
 
 /// Largest number of terrain segments a variant may produce.
 pub const MAX_SEGMENTS: f64 = 100_000.0;
 
-/// Parses and range-checks one variant. `obs` are the observation components
-/// (for the discretizer's names).
-pub fn parse_variant(ctx: &EnvContext, v: Variant, obs: &[ObsDim]) -> Result<Params, ConfigError> {
-    let cfg: VariantConfig = ctx.variant(v)?;
+/// Parses and range-checks one variant.
+pub fn parse_variant(ctx: &EnvContext, v: Variant) -> Result<Params, ConfigError> {
+    let cfg: VariantFile = ctx.variant(v)?;
     let c = ctx.checker(v);
     c.count("max_steps", cfg.max_steps, 1, 1_000_000)?;
 
@@ -188,8 +186,17 @@ pub fn parse_variant(ctx: &EnvContext, v: Variant, obs: &[ObsDim]) -> Result<Par
     within(&ic, "base_station", i.base_station)?;
     ic.left_open("radius", i.radius, 0.0, 100.0)?;
 
-    let discretizer = Discretizer::new(&cfg.discretizer, obs, &ctx.label, &c.key("discretizer"))?;
+    // The bounds depend on the validated values: the discretizer only needs the names.
+    let discretizer = Discretizer::new(
+        &cfg.discretizer,
+        &obs_names(),
+        &ctx.label,
+        &c.key("discretizer"),
+    )?;
     Ok(Params {
+        name: ctx.name.to_string(),
+        variant: v,
+        rewards: ctx.rewards,
         max_steps: cfg.max_steps as usize,
         start_x: (cfg.start_x[0], cfg.start_x[1]),
         physics: cfg.physics,
@@ -200,7 +207,13 @@ pub fn parse_variant(ctx: &EnvContext, v: Variant, obs: &[ObsDim]) -> Result<Par
     })
 }
 
-fn check_terrain(tc: &Checker, t: &TerrainConfig) -> Result<(), ConfigError> {
+/// Parses and validates both variants of a `mountain_car_collection` file
+/// (no world is built).
+pub fn parse(ctx: &EnvContext) -> Result<Variants<Params>, ConfigError> {
+    Variants::BOTH.try_map(|v| parse_variant(ctx, v))
+}
+
+fn check_terrain(tc: &Checker, t: &TerrainSpec) -> Result<(), ConfigError> {
     if t.keypoints.len() < 2 {
         return Err(tc.err(
             "keypoints",

@@ -1,6 +1,7 @@
 //! # Mountain Car Collection (rapier2d)
 //!
 //! ## Description
+//!
 //! An underpowered rover — a rolling disc, a dynamic rapier2d body — sits in
 //! a valley of a static terrain polyline of valleys and hills. Its engine
 //! gives a weak horizontal push: pushing straight uphill stalls on the steep
@@ -13,7 +14,20 @@
 //! station completes the task. The engine drains a battery; collecting the
 //! power cell refills it.
 //!
-//! ## Observation (9-D, paper §5 / SPEC §3.3)
+//! ## Action Space
+//!
+//! | action | name | effect |
+//! |---|---|---|
+//! | 0 | `push_left` | horizontal force −`engine_force` for the control step (uses 1 battery unit) |
+//! | 1 | `none` | no force |
+//! | 2 | `push_right` | horizontal force +`engine_force` (uses 1 battery unit) |
+//!
+//! With an empty battery a push has no effect.
+//!
+//! ## Observation Space
+//!
+//! 9 components (paper §5):
+//!
 //! | index | name | meaning | min | max | unit |
 //! |---|---|---|---|---|---|
 //! | 0 | `x` | rover centre, horizontal | left wall | right wall | m |
@@ -30,16 +44,8 @@
 //! set to `max_speed`; rapier limits rotation to π/4 per step), declared with
 //! 0.1 % slack for f32 rounding. Physics runs in f32; readouts are widened to f64.
 //!
-//! ## Actions
-//! | action | name | effect |
-//! |---|---|---|
-//! | 0 | `push_left` | horizontal force −`engine_force` for the control step (uses 1 battery unit) |
-//! | 1 | `none` | no force |
-//! | 2 | `push_right` | horizontal force +`engine_force` (uses 1 battery unit) |
+//! ## Transition Dynamics
 //!
-//! With an empty battery a push has no effect.
-//!
-//! ## Transition dynamics
 //! One control step = `substeps` rapier steps of `dt` seconds (with
 //! `solver_iterations` solver iterations), with the engine force held
 //! constant. The terrain is an oriented (one-sided) polyline through the
@@ -56,33 +62,38 @@
 //! one control step, in order. Collecting the power cell refills the battery.
 //! Delivery ends the control step at the physics step it happens (the
 //! observation is the state at delivery).
-//! A non-finite readout is [`EnvError::NonFinite`].
+//! A non-finite readout is [`EnvError::NonFinite`](crate::error::EnvError::NonFinite).
 //!
-//! ## Reward
-//! `rewards.step` every control step; `rewards.subgoal` for each of the power
-//! cell, sensor array and data crystal (in order, once each);
-//! `rewards.completion` on delivery at the base station (terminates; the
-//! delivery itself is not also a subgoal); `rewards.failure` when the battery
-//! runs flat with `on_empty = "fail"`. Summed within a step.
+//! ## Labels and DFA
 //!
-//! ## Labels
 //! `power_cell`, `sensor_array`, `data_crystal`, `base_station` (each on the
 //! step its item is collected or delivered, in that order when several happen
 //! in one step), then `battery_empty` (on the step the battery reaches zero).
 //! Built-in DFA: `start -power_cell-> p -sensor_array-> ps -data_crystal-> psd
 //! -base_station-> done` (accepting); `battery_empty` has no transition.
 //!
-//! ## Starting state
+//! ## Rewards
+//!
+//! `rewards.step` every control step; `rewards.subgoal` for each of the power
+//! cell, sensor array and data crystal (in order, once each);
+//! `rewards.completion` on delivery at the base station (terminates; the
+//! delivery itself is not also a subgoal); `rewards.failure` when the battery
+//! runs flat with `on_empty = "fail"`. Summed within a step.
+//!
+//! ## Starting State
+//!
 //! At rest (zero velocity and rotation) on the surface, centre above
 //! `x ~ U[start_x[0], start_x[1])` drawn from the reset seed (ChaCha8);
 //! battery at `initial · capacity` (rounded up); nothing collected.
 //!
-//! ## Episode end
+//! ## Episode End
+//!
 //! - **terminated**: delivery at the base station (success), or the battery
 //!   ran flat with `on_empty = "fail"` (failure).
 //! - **truncated**: the control step that reaches `max_steps`.
 //!
 //! ## Arguments (keys of `[source]` / `[target]`)
+//!
 //! | key | meaning | allowed |
 //! |---|---|---|
 //! | `max_steps` | control steps per episode | 1..=1000000 |
@@ -107,397 +118,14 @@
 //! | `items.radius` | sensor radius (m) | (0, 100] |
 //! | `discretizer` | tabular index, see [`crate::discretize`] | |
 //!
-//! ## Version history
+//! ## Version History
+//!
 //! - v0 (cadent 0.1): rapier2d 0.36 (f32, enhanced determinism).
 
 pub mod config;
+pub mod env;
 pub mod world;
 
-use crate::env::context::EnvContext;
-use crate::env::registry::EnvFactory;
-use crate::env::{Env, EnvSpec, Labels, Obs, ObsDim, Scene, Step, Variant};
-use crate::error::{ConfigError, EnvError, Result};
-use config::{OnEmpty, Params, RewardCfg};
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
-use rapier2d::prelude::{PhysicsPipeline, Vector};
-use world::{build_world, Terrain, World, N_ITEMS};
-
-/// Labels, in id order.
-pub const LABELS: [&str; 5] = [
-    "power_cell",
-    "sensor_array",
-    "data_crystal",
-    "base_station",
-    "battery_empty",
-];
-/// Label id of `battery_empty`.
-pub const BATTERY_EMPTY: usize = 4;
-/// Action names, in action order.
-pub const ACTIONS: [&str; 3] = ["push_left", "none", "push_right"];
-/// Observation component names, in index order.
-pub const OBS_NAMES: [&str; 9] = [
-    "x",
-    "y",
-    "vx",
-    "vy",
-    "omega",
-    "battery",
-    "has_power_cell",
-    "has_sensor_array",
-    "has_data_crystal",
-];
-/// Number of battery levels observed (0 = empty .. 4 = full).
-pub const BATTERY_LEVELS: u64 = 5;
-/// Relative slack on the declared speed bounds (f32 rounding of rapier's caps).
-const CAP_SLACK: f64 = 1.001;
-/// Rapier's rotation cap per physics step (rad).
-const MAX_ROTATION_PER_STEP: f64 = std::f64::consts::FRAC_PI_4;
-
-/// Observation components of a validated variant (bounds depend on it).
-pub fn obs_dims(p: &Params, t: &Terrain) -> Vec<ObsDim> {
-    let v = p.physics.max_speed * CAP_SLACK;
-    let w = MAX_ROTATION_PER_STEP / (p.physics.dt as f32 as f64) * CAP_SLACK;
-    vec![
-        ObsDim::new("x", t.x_min, t.x_max, "m"),
-        ObsDim::new("y", t.y_min, world::y_ceiling(p, t), "m"),
-        ObsDim::new("vx", -v, v, "m/s"),
-        ObsDim::new("vy", -v, v, "m/s"),
-        ObsDim::new("omega", -w, w, "rad/s"),
-        ObsDim::new("battery", 0.0, (BATTERY_LEVELS - 1) as f64, "level"),
-        ObsDim::new("has_power_cell", 0.0, 1.0, "flag"),
-        ObsDim::new("has_sensor_array", 0.0, 1.0, "flag"),
-        ObsDim::new("has_data_crystal", 0.0, 1.0, "flag"),
-    ]
-}
-
-/// Names only (the discretizer is validated before the bounds are known).
-fn obs_names() -> Vec<ObsDim> {
-    OBS_NAMES
-        .iter()
-        .map(|n| ObsDim::new(n, 0.0, 0.0, ""))
-        .collect()
-}
-
-/// Parses and validates both variants of a `mountain_car_collection` file.
-pub fn parse(ctx: &EnvContext) -> Result<Box<dyn EnvFactory>, ConfigError> {
-    let source = config::parse_variant(ctx, Variant::Source, &obs_names())?;
-    let target = config::parse_variant(ctx, Variant::Target, &obs_names())?;
-    Ok(Box::new(Factory {
-        name: ctx.name.to_string(),
-        rewards: rewards_of(ctx),
-        source,
-        target,
-    }))
-}
-
-fn rewards_of(ctx: &EnvContext) -> RewardCfg {
-    let r = &ctx.rewards;
-    RewardCfg {
-        step: r.step,
-        subgoal: r.subgoal,
-        completion: r.completion,
-        failure: r.failure,
-    }
-}
-
-/// The concrete environment of one variant (for tests and benches that need
-/// the rapier world; learners use `EnvConfig::build`).
-pub fn from_context(ctx: &EnvContext, v: Variant) -> Result<MountainCarCollection, ConfigError> {
-    let p = config::parse_variant(ctx, v, &obs_names())?;
-    Ok(MountainCarCollection::new(ctx.name, v, p, rewards_of(ctx)))
-}
-
-struct Factory {
-    name: String,
-    rewards: RewardCfg,
-    source: Params,
-    target: Params,
-}
-
-impl EnvFactory for Factory {
-    fn labels(&self) -> Vec<String> {
-        LABELS.iter().map(|s| s.to_string()).collect()
-    }
-
-    fn build(&self, variant: Variant) -> Result<Box<dyn Env>> {
-        let p = match variant {
-            Variant::Source => &self.source,
-            Variant::Target => &self.target,
-        };
-        Ok(Box::new(MountainCarCollection::new(
-            &self.name,
-            variant,
-            p.clone(),
-            self.rewards,
-        )))
-    }
-}
-
-/// The environment: a primed template world, the live episode world, and the episode state.
-pub struct MountainCarCollection {
-    spec: EnvSpec,
-    params: Params,
-    rewards: RewardCfg,
-    terrain: Terrain,
-    /// Built once, rover parked above the walls, one collision pass run.
-    template: World,
-    /// The episode's world: a clone of the template's sets.
-    world: World,
-    /// The pipeline is a workspace (not `Clone`): one per env, reused.
-    pipeline: PhysicsPipeline,
-    /// Remaining engine-on control steps.
-    battery: u64,
-    /// Items collected so far (0..=4); the next one to collect is `collected`.
-    collected: usize,
-    steps: usize,
-    /// `None` before the first reset; `Some(true)` after the episode ended.
-    done: Option<bool>,
-    last: [f64; 5],
-}
-
-impl MountainCarCollection {
-    /// Builds the template world of a validated variant.
-    pub fn new(name: &str, variant: Variant, params: Params, rewards: RewardCfg) -> Self {
-        let terrain = Terrain::new(&params.terrain.keypoints, params.terrain.segment_length);
-        let park = park_position(&params, &terrain);
-        let mut template = build_world(&params, &terrain, park);
-        template.prime();
-        let world = template.clone();
-        let obs = obs_dims(&params, &terrain);
-        let max_steps = params.max_steps;
-        let subgoals = (N_ITEMS - 1) as f64;
-        let lo = rewards.step.min(0.0) * max_steps as f64
-            + subgoals * rewards.subgoal.min(0.0)
-            + rewards.completion.min(0.0)
-            + rewards.failure.min(0.0);
-        let hi = rewards.step.max(0.0) * max_steps as f64
-            + subgoals * rewards.subgoal.max(0.0)
-            + rewards.completion.max(0.0)
-            + rewards.failure.max(0.0);
-        let size = format!(
-            "{:.1} m terrain, {} segments, {} states",
-            terrain.x_max - terrain.x_min,
-            terrain.surface.len() - 1,
-            params.discretizer.n_states()
-        );
-        let spec = EnvSpec {
-            name: name.to_string(),
-            variant,
-            actions: ACTIONS.iter().map(|s| s.to_string()).collect(),
-            labels: LABELS.iter().map(|s| s.to_string()).collect(),
-            obs,
-            n_states: params.discretizer.n_states(),
-            max_steps,
-            random_start: params.start_x.1 > params.start_x.0,
-            return_bounds: (lo, hi),
-            size,
-        };
-        MountainCarCollection {
-            spec,
-            params,
-            rewards,
-            terrain,
-            template,
-            world,
-            pipeline: PhysicsPipeline::new(),
-            battery: 0,
-            collected: 0,
-            steps: 0,
-            done: None,
-            last: [0.0; 5],
-        }
-    }
-
-    /// The terrain surface.
-    pub fn terrain(&self) -> &Terrain {
-        &self.terrain
-    }
-
-    /// The episode's rapier world (for benches and tests).
-    pub fn world(&self) -> &World {
-        &self.world
-    }
-
-    /// The validated parameters of this variant.
-    pub fn params(&self) -> &Params {
-        &self.params
-    }
-
-    /// Remaining engine-on control steps.
-    pub fn battery(&self) -> u64 {
-        self.battery
-    }
-
-    /// Starts an episode with the rover at rest above `x` (the seeded reset draws `x`).
-    pub fn reset_at(&mut self, x: f64) -> Obs {
-        let r = self.params.physics.rover_radius;
-        let y = self.terrain.rest_y(x, r);
-        self.world.sets.clone_from(&self.template.sets);
-        let b = &mut self.world.sets.bodies[self.world.rover];
-        b.set_translation(Vector::new(x as f32, y as f32), true);
-        self.battery = initial_charge(&self.params);
-        self.collected = 0;
-        self.steps = 0;
-        self.done = Some(false);
-        self.last = self.world.rover_state();
-        self.obs()
-    }
-
-    /// A world built from scratch with the rover at rest above `x`, as
-    /// [`Self::reset_at`] would start it (for exactness tests).
-    pub fn fresh_world_at(&self, x: f64) -> World {
-        let r = self.params.physics.rover_radius;
-        build_world(&self.params, &self.terrain, (x, self.terrain.rest_y(x, r)))
-    }
-
-    fn battery_level(&self) -> f64 {
-        let cap = self.params.battery.capacity;
-        // ceil(4 · battery / capacity): 0 only when empty.
-        ((4 * self.battery).div_ceil(cap)) as f64
-    }
-
-    fn obs(&self) -> Obs {
-        let s = &self.last;
-        Obs::from_slice(&[
-            s[0],
-            s[1],
-            s[2],
-            s[3],
-            s[4],
-            self.battery_level(),
-            (self.collected > 0) as u8 as f64,
-            (self.collected > 1) as u8 as f64,
-            (self.collected > 2) as u8 as f64,
-        ])
-    }
-}
-
-/// Where the template's rover waits: above the walls, touching nothing.
-fn park_position(p: &Params, t: &Terrain) -> (f64, f64) {
-    let r = p.physics.rover_radius;
-    (
-        0.5 * (t.x_min + t.x_max),
-        world::y_ceiling(p, t) + 4.0 * r + p.items.radius + 10.0,
-    )
-}
-
-fn initial_charge(p: &Params) -> u64 {
-    ((p.battery.initial * p.battery.capacity as f64).ceil() as u64).clamp(1, p.battery.capacity)
-}
-
-impl Env for MountainCarCollection {
-    fn spec(&self) -> &EnvSpec {
-        &self.spec
-    }
-
-    fn reset(&mut self, seed: u64) -> Obs {
-        let (lo, hi) = self.params.start_x;
-        let x = if hi > lo {
-            ChaCha8Rng::seed_from_u64(seed).random_range(lo..hi)
-        } else {
-            lo
-        };
-        self.reset_at(x)
-    }
-
-    fn step(&mut self, action: usize) -> Result<Step, EnvError> {
-        self.spec.check_action(action)?;
-        match self.done {
-            None => return Err(EnvError::NotReset),
-            Some(true) => return Err(EnvError::EpisodeOver),
-            Some(false) => {}
-        }
-        let had_charge = self.battery > 0;
-        let push = action as f32 - 1.0;
-        {
-            let b = &mut self.world.sets.bodies[self.world.rover];
-            b.reset_forces(false);
-            if push != 0.0 && had_charge {
-                let f = push * self.params.physics.engine_force as f32;
-                b.add_force(Vector::new(f, 0.0), true);
-                self.battery -= 1;
-            }
-        }
-        let mut labels = Labels::new();
-        let mut reward = self.rewards.step;
-        let mut terminated = false;
-        for _ in 0..self.params.physics.substeps {
-            self.world.step(&mut self.pipeline);
-            let s = self.world.rover_state();
-            if let Some(i) = s.iter().position(|v| !v.is_finite()) {
-                self.done = Some(true);
-                return Err(EnvError::NonFinite {
-                    what: format!("rover {}", OBS_NAMES[i]),
-                    value: s[i],
-                });
-            }
-            self.last = s;
-            while self.collected < N_ITEMS && self.world.overlaps(self.collected, s[0], s[1]) {
-                labels.push(self.collected);
-                if self.collected == N_ITEMS - 1 {
-                    reward += self.rewards.completion;
-                    terminated = true;
-                } else {
-                    reward += self.rewards.subgoal;
-                    if self.collected == 0 {
-                        self.battery = self.params.battery.capacity;
-                    }
-                }
-                self.collected += 1;
-            }
-            if terminated {
-                break;
-            }
-        }
-        if had_charge && self.battery == 0 {
-            labels.push(BATTERY_EMPTY);
-            if self.params.battery.on_empty == OnEmpty::Fail && !terminated {
-                reward += self.rewards.failure;
-                terminated = true;
-            }
-        }
-        self.steps += 1;
-        let truncated = !terminated && self.steps >= self.params.max_steps;
-        if terminated || truncated {
-            self.done = Some(true);
-        }
-        Ok(Step {
-            obs: self.obs(),
-            reward,
-            terminated,
-            truncated,
-            labels,
-        })
-    }
-
-    fn state_index(&self, obs: &Obs) -> Result<usize, EnvError> {
-        self.params.discretizer.index(obs)
-    }
-
-    fn scene(&self) -> Scene {
-        let t = &self.terrain;
-        let top = self.world.wall_top;
-        let mut line = vec![(t.x_min, top)];
-        line.extend(t.surface.iter().copied());
-        line.push((t.x_max, top));
-        let mut markers: Vec<(f64, f64, String)> = self
-            .world
-            .item_centres
-            .iter()
-            .zip(LABELS)
-            .map(|(&(x, y), n)| (x, y, n.to_string()))
-            .collect();
-        let r = self.params.physics.rover_radius;
-        let (lo, hi) = self.params.start_x;
-        let sx = 0.5 * (lo + hi);
-        markers.push((sx, t.rest_y(sx, r), "start".to_string()));
-        Scene {
-            bounds: (t.x_min, t.y_min - r, t.x_max, top),
-            boxes: Vec::new(),
-            polylines: vec![line],
-            markers,
-            position_dims: (0, 1),
-        }
-    }
-}
+pub use config::{parse, OnEmpty, Params, VariantFile};
+pub use env::{obs_dims, MountainCarCollection, ACTIONS, BATTERY_EMPTY, LABELS, OBS_NAMES};
+pub use world::{Terrain, World};

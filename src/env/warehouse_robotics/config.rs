@@ -1,13 +1,14 @@
 //! The `[source]` / `[target]` tables of `envs/warehouse_robotics.toml`:
-//! typed as written in the file, then validated once into a [`VariantConfig`].
+//! the raw [`VariantFile`], validated once into [`Params`].
 //!
 //! Every value is range-checked here, for both variants, before any rapier
 //! world exists; errors name the file, the dotted key and the allowed range.
 
+use super::env::obs_dims;
 use super::map::Map;
-use super::{obs_dims, LABELS};
 use crate::discretize::{Discretizer, DiscretizerSpec};
 use crate::env::context::{EnvContext, Rewards};
+use crate::env::variants::Variants;
 use crate::env::Variant;
 use crate::error::ConfigError;
 use serde::{Deserialize, Serialize};
@@ -125,9 +126,10 @@ pub struct Battery {
     pub charge_per_step: f64,
 }
 
-/// One validated variant: everything needed to build its world.
+/// One validated variant: everything [`super::WarehouseRobotics::new`]
+/// needs to build its world.
 #[derive(Clone, Debug)]
-pub struct VariantConfig {
+pub struct Params {
     /// `env.name`.
     pub name: String,
     pub variant: Variant,
@@ -143,7 +145,7 @@ pub struct VariantConfig {
 }
 
 /// Parses and validates one variant of the file.
-pub fn parse_variant(ctx: &EnvContext, v: Variant) -> Result<VariantConfig, ConfigError> {
+pub fn parse_variant(ctx: &EnvContext, v: Variant) -> Result<Params, ConfigError> {
     let raw: VariantFile = ctx.variant(v)?;
     let c = ctx.checker(v);
     let map_text = ctx.load_map(&raw.map, &c.key("map"))?;
@@ -263,8 +265,7 @@ pub fn parse_variant(ctx: &EnvContext, v: Variant) -> Result<VariantConfig, Conf
 
     let dims = obs_dims(&map, cell, &physics);
     let discretizer = Discretizer::new(&raw.discretizer, &dims, &ctx.label, &c.key("discretizer"))?;
-    debug_assert_eq!(LABELS.len(), 5);
-    Ok(VariantConfig {
+    Ok(Params {
         name: ctx.name.to_string(),
         variant: v,
         map_name: raw.map,
@@ -277,6 +278,11 @@ pub fn parse_variant(ctx: &EnvContext, v: Variant) -> Result<VariantConfig, Conf
         discretizer,
         rewards: ctx.rewards,
     })
+}
+
+/// Validates both variants of a `warehouse_robotics` file (no world is built).
+pub fn parse(ctx: &EnvContext) -> Result<Variants<Params>, ConfigError> {
+    Variants::BOTH.try_map(|v| parse_variant(ctx, v))
 }
 
 fn with_note(mut e: ConfigError, note: &str) -> ConfigError {

@@ -1,16 +1,44 @@
 //! [`WarehouseRobotics`]: the [`Env`] implementation (see the module
 //! documentation of [`super`] for the specification).
 
-use super::config::VariantConfig;
-use super::map::Station;
+use super::config::{Params, Physics};
+use super::map::{Map, Station};
 use super::world::{cell_centre, Sim};
-use super::{obs_dims, ACTIONS, LABELS, N_OBS};
-use crate::env::{Env, EnvSpec, Labels, Obs, Scene, Step};
+use crate::env::variants::BuildEnv;
+use crate::env::{Env, EnvSpec, Labels, Obs, ObsDim, Scene, Step};
 use crate::error::EnvError;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rapier2d::prelude::{PhysicsPipeline, Vector};
-use std::sync::Arc;
+
+/// Action names, in action-id order.
+pub const ACTIONS: [&str; 5] = ["north", "east", "south", "west", "noop"];
+/// Label names, in label-id order (= workflow order, = [`Station`] order).
+pub const LABELS: [&str; 5] = ["scanner", "scan", "charging_station", "item", "deliver"];
+/// Observation length.
+pub const N_OBS: usize = 12;
+
+/// The observation components of a variant, with their bounds.
+pub fn obs_dims(map: &Map, cell: f64, p: &Physics) -> Vec<ObsDim> {
+    let w = map.width as f64 * cell;
+    let h = map.height as f64 * cell;
+    let diag = w.hypot(h);
+    let v = p.terminal_speed();
+    vec![
+        ObsDim::new("x", 0.0, w, "m"),
+        ObsDim::new("y", 0.0, h, "m"),
+        ObsDim::new("vx", -v, v, "m/s"),
+        ObsDim::new("vy", -v, v, "m/s"),
+        ObsDim::new("battery", 0.0, 1.0, "fraction"),
+        ObsDim::new("has_scanner", 0.0, 1.0, "flag"),
+        ObsDim::new("scanned", 0.0, 1.0, "flag"),
+        ObsDim::new("scanner_returned", 0.0, 1.0, "flag"),
+        ObsDim::new("has_item", 0.0, 1.0, "flag"),
+        ObsDim::new("next_station_distance", 0.0, diag, "m"),
+        ObsDim::new("charger_distance", 0.0, diag, "m"),
+        ObsDim::new("clearance", 0.0, cell - p.robot_radius, "m"),
+    ]
+}
 
 /// Workflow stage: how many stations of `R → S → I → C → P → D` are done.
 /// Mirrors the default DFA (`start`, `has_scanner`, `scanned`, `returned`,
@@ -31,7 +59,7 @@ enum Status {
 
 /// The warehouse robot environment of one variant.
 pub struct WarehouseRobotics {
-    cfg: Arc<VariantConfig>,
+    params: Params,
     spec: EnvSpec,
     /// The primed world every episode starts from.
     template: Sim,
@@ -53,12 +81,12 @@ pub struct WarehouseRobotics {
 
 impl WarehouseRobotics {
     /// Builds the world of a validated variant (and its primed template).
-    pub fn new(cfg: Arc<VariantConfig>) -> Self {
-        let template = Sim::build(&cfg.map, cfg.cell_size, &cfg.physics);
-        let spec = make_spec(&cfg);
-        let cell = cfg.cell_size;
-        let station_pos = Station::ALL.map(|s| cell_centre(cfg.map.station(s), cell));
-        let start_pos = cell_centre(cfg.map.start, cell);
+    pub fn new(params: Params) -> Self {
+        let template = Sim::build(&params.map, params.cell_size, &params.physics);
+        let spec = make_spec(&params);
+        let cell = params.cell_size;
+        let station_pos = Station::ALL.map(|s| cell_centre(params.map.station(s), cell));
+        let start_pos = cell_centre(params.map.start, cell);
         WarehouseRobotics {
             sim: template.clone(),
             template,
@@ -68,16 +96,16 @@ impl WarehouseRobotics {
             start_pos,
             status: Status::NotReset,
             steps: 0,
-            battery: cfg.battery.initial,
+            battery: params.battery.initial,
             stage: 0,
             last_path: 0.0,
-            cfg,
+            params,
         }
     }
 
-    /// The validated configuration of this variant.
-    pub fn config(&self) -> &VariantConfig {
-        &self.cfg
+    /// The validated parameters of this variant.
+    pub fn params(&self) -> &Params {
+        &self.params
     }
 
     /// The primed template world (benches step a clone of it with a bare
@@ -115,15 +143,19 @@ impl WarehouseRobotics {
     /// Only for tests that prove the clone exact; slower than [`Env::reset`].
     #[doc(hidden)]
     pub fn reset_rebuilt(&mut self, seed: u64) -> Obs {
-        self.template = Sim::build(&self.cfg.map, self.cfg.cell_size, &self.cfg.physics);
+        self.template = Sim::build(
+            &self.params.map,
+            self.params.cell_size,
+            &self.params.physics,
+        );
         self.pipeline = PhysicsPipeline::new();
         self.reset(seed)
     }
 
     /// The map cell containing `(x, y)`, clamped to the map.
     fn cell_of(&self, x: f64, y: f64) -> (usize, usize) {
-        let m = &self.cfg.map;
-        let c = self.cfg.cell_size;
+        let m = &self.params.map;
+        let c = self.params.cell_size;
         let i = ((x / c).floor().max(0.0) as usize).min(m.width - 1);
         let j = ((y / c).floor().max(0.0) as usize).min(m.height - 1);
         (i, j)
@@ -133,9 +165,9 @@ impl WarehouseRobotics {
     /// clamped to `[0, cell_size − radius]`. Exact: obstacles are whole cells,
     /// and any cell outside the 3×3 neighbourhood is at least one cell away.
     fn clearance(&self, x: f64, y: f64) -> f64 {
-        let m = &self.cfg.map;
-        let c = self.cfg.cell_size;
-        let r = self.cfg.physics.robot_radius;
+        let m = &self.params.map;
+        let c = self.params.cell_size;
+        let r = self.params.physics.robot_radius;
         let (i, j) = self.cell_of(x, y);
         let mut best = c;
         for b in j.saturating_sub(1)..=(j + 1).min(m.height - 1) {
@@ -205,7 +237,7 @@ impl Env for WarehouseRobotics {
 
     fn reset(&mut self, seed: u64) -> Obs {
         self.sim.clone_from(&self.template);
-        let j = self.cfg.start_jitter;
+        let j = self.params.start_jitter;
         let (mut x, mut y) = self.start_pos;
         if j > 0.0 {
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -217,7 +249,7 @@ impl Env for WarehouseRobotics {
             .set_translation(Vector::new(x as f32, y as f32), true);
         self.status = Status::Running;
         self.steps = 0;
-        self.battery = self.cfg.battery.initial;
+        self.battery = self.params.battery.initial;
         self.stage = 0;
         self.last_path = 0.0;
         self.observe()
@@ -231,7 +263,7 @@ impl Env for WarehouseRobotics {
             Status::Over => return Err(EnvError::EpisodeOver),
             Status::Running => {}
         }
-        let p = &self.cfg.physics;
+        let p = &self.params.physics;
         let force = {
             let (dx, dy) = DIRECTIONS[action];
             let f = p.push_force as f32;
@@ -266,15 +298,15 @@ impl Env for WarehouseRobotics {
         self.last_path = path;
         self.steps += 1;
 
-        let rw = self.cfg.rewards;
-        let bat = self.cfg.battery;
+        let rw = self.params.rewards;
+        let bat = self.params.battery;
         let mut reward = rw.step;
         let mut labels = Labels::new();
         self.battery = (self.battery - bat.drain_per_step - bat.drain_per_metre * path).max(0.0);
 
         let pos = self.sim.robot().translation();
         let (i, j) = self.cell_of(pos.x as f64, pos.y as f64);
-        if let Some(st) = self.cfg.map.station_at(i, j) {
+        if let Some(st) = self.params.map.station_at(i, j) {
             labels.push(st as usize);
             if st as u8 == self.stage {
                 self.stage += 1;
@@ -293,7 +325,7 @@ impl Env for WarehouseRobotics {
             terminated = true;
             reward += rw.failure;
         }
-        let truncated = !terminated && self.steps >= self.cfg.max_steps;
+        let truncated = !terminated && self.steps >= self.params.max_steps;
         let obs = match self.observe() {
             Ok(o) => o,
             Err(e) => {
@@ -314,12 +346,12 @@ impl Env for WarehouseRobotics {
     }
 
     fn state_index(&self, obs: &Obs) -> Result<usize, EnvError> {
-        self.cfg.discretizer.index(obs)
+        self.params.discretizer.index(obs)
     }
 
     fn scene(&self) -> Scene {
-        let m = &self.cfg.map;
-        let c = self.cfg.cell_size;
+        let m = &self.params.map;
+        let c = self.params.cell_size;
         let mut boxes = Vec::new();
         for j in 0..m.height {
             for i in 0..m.width {
@@ -351,10 +383,10 @@ impl Env for WarehouseRobotics {
 }
 
 /// The static description of a variant.
-fn make_spec(cfg: &VariantConfig) -> EnvSpec {
-    let rw = cfg.rewards;
+fn make_spec(params: &Params) -> EnvSpec {
+    let rw = params.rewards;
     let n_sub = (Station::ALL.len() - 1) as f64;
-    let steps = cfg.max_steps as f64;
+    let steps = params.max_steps as f64;
     let lo = rw.step.min(0.0) * steps
         + n_sub * rw.subgoal.min(0.0)
         + rw.completion.min(0.0)
@@ -362,16 +394,16 @@ fn make_spec(cfg: &VariantConfig) -> EnvSpec {
     let hi = rw.step.max(0.0) * steps
         + n_sub * rw.subgoal.max(0.0)
         + rw.completion.max(rw.failure).max(0.0);
-    let m = &cfg.map;
+    let m = &params.map;
     EnvSpec {
-        name: cfg.name.clone(),
-        variant: cfg.variant,
+        name: params.name.clone(),
+        variant: params.variant,
         actions: ACTIONS.iter().map(|s| s.to_string()).collect(),
         labels: LABELS.iter().map(|s| s.to_string()).collect(),
-        obs: obs_dims(m, cfg.cell_size, &cfg.physics),
-        n_states: cfg.discretizer.n_states(),
-        max_steps: cfg.max_steps,
-        random_start: cfg.start_jitter > 0.0,
+        obs: obs_dims(m, params.cell_size, &params.physics),
+        n_states: params.discretizer.n_states(),
+        max_steps: params.max_steps,
+        random_start: params.start_jitter > 0.0,
         return_bounds: (lo, hi),
         size: format!(
             "{}x{} floor ({}x{} cells of {} m), rapier2d",
@@ -379,7 +411,17 @@ fn make_spec(cfg: &VariantConfig) -> EnvSpec {
             m.width - 2,
             m.height,
             m.width,
-            cfg.cell_size
+            params.cell_size
         ),
+    }
+}
+
+impl BuildEnv for Params {
+    fn labels(&self) -> Vec<String> {
+        LABELS.iter().map(|s| s.to_string()).collect()
+    }
+
+    fn build(&self) -> Box<dyn Env> {
+        Box::new(WarehouseRobotics::new(self.clone()))
     }
 }

@@ -1,4 +1,4 @@
-//! Warehouse Robotics: a top-down rapier2d robot running a logistics workflow (paper §5).
+//! # Warehouse Robotics (paper §5): a top-down rapier2d robot running a logistics workflow
 //!
 //! ## Description
 //!
@@ -20,7 +20,14 @@
 //! `(i, j)` covers `[i·cell, (i+1)·cell) × [j·cell, (j+1)·cell)`, `x` east,
 //! `y` north (the top text row is the northernmost).
 //!
-//! ## Observation
+//! ## Action Space
+//!
+//! Discrete, 5: `0` north, `1` east, `2` south, `3` west, `4` noop. A push
+//! applies the force `push_force` (N) in that direction during the first
+//! `push_steps` physics steps of the control step; the robot then coasts and
+//! the damping slows it down. `noop` applies no force.
+//!
+//! ## Observation Space
 //!
 //! 12 components (`f64`):
 //!
@@ -57,14 +64,7 @@
 //! hidden, which makes the tabular process mildly stochastic where one push
 //! does not move exactly one cell (e.g. the heavier target robot).
 //!
-//! ## Actions
-//!
-//! Discrete, 5: `0` north, `1` east, `2` south, `3` west, `4` noop. A push
-//! applies the force `push_force` (N) in that direction during the first
-//! `push_steps` physics steps of the control step; the robot then coasts and
-//! the damping slows it down. `noop` applies no force.
-//!
-//! ## Transition dynamics
+//! ## Transition Dynamics
 //!
 //! A control step is `substeps` rapier steps of `dt` seconds
 //! (`solver_iterations` each), with zero gravity. The robot is a ball of
@@ -86,6 +86,8 @@
 //! Stations are exact geometric tests on the robot's centre at the end of the
 //! control step (no sensor colliders). Wrong-order visits do nothing.
 //!
+//! ## Labels and DFA
+//!
 //! **Labels** (ids in this order): `scanner`, `scan`, `charging_station`,
 //! `item`, `deliver`. A label is emitted every control step that ends with
 //! the robot's centre in that station's cell, whatever the stage (the DFA
@@ -97,21 +99,21 @@
 //! done` (accepting). The environment's own stage (and so its rewards and
 //! termination) follows the same workflow; battery failure is not a DFA state.
 //!
-//! ## Reward
+//! ## Rewards
 //!
 //! From `[rewards]`, summed within a step: `step` every step; `subgoal` when
 //! the stage advances to 1–4 (scanner taken, scanned, scanner returned, item
 //! collected); `completion` on delivery; `failure` when the battery runs
 //! empty.
 //!
-//! ## Starting state
+//! ## Starting State
 //!
 //! The robot at rest at the centre of the `R` cell, offset by a uniform
 //! random amount in `[−start_jitter, start_jitter]` per axis drawn from the
 //! reset seed (ChaCha8); battery `battery.initial`; stage 0 (no flags).
 //! `random_start` is true when `start_jitter > 0`.
 //!
-//! ## Episode end
+//! ## Episode End
 //!
 //! * **terminated**: the item is delivered (success; even if the battery ran
 //!   empty in the same step), or the battery is empty (failure: `failure`
@@ -142,7 +144,7 @@
 //! | `battery.charge_per_step` | charge gained per step on the charger | (0, 1] |
 //! | `discretizer` | tabular index over the observation names above | see [`crate::discretize`] |
 //!
-//! ## Default variants (`envs/warehouse_robotics.toml`)
+//! ### Default variants (`envs/warehouse_robotics.toml`)
 //!
 //! | | source | target |
 //! |---|---|---|
@@ -170,97 +172,16 @@
 //! and a failure worth 0 then looks better to an ε-greedy learner than the
 //! −0.1-per-step wandering it has seen so far (tuning runs got stuck there).
 //!
-//! ## Version history
+//! ## Version History
 //!
 //! * v1: first version (rapier2d 0.36, `enhanced-determinism`).
 
-mod config;
-mod env;
+pub mod config;
+pub mod env;
 pub mod map;
 pub mod world;
 
-pub use config::{Battery, Physics, VariantConfig, VariantFile};
-pub use env::{WarehouseRobotics, STAGE_DONE};
+pub use config::{parse, Battery, Params, Physics, VariantFile};
+pub use env::{obs_dims, WarehouseRobotics, ACTIONS, LABELS, N_OBS, STAGE_DONE};
 pub use map::{Map, Station};
 pub use world::Sim;
-
-use crate::env::context::EnvContext;
-use crate::env::registry::EnvFactory;
-use crate::env::{Env, ObsDim, Variant};
-use crate::error::{ConfigError, Result};
-use std::sync::Arc;
-
-/// Action names, in action-id order.
-pub const ACTIONS: [&str; 5] = ["north", "east", "south", "west", "noop"];
-/// Label names, in label-id order (= workflow order, = [`Station`] order).
-pub const LABELS: [&str; 5] = ["scanner", "scan", "charging_station", "item", "deliver"];
-/// Observation length.
-pub const N_OBS: usize = 12;
-
-/// The observation components of a variant, with their bounds.
-pub fn obs_dims(map: &Map, cell: f64, p: &Physics) -> Vec<ObsDim> {
-    let w = map.width as f64 * cell;
-    let h = map.height as f64 * cell;
-    let diag = w.hypot(h);
-    let v = p.terminal_speed();
-    vec![
-        ObsDim::new("x", 0.0, w, "m"),
-        ObsDim::new("y", 0.0, h, "m"),
-        ObsDim::new("vx", -v, v, "m/s"),
-        ObsDim::new("vy", -v, v, "m/s"),
-        ObsDim::new("battery", 0.0, 1.0, "fraction"),
-        ObsDim::new("has_scanner", 0.0, 1.0, "flag"),
-        ObsDim::new("scanned", 0.0, 1.0, "flag"),
-        ObsDim::new("scanner_returned", 0.0, 1.0, "flag"),
-        ObsDim::new("has_item", 0.0, 1.0, "flag"),
-        ObsDim::new("next_station_distance", 0.0, diag, "m"),
-        ObsDim::new("charger_distance", 0.0, diag, "m"),
-        ObsDim::new("clearance", 0.0, cell - p.robot_radius, "m"),
-    ]
-}
-
-/// Both validated variants.
-pub struct Factory {
-    pub source: Arc<VariantConfig>,
-    pub target: Arc<VariantConfig>,
-}
-
-impl Factory {
-    /// The validated configuration of one variant.
-    pub fn variant(&self, v: Variant) -> &Arc<VariantConfig> {
-        match v {
-            Variant::Source => &self.source,
-            Variant::Target => &self.target,
-        }
-    }
-
-    /// A fresh environment of one variant, with its concrete type.
-    pub fn build_concrete(&self, v: Variant) -> WarehouseRobotics {
-        WarehouseRobotics::new(self.variant(v).clone())
-    }
-}
-
-impl EnvFactory for Factory {
-    fn labels(&self) -> Vec<String> {
-        LABELS.iter().map(|s| s.to_string()).collect()
-    }
-
-    fn build(&self, v: Variant) -> Result<Box<dyn Env>> {
-        Ok(Box::new(self.build_concrete(v)))
-    }
-}
-
-/// Validates both variants of a `warehouse_robotics` file (no world is built).
-pub fn parse_factory(ctx: &EnvContext) -> Result<Factory, ConfigError> {
-    let source = config::parse_variant(ctx, Variant::Source)?;
-    let target = config::parse_variant(ctx, Variant::Target)?;
-    Ok(Factory {
-        source: Arc::new(source),
-        target: Arc::new(target),
-    })
-}
-
-/// Registry entry point.
-pub fn parse(ctx: &EnvContext) -> Result<Box<dyn EnvFactory>, ConfigError> {
-    Ok(Box::new(parse_factory(ctx)?))
-}

@@ -1,99 +1,10 @@
-//! Blind Craftsman (paper §5, "25×25 gridworld").
-//!
-//! # Description
-//!
-//! The agent gathers wood scattered over a map cut by a river, carries it to
-//! the factory to craft tools, and repeats until it holds the tool quota; it
-//! then returns home. Wood capacity is small, so the quota takes several
-//! trips: a long-horizon exploration and planning problem with loops in the
-//! subgoal structure.
-//!
-//! Map legend (besides `#` wall, `~` water, `.` floor, `S` start; see
-//! [`super::map`]):
-//!
-//! | char | tile |
-//! |---|---|
-//! | `W` | wood (several; consumed when picked up) |
-//! | `F` | factory (exactly one) |
-//! | `H` | home (exactly one) |
-//!
-//! # Observation
-//!
-//! `4 + n_wood` numbers (`n_wood` = wood tiles on the map, at most 12):
-//!
-//! | index | meaning | min | max | unit |
-//! |---|---|---|---|---|
-//! | 0 | x, column from the left | 0 | width − 1 | cell |
-//! | 1 | y, row from the bottom | 0 | height − 1 | cell |
-//! | 2 | wood carried | 0 | min(wood_capacity, tool_quota) | pieces |
-//! | 3 | tools crafted | 0 | tool_quota | tools |
-//! | 4 + i | wood tile `i` still on the map (tiles numbered in reading order of the map file) | 0 | 1 | flag |
-//!
-//! The tabular index is `cell · n_inv + code(remaining wood, tools)`: carried
-//! wood is implied (`carried = wood picked − tools`), and only combinations the
-//! rules can produce are numbered (wood picked ≤ tool_quota, carried ≤
-//! wood_capacity), so `n_states = reachable cells × n_inv` with, e.g.,
-//! n_inv = 71 for 5 wood, quota 3, capacity 2.
-//!
-//! # Actions
-//!
-//! `up, right, down, left, noop, interact` (see [`super::engine`]). Moving into
-//! a wall or water leaves the agent in place; with probability `slip` a move
-//! goes in a uniformly random direction instead. Tiles act only on
-//! `interact`:
-//!
-//! - on wood still on the map: picks it up if the agent carries fewer than
-//!   `wood_capacity` pieces **and** `carried + tools < tool_quota` (wood beyond
-//!   what the quota needs is left where it is, so every pickup is progress);
-//! - on the factory: crafts one tool from each piece carried (never more than
-//!   the quota needs, which the pickup rule already guarantees);
-//! - on home with `tool_quota` tools: the task is complete. Without the quota
-//!   nothing happens.
-//!
-//! # Transition dynamics
-//!
-//! Deterministic when `slip = 0`. Labels, in the order reported: `wood` (one
-//! piece picked up), `factory` **once per tool crafted** (carrying 2 wood
-//! gives `[factory, factory]`), `home` (only when the quota is met). At most
-//! one tile acts per step.
-//!
-//! # Reward
-//!
-//! `rewards.step` every step; `rewards.subgoal` per wood piece picked up and
-//! per tool crafted (so `2 · tool_quota` subgoals per episode);
-//! `rewards.completion` at home with the quota. No failure state.
-//!
-//! # Starting state
-//!
-//! The `S` tile with nothing carried, no tools and all wood on the map; with
-//! `random_start = true`, a uniformly random floor cell drawn from the reset
-//! seed.
-//!
-//! # Episode end
-//!
-//! Terminated at home with the quota; truncated at `max_steps`.
-//!
-//! # Arguments (keys of `[source]` / `[target]`)
-//!
-//! | key | meaning | range | default |
-//! |---|---|---|---|
-//! | `map` | built-in map name or path relative to the environment file | | required |
-//! | `max_steps` | step limit | 1 ..= 10 000 000 | required |
-//! | `slip` | probability a move goes in a random direction | [0, 1) | 0 |
-//! | `random_start` | start on a random floor cell | bool | false |
-//! | `wood_capacity` | wood pieces carried at once | 1 ..= 8 | 2 |
-//! | `tool_quota` | tools needed before going home | 1 ..= wood on the map | 3 |
-//!
-//! # Version history
-//!
-//! - v1: first version (cadent 0.1).
+//! The Blind Craftsman rules the grid engine steps: tiles, inventory,
+//! interaction, observation and inventory codes (see [`super`]).
 
-use super::engine::{int_in, invalid_obs, Effects, Game, GridEnv, Outcome};
-use super::map::{self, Tile, TileDef};
-use crate::env::context::EnvContext;
-use crate::env::{ObsDim, Variant, MAX_LABELS};
-use crate::error::{ConfigError, EnvError};
-use serde::Deserialize;
+use crate::env::grid::engine::{int_in, invalid_obs, Effects, Game, Outcome};
+use crate::env::grid::map::{Tile, TileDef};
+use crate::env::{ObsDim, MAX_LABELS};
+use crate::error::EnvError;
 use std::sync::Arc;
 
 /// Tile kind of wood.
@@ -130,36 +41,12 @@ const L_HOME: usize = 2;
 
 /// Most wood tiles a map may hold (observation capacity: 4 + 12 = 16).
 pub const MAX_WOOD: usize = 12;
-/// Default `wood_capacity` (SPEC §3).
+/// Default `wood_capacity`: with the default quota, at least two trips.
 pub const DEFAULT_CAPACITY: u64 = 2;
-/// Default `tool_quota` (SPEC §3).
+/// Default `tool_quota`.
 pub const DEFAULT_QUOTA: u64 = 3;
 /// Largest `wood_capacity`: one step reports one `factory` label per tool.
 pub const MAX_CAPACITY: u64 = MAX_LABELS as u64;
-
-/// `[source]` / `[target]` as written in the file.
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct VariantFile {
-    map: String,
-    max_steps: u64,
-    #[serde(default)]
-    slip: f64,
-    #[serde(default)]
-    random_start: bool,
-    #[serde(default = "default_capacity")]
-    wood_capacity: u64,
-    #[serde(default = "default_quota")]
-    tool_quota: u64,
-}
-
-fn default_capacity() -> u64 {
-    DEFAULT_CAPACITY
-}
-
-fn default_quota() -> u64 {
-    DEFAULT_QUOTA
-}
 
 /// Carried wood, tools and which wood remains.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -406,58 +293,4 @@ impl Game for BlindCraftsman {
     fn failing_words(&self) -> Vec<Vec<&'static str>> {
         Vec::new()
     }
-}
-
-/// Parses and validates one variant of a Blind Craftsman file.
-pub fn parse_variant(ctx: &EnvContext, v: Variant) -> Result<GridEnv<BlindCraftsman>, ConfigError> {
-    let f: VariantFile = ctx.variant(v)?;
-    let c = ctx.checker(v);
-    let settings = super::settings(&c, f.max_steps, f.slip, f.random_start)?;
-    c.count("wood_capacity", f.wood_capacity, 1, MAX_CAPACITY)?;
-    c.count("tool_quota", f.tool_quota, 1, MAX_WOOD as u64)?;
-    let key = c.key("map");
-    let text = ctx.load_map(&f.map, &key)?;
-    let m = map::parse(&text, &f.map, LEGEND, &ctx.label, &key)?;
-    let one = |kind: u8, what: &str, ch: char| -> Result<(), ConfigError> {
-        let items: Vec<_> = m.items_of(kind).collect();
-        match items.len() {
-            1 => Ok(()),
-            0 => Err(c.err(
-                "map",
-                format!("map `{}`: no {what} `{ch}`; the map needs exactly one", f.map),
-            )),
-            _ => Err(c.err(
-                "map",
-                format!(
-                    "map `{}`: line {}, column {}: a second {what} `{ch}` (the first is at line {}, column {}); the map needs exactly one",
-                    f.map, items[1].line, items[1].column, items[0].line, items[0].column
-                ),
-            )),
-        }
-    };
-    one(FACTORY, "factory", 'F')?;
-    one(HOME, "home", 'H')?;
-    let n_wood = m.count(WOOD);
-    if n_wood > MAX_WOOD {
-        let w = m.items_of(WOOD).nth(MAX_WOOD).expect("counted");
-        return Err(c.err(
-            "map",
-            format!(
-                "{}: wood tile number {} `W`; a map holds at most {MAX_WOOD} wood tiles (each is an observation flag and doubles the inventory states)",
-                m.at(w.line, w.column),
-                MAX_WOOD + 1
-            ),
-        ));
-    }
-    if (n_wood as u64) < f.tool_quota {
-        return Err(c.err(
-            "tool_quota",
-            format!(
-                "{} is more than the {n_wood} wood tiles on map `{}`: the quota could never be met (allowed: 1 ..= {n_wood})",
-                f.tool_quota, f.map
-            ),
-        ));
-    }
-    let game = BlindCraftsman::new(n_wood, f.wood_capacity as u8, f.tool_quota as u8);
-    GridEnv::new(ctx, v, m, game, settings)
 }

@@ -1,0 +1,104 @@
+//! The `[source]` / `[target]` tables of a `blind_craftsman` file: the raw
+//! [`VariantFile`], validated (with its map) into a grid variant: the shared
+//! grid [`Params`](crate::env::grid::Params) and the game's rules.
+
+use super::env::{
+    BlindCraftsman, DEFAULT_CAPACITY, DEFAULT_QUOTA, FACTORY, HOME, LEGEND, MAX_CAPACITY, MAX_WOOD,
+    WOOD,
+};
+use crate::env::context::EnvContext;
+use crate::env::grid::{self, map, GridEnv};
+use crate::env::variants::Variants;
+use crate::env::Variant;
+use crate::error::ConfigError;
+use serde::Deserialize;
+
+/// `[source]` / `[target]` as written in the file.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VariantFile {
+    /// Built-in map name or path relative to the environment file.
+    pub map: String,
+    /// Step limit.
+    pub max_steps: u64,
+    /// Probability that a move goes in a uniformly random direction.
+    #[serde(default)]
+    pub slip: f64,
+    /// Start on a uniformly random floor cell instead of `S`.
+    #[serde(default)]
+    pub random_start: bool,
+    /// Wood pieces carried at once.
+    #[serde(default = "default_capacity")]
+    pub wood_capacity: u64,
+    /// Tools needed before going home.
+    #[serde(default = "default_quota")]
+    pub tool_quota: u64,
+}
+
+fn default_capacity() -> u64 {
+    DEFAULT_CAPACITY
+}
+
+fn default_quota() -> u64 {
+    DEFAULT_QUOTA
+}
+
+/// Parses and validates one variant of a Blind Craftsman file (map included).
+pub fn parse_variant(ctx: &EnvContext, v: Variant) -> Result<GridEnv<BlindCraftsman>, ConfigError> {
+    let f: VariantFile = ctx.variant(v)?;
+    let c = ctx.checker(v);
+    let params = grid::params(&c, f.max_steps, f.slip, f.random_start)?;
+    c.count("wood_capacity", f.wood_capacity, 1, MAX_CAPACITY)?;
+    c.count("tool_quota", f.tool_quota, 1, MAX_WOOD as u64)?;
+    let key = c.key("map");
+    let text = ctx.load_map(&f.map, &key)?;
+    let m = map::parse(&text, &f.map, LEGEND, &ctx.label, &key)?;
+    let one = |kind: u8, what: &str, ch: char| -> Result<(), ConfigError> {
+        let items: Vec<_> = m.items_of(kind).collect();
+        match items.len() {
+            1 => Ok(()),
+            0 => Err(c.err(
+                "map",
+                format!("map `{}`: no {what} `{ch}`; the map needs exactly one", f.map),
+            )),
+            _ => Err(c.err(
+                "map",
+                format!(
+                    "map `{}`: line {}, column {}: a second {what} `{ch}` (the first is at line {}, column {}); the map needs exactly one",
+                    f.map, items[1].line, items[1].column, items[0].line, items[0].column
+                ),
+            )),
+        }
+    };
+    one(FACTORY, "factory", 'F')?;
+    one(HOME, "home", 'H')?;
+    let n_wood = m.count(WOOD);
+    if n_wood > MAX_WOOD {
+        let w = m.items_of(WOOD).nth(MAX_WOOD).expect("counted");
+        return Err(c.err(
+            "map",
+            format!(
+                "{}: wood tile number {} `W`; a map holds at most {MAX_WOOD} wood tiles (each is an observation flag and doubles the inventory states)",
+                m.at(w.line, w.column),
+                MAX_WOOD + 1
+            ),
+        ));
+    }
+    if (n_wood as u64) < f.tool_quota {
+        return Err(c.err(
+            "tool_quota",
+            format!(
+                "{} is more than the {n_wood} wood tiles on map `{}`: the quota could never be met (allowed: 1 ..= {n_wood})",
+                f.tool_quota, f.map
+            ),
+        ));
+    }
+    let game = BlindCraftsman::new(n_wood, f.wood_capacity as u8, f.tool_quota as u8);
+    GridEnv::new(ctx, v, m, game, params)
+}
+
+/// Parses and validates both variants of a `blind_craftsman` file, and checks
+/// its DFA against the rules.
+pub fn parse(ctx: &EnvContext) -> Result<Variants<GridEnv<BlindCraftsman>>, ConfigError> {
+    grid::parse(ctx, parse_variant)
+}

@@ -1,0 +1,99 @@
+//! Source and target: the two variants of every environment file, held in
+//! one container, and the one [`EnvFactory`] that builds either of them.
+//!
+//! An environment's parser turns both `[source]` and `[target]` tables into
+//! validated parameters ([`Variants::BOTH`]`.try_map(...)`, source first, so
+//! errors are reported in file order); when those parameters know how to build
+//! their environment ([`BuildEnv`]), the [`Variants`] themselves are the
+//! environment's factory.
+
+use crate::env::registry::EnvFactory;
+use crate::env::{Env, Variant};
+use crate::error::Result;
+
+/// One value per variant: the teacher's source and the student's target.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct Variants<T> {
+    pub source: T,
+    pub target: T,
+}
+
+impl Variants<Variant> {
+    /// The two variants themselves, to map over (`Variants::BOTH.try_map(|v| parse(ctx, v))`).
+    pub const BOTH: Variants<Variant> = Variants {
+        source: Variant::Source,
+        target: Variant::Target,
+    };
+}
+
+impl<T> Variants<T> {
+    /// The value of one variant.
+    pub fn get(&self, v: Variant) -> &T {
+        match v {
+            Variant::Source => &self.source,
+            Variant::Target => &self.target,
+        }
+    }
+
+    /// The value of one variant, by value.
+    pub fn take(self, v: Variant) -> T {
+        match v {
+            Variant::Source => self.source,
+            Variant::Target => self.target,
+        }
+    }
+
+    /// `f` applied to both values, source first.
+    pub fn map<U>(self, mut f: impl FnMut(T) -> U) -> Variants<U> {
+        let source = f(self.source);
+        let target = f(self.target);
+        Variants { source, target }
+    }
+
+    /// `f` applied to both values, source first; the first error stops it.
+    pub fn try_map<U, E>(
+        self,
+        mut f: impl FnMut(T) -> std::result::Result<U, E>,
+    ) -> std::result::Result<Variants<U>, E> {
+        let source = f(self.source)?;
+        let target = f(self.target)?;
+        Ok(Variants { source, target })
+    }
+
+    /// Both values by reference.
+    pub fn as_ref(&self) -> Variants<&T> {
+        Variants {
+            source: &self.source,
+            target: &self.target,
+        }
+    }
+
+    /// `(variant, value)` pairs, source first.
+    pub fn iter(&self) -> impl Iterator<Item = (Variant, &T)> {
+        [
+            (Variant::Source, &self.source),
+            (Variant::Target, &self.target),
+        ]
+        .into_iter()
+    }
+}
+
+/// One validated variant that can build its environment. `Variants<P>` of
+/// such parameters is an [`EnvFactory`].
+pub trait BuildEnv: Send + Sync + 'static {
+    /// The label alphabet the environment emits (the DFA's Σ), in label-id order.
+    fn labels(&self) -> Vec<String>;
+    /// A fresh environment of this variant. Parsing validated every value,
+    /// so building cannot fail.
+    fn build(&self) -> Box<dyn Env>;
+}
+
+impl<P: BuildEnv> EnvFactory for Variants<P> {
+    fn labels(&self) -> Vec<String> {
+        self.source.labels()
+    }
+
+    fn build(&self, variant: Variant) -> Result<Box<dyn Env>> {
+        Ok(self.get(variant).build())
+    }
+}
