@@ -17,7 +17,6 @@
 //! rejected, naming the valid keys at that level) → range checks. Only a
 //! validated [`EnvConfig`] can build environments.
 
-use crate::builtin;
 use crate::dfa::{Dfa, DfaSpec};
 use crate::env::context::deserialize_table;
 pub use crate::env::context::{EnvContext, Origin, Rewards};
@@ -225,7 +224,7 @@ pub fn hash_json<T: Serialize>(v: &T) -> String {
 
 /// Reads a built-in file by name, or a file from a path.
 fn read_source(env: &str) -> Result<(String, Origin)> {
-    if let Some((name, text)) = builtin::env_file(env) {
+    if let Some((name, text)) = registry::env_file(env) {
         return Ok((text.to_string(), Origin::Builtin(name)));
     }
     let p = Path::new(env);
@@ -237,7 +236,7 @@ fn read_source(env: &str) -> Result<(String, Origin)> {
     }
     Err(Error::Input(format!(
         "unknown environment `{env}`: not a built-in name ({}) and no such file",
-        builtin::env_names().join(", ")
+        registry::env_names().join(", ")
     )))
 }
 

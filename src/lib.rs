@@ -5,7 +5,6 @@
 //! Experience-gated Transfer).
 
 pub mod analysis;
-pub mod builtin;
 pub mod config;
 pub mod dfa;
 pub mod discretize;

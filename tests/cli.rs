@@ -208,7 +208,7 @@ fn rejects(args: &[&str], needle: &str) {
 }
 
 fn builtin(name: &str) -> String {
-    cadent::builtin::env_file(name).unwrap().1.to_string()
+    cadent::env::registry::env_file(name).unwrap().1.to_string()
 }
 
 fn bad_file() -> String {
@@ -319,7 +319,7 @@ fn envs_lists_every_builtin_environment() {
     let d = tempfile::tempdir().unwrap();
     let out = cadent(d.path()).arg("envs").assert().success();
     let s = String::from_utf8_lossy(&out.get_output().stdout).to_string();
-    for name in cadent::builtin::env_names() {
+    for name in cadent::env::registry::env_names() {
         assert!(s.contains(name), "{s}");
     }
 }

@@ -719,7 +719,7 @@ fn slip_replaces_a_share_of_moves_by_a_random_direction() {
         map.push('\n');
     }
     std::fs::write(dir.path().join("room.txt"), map).unwrap();
-    let text = cadent::builtin::env_file(DQ).unwrap().1;
+    let text = cadent::env::registry::env_file(DQ).unwrap().1;
     let path = dir.path().join("dq.toml");
     std::fs::write(&path, text).unwrap();
     let sets = vec![

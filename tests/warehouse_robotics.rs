@@ -665,7 +665,9 @@ fn load_edited(
     maps: &[(&str, &str)],
 ) -> Result<EnvConfig, cadent::Error> {
     let dir = tempfile::tempdir().unwrap();
-    let text = cadent::builtin::env_file("warehouse_robotics").unwrap().1;
+    let text = cadent::env::registry::env_file("warehouse_robotics")
+        .unwrap()
+        .1;
     let path = dir.path().join("wh.toml");
     std::fs::write(&path, edit(text.to_string())).unwrap();
     for (name, body) in maps {

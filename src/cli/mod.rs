@@ -258,7 +258,7 @@ fn envs() -> Result<()> {
         "MAX_STEPS",
     ];
     let mut rows: Vec<[String; 9]> = Vec::new();
-    for name in cadent::builtin::env_names() {
+    for name in cadent::env::registry::env_names() {
         let cfg = EnvConfig::load(name, &[])?;
         for v in Variant::ALL {
             let env = cfg.build(v)?;

@@ -3,9 +3,8 @@
 //! Environments depend on this module only, never on [`crate::config`], which
 //! builds an [`EnvContext`] from a parsed file.
 
-use crate::builtin;
 use crate::dfa::DfaSpec;
-use crate::env::Variant;
+use crate::env::{registry, Variant};
 use crate::error::{check::Checker, ConfigError};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
@@ -87,7 +86,7 @@ impl EnvContext<'_> {
     /// Loads a map (ASCII text): a built-in map name (`assets/maps/<name>`),
     /// else a path relative to the environment file. `key` names the setting.
     pub fn load_map(&self, name: &str, key: &str) -> Result<String, ConfigError> {
-        if let Some(text) = builtin::map(name) {
+        if let Some(text) = registry::map(name) {
             return Ok(text.to_string());
         }
         let candidates: Vec<PathBuf> = match self.origin.base_dir() {
@@ -104,7 +103,7 @@ impl EnvContext<'_> {
             key,
             format!(
                 "map `{name}` not found: it is neither a built-in map ({}) nor a readable file at {}",
-                builtin::map_names().join(", "),
+                registry::map_names().join(", "),
                 candidates
                     .iter()
                     .map(|p| p.display().to_string())

@@ -6,6 +6,15 @@
 //! truncated (step limit) are distinct. Every environment also maps its
 //! observation to a tabular index ([`Env::state_index`]); the grid worlds do so
 //! natively, the physics worlds through a [`crate::discretize::Discretizer`].
+//!
+//! Every environment is a folder with the same files: `mod.rs` (the
+//! specification, in Gymnasium's sections), `config.rs` (the raw
+//! `[source]`/`[target]` table `VariantFile`, validated into `Params`),
+//! `env.rs` (the [`Env`] implementation) and, for the rapier worlds,
+//! `world.rs` (the rapier world). Its parser receives an
+//! [`context::EnvContext`] and returns both variants ([`variants::Variants`]);
+//! [`registry`] has one row per environment. `docs/ADDING_AN_ENVIRONMENT.md`
+//! walks through adding one.
 
 pub mod checker;
 pub mod context;

@@ -1,50 +1,98 @@
-//! Which simulator an environment file configures, and the dispatch from a
-//! parsed file to a factory that builds both variants.
+//! The built-in environments, one row each: name (= `env.kind`), the embedded
+//! environment file, the maps it embeds, and the constructor that parses both
+//! variants of a file of that kind. Everything else (the kinds a file may
+//! name, the built-in files and maps, `cadent envs`) is read from these rows,
+//! so adding an environment adds one row here (see
+//! `docs/ADDING_AN_ENVIRONMENT.md`).
 
 use crate::env::context::EnvContext;
+use crate::env::variants::{BuildEnv, Variants};
+use crate::env::{blind_craftsman, dungeon_quest, mountain_car};
+use crate::env::{mountain_car_collection, warehouse_robotics};
 use crate::env::{Env, Variant};
 use crate::error::{ConfigError, Result};
-use serde::{Deserialize, Serialize};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
-/// The simulators cadent ships (`env.kind` in an environment file).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum EnvKind {
-    /// Grid world: wood, factory, tools, home (paper §5).
-    BlindCraftsman,
-    /// Grid maze: key, chest/sword, shield, dragon (paper §5).
-    DungeonQuest,
-    /// rapier2d rover on hilly terrain collecting parts (paper §5).
-    MountainCarCollection,
-    /// rapier2d top-down robot in a warehouse (paper §5).
-    WarehouseRobotics,
-    /// Gymnasium MountainCar-v0, exactly.
-    MountainCar,
+/// One built-in environment.
+pub struct Environment {
+    /// The kind's name (`env.kind` in a file) and the built-in file's name
+    /// (`envs/<name>.toml`).
+    pub name: &'static str,
+    /// `envs/<name>.toml`, embedded.
+    pub file: &'static str,
+    /// The maps the built-in file names, `(file name, text)`, embedded from
+    /// `assets/maps/` (any file of any kind may use them by name).
+    pub maps: &'static [(&'static str, &'static str)],
+    /// Parses and validates both variants of a file of this kind.
+    pub parse: Parse,
 }
 
-impl EnvKind {
-    pub const ALL: [EnvKind; 5] = [
-        EnvKind::BlindCraftsman,
-        EnvKind::DungeonQuest,
-        EnvKind::MountainCarCollection,
-        EnvKind::WarehouseRobotics,
-        EnvKind::MountainCar,
-    ];
+/// An environment's constructor: both variants of a file, validated, as a factory.
+pub type Parse = fn(&EnvContext) -> Result<Box<dyn EnvFactory>, ConfigError>;
 
-    pub fn name(self) -> &'static str {
-        match self {
-            EnvKind::BlindCraftsman => "blind_craftsman",
-            EnvKind::DungeonQuest => "dungeon_quest",
-            EnvKind::MountainCarCollection => "mountain_car_collection",
-            EnvKind::WarehouseRobotics => "warehouse_robotics",
-            EnvKind::MountainCar => "mountain_car",
-        }
-    }
+/// `("name.txt", <assets/maps/name.txt>)`.
+macro_rules! map {
+    ($file:literal) => {
+        ($file, include_str!(concat!("../../assets/maps/", $file)))
+    };
 }
 
-/// Builds environments of one validated file. Parsing (in [`parse`]) checks
-/// every value of both variants, so `build` only fails on I/O-free
-/// construction problems.
+/// The built-in environments, one row each. The row order is the order of
+/// [`EnvKind::ALL`] (kinds in messages and `cadent envs`).
+pub const ENVIRONMENTS: &[Environment] = &[
+    // Grid world: wood, factory, tools, home (paper §5).
+    Environment {
+        name: "blind_craftsman",
+        file: include_str!("../../envs/blind_craftsman.toml"),
+        maps: &[
+            map!("blind_craftsman_source.txt"),
+            map!("blind_craftsman_target.txt"),
+        ],
+        parse: |ctx| factory(blind_craftsman::parse(ctx)),
+    },
+    // Grid maze: key, chest/sword, shield, dragon (paper §5).
+    Environment {
+        name: "dungeon_quest",
+        file: include_str!("../../envs/dungeon_quest.toml"),
+        maps: &[
+            map!("dungeon_quest_source.txt"),
+            map!("dungeon_quest_target.txt"),
+        ],
+        parse: |ctx| factory(dungeon_quest::parse(ctx)),
+    },
+    // rapier2d rover on hilly terrain collecting parts (paper §5).
+    Environment {
+        name: "mountain_car_collection",
+        file: include_str!("../../envs/mountain_car_collection.toml"),
+        maps: &[],
+        parse: |ctx| factory(mountain_car_collection::parse(ctx)),
+    },
+    // rapier2d top-down robot in a warehouse (paper §5).
+    Environment {
+        name: "warehouse_robotics",
+        file: include_str!("../../envs/warehouse_robotics.toml"),
+        maps: &[map!("warehouse_source.txt"), map!("warehouse_target.txt")],
+        parse: |ctx| factory(warehouse_robotics::parse(ctx)),
+    },
+    // Gymnasium MountainCar-v0, exactly.
+    Environment {
+        name: "mountain_car",
+        file: include_str!("../../envs/mountain_car.toml"),
+        maps: &[],
+        parse: |ctx| factory(mountain_car::parse(ctx)),
+    },
+];
+
+/// Boxes parsed variants as the factory of their environment.
+pub fn factory<P: BuildEnv>(
+    variants: Result<Variants<P>, ConfigError>,
+) -> Result<Box<dyn EnvFactory>, ConfigError> {
+    Ok(Box::new(variants?))
+}
+
+/// Builds environments of one validated file. Parsing (the row's
+/// [`Environment::parse`]) checks every value of both variants, so `build`
+/// only fails on I/O-free construction problems.
 pub trait EnvFactory: Send + Sync {
     /// The label alphabet the environment emits (the DFA's Σ).
     fn labels(&self) -> Vec<String>;
@@ -52,14 +100,197 @@ pub trait EnvFactory: Send + Sync {
     fn build(&self, variant: Variant) -> Result<Box<dyn Env>>;
 }
 
+/// Which simulator an environment file configures (`env.kind`): a row of
+/// [`ENVIRONMENTS`]. Serialized as its name.
+#[derive(Clone, Copy, PartialEq, Eq, Hash)]
+pub struct EnvKind(u8);
+
+const N: usize = ENVIRONMENTS.len();
+
+/// Every kind's name, in row order (what an unknown `env.kind` is told).
+const NAMES: [&str; N] = {
+    let mut names = [""; N];
+    let mut i = 0;
+    while i < N {
+        names[i] = ENVIRONMENTS[i].name;
+        i += 1;
+    }
+    names
+};
+
+impl EnvKind {
+    /// Every kind, in row order.
+    pub const ALL: [EnvKind; N] = {
+        let mut all = [EnvKind(0); N];
+        let mut i = 0;
+        while i < N {
+            all[i] = EnvKind(i as u8);
+            i += 1;
+        }
+        all
+    };
+
+    /// The kind called `name`.
+    pub fn from_name(name: &str) -> Option<EnvKind> {
+        NAMES
+            .iter()
+            .position(|n| *n == name)
+            .map(|i| EnvKind(i as u8))
+    }
+
+    /// Its row.
+    pub fn environment(self) -> &'static Environment {
+        &ENVIRONMENTS[self.0 as usize]
+    }
+
+    pub fn name(self) -> &'static str {
+        self.environment().name
+    }
+}
+
+impl std::fmt::Debug for EnvKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "EnvKind({})", self.name())
+    }
+}
+
+impl Serialize for EnvKind {
+    fn serialize<S: Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.serialize_unit_variant("EnvKind", self.0 as u32, self.name())
+    }
+}
+
+/// Read as a unit variant of an enum whose variants are the row names, so a
+/// file sees exactly what a derived enum would accept and report (`unknown
+/// variant `x`, expected one of ...`).
+impl<'de> Deserialize<'de> for EnvKind {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        use serde::de::{self, EnumAccess, Unexpected, VariantAccess, Visitor};
+        struct Name(EnvKind);
+        impl<'de> Deserialize<'de> for Name {
+            fn deserialize<D: Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+                struct V;
+                impl Visitor<'_> for V {
+                    type Value = Name;
+                    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                        f.write_str("variant identifier")
+                    }
+                    fn visit_u64<E: de::Error>(self, v: u64) -> std::result::Result<Name, E> {
+                        match usize::try_from(v) {
+                            Ok(i) if i < N => Ok(Name(EnvKind(i as u8))),
+                            _ => Err(E::invalid_value(
+                                Unexpected::Unsigned(v),
+                                &format!("variant index 0 <= i < {N}").as_str(),
+                            )),
+                        }
+                    }
+                    fn visit_str<E: de::Error>(self, v: &str) -> std::result::Result<Name, E> {
+                        EnvKind::from_name(v)
+                            .map(Name)
+                            .ok_or_else(|| E::unknown_variant(v, &NAMES))
+                    }
+                    fn visit_bytes<E: de::Error>(self, v: &[u8]) -> std::result::Result<Name, E> {
+                        match std::str::from_utf8(v) {
+                            Ok(s) => self.visit_str(s),
+                            Err(_) => Err(E::unknown_variant(&String::from_utf8_lossy(v), &NAMES)),
+                        }
+                    }
+                }
+                d.deserialize_identifier(V)
+            }
+        }
+        struct Kind;
+        impl<'de> Visitor<'de> for Kind {
+            type Value = EnvKind;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("enum EnvKind")
+            }
+            fn visit_enum<A: EnumAccess<'de>>(
+                self,
+                a: A,
+            ) -> std::result::Result<EnvKind, A::Error> {
+                let (Name(kind), variant) = a.variant::<Name>()?;
+                variant.unit_variant()?;
+                Ok(kind)
+            }
+        }
+        d.deserialize_enum("EnvKind", &NAMES, Kind)
+    }
+}
+
 /// Parses and validates both variants of `ctx.file` for `kind`.
 pub fn parse(kind: EnvKind, ctx: &EnvContext) -> Result<Box<dyn EnvFactory>, ConfigError> {
-    use crate::env::*;
-    Ok(match kind {
-        EnvKind::BlindCraftsman => Box::new(blind_craftsman::parse(ctx)?),
-        EnvKind::DungeonQuest => Box::new(dungeon_quest::parse(ctx)?),
-        EnvKind::MountainCar => Box::new(mountain_car::parse(ctx)?),
-        EnvKind::MountainCarCollection => Box::new(mountain_car_collection::parse(ctx)?),
-        EnvKind::WarehouseRobotics => Box::new(warehouse_robotics::parse(ctx)?),
-    })
+    (kind.environment().parse)(ctx)
+}
+
+/// The built-in file called `name` (with or without `.toml`): `(name, text)`.
+pub fn env_file(name: &str) -> Option<(&'static str, &'static str)> {
+    let n = name.strip_suffix(".toml").unwrap_or(name);
+    ENVIRONMENTS
+        .iter()
+        .find(|e| e.name == n)
+        .map(|e| (e.name, e.file))
+}
+
+/// The built-in environments' names, in alphabetical order.
+pub fn env_names() -> Vec<&'static str> {
+    let mut names: Vec<&str> = ENVIRONMENTS.iter().map(|e| e.name).collect();
+    names.sort_unstable();
+    names
+}
+
+/// A built-in map by file name (with or without a leading `assets/maps/`).
+pub fn map(name: &str) -> Option<&'static str> {
+    let n = name.strip_prefix("assets/maps/").unwrap_or(name);
+    ENVIRONMENTS
+        .iter()
+        .flat_map(|e| e.maps)
+        .find(|(k, _)| *k == n)
+        .map(|(_, text)| *text)
+}
+
+/// The built-in maps' file names, in alphabetical order.
+pub fn map_names() -> Vec<&'static str> {
+    let mut names: Vec<&str> = ENVIRONMENTS
+        .iter()
+        .flat_map(|e| e.maps)
+        .map(|(k, _)| *k)
+        .collect();
+    names.sort_unstable();
+    names
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rows_have_distinct_names_and_maps() {
+        let mut names = env_names();
+        names.dedup();
+        assert_eq!(names.len(), ENVIRONMENTS.len());
+        let mut maps = map_names();
+        maps.dedup();
+        assert_eq!(
+            maps.len(),
+            ENVIRONMENTS.iter().map(|e| e.maps.len()).sum::<usize>()
+        );
+    }
+
+    #[test]
+    fn kinds_round_trip_through_their_names() {
+        for k in EnvKind::ALL {
+            assert_eq!(EnvKind::from_name(k.name()), Some(k));
+            let json = serde_json::to_string(&k).unwrap();
+            assert_eq!(json, format!("\"{}\"", k.name()));
+            assert_eq!(serde_json::from_str::<EnvKind>(&json).unwrap(), k);
+        }
+        let e = serde_json::from_str::<EnvKind>("\"no_such_kind\"").unwrap_err();
+        assert!(
+            e.to_string().starts_with(
+                "unknown variant `no_such_kind`, expected one of `blind_craftsman`, `dungeon_quest`"
+            ),
+            "{e}"
+        );
+    }
 }

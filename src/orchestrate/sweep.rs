@@ -125,7 +125,7 @@ pub fn sweep(
         o.push(format!("{key}={v}"));
         let text = match &source {
             crate::config::Origin::Builtin(n) => {
-                crate::builtin::env_file(n).map(|x| x.1.to_string())
+                crate::env::registry::env_file(n).map(|x| x.1.to_string())
             }
             crate::config::Origin::Path(p) => std::fs::read_to_string(p).ok(),
         }
