@@ -56,7 +56,7 @@ fn mcc(c: &mut Criterion) {
         let mut pipeline = PhysicsPipeline::new();
         g.bench_function(format!("bare_pipeline/{v}"), |b| {
             b.iter(|| {
-                let body = &mut world.sets.bodies[world.rover];
+                let body = &mut world.physics.bodies[world.rover];
                 let (x, vx) = (body.translation().x as f64, body.linvel().x as f64);
                 body.reset_forces(false);
                 let a = pump(x, vx);
@@ -64,9 +64,9 @@ fn mcc(c: &mut Criterion) {
                     body.add_force(Vector::new((a as f32 - 1.0) * force, 0.0), true);
                 }
                 for _ in 0..substeps {
-                    world.step(&mut pipeline);
+                    world.physics.step(&mut pipeline);
                 }
-                black_box(world.sets.bodies[world.rover].translation());
+                black_box(world.physics.bodies[world.rover].translation());
             })
         });
 

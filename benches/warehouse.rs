@@ -6,7 +6,7 @@
 //!
 //! `cargo bench --bench warehouse`
 
-use cadent::env::warehouse_robotics::{self, Sim, WarehouseRobotics};
+use cadent::env::warehouse_robotics::{self, WarehouseRobotics, World};
 use cadent::env::Env;
 use cadent::{EnvConfig, Variant};
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion};
@@ -67,14 +67,14 @@ fn bench(c: &mut Criterion) {
 
         // The same control step done by rapier alone: force on, `push_steps`
         // pipeline steps, force off, the remaining steps — no env bookkeeping.
-        let mut sim: Sim = e.template().clone();
+        let mut world: World = e.template().clone();
         let mut pipeline = PhysicsPipeline::new();
         let mut k = 0usize;
         g.bench_function(BenchmarkId::new("bare_rapier_control_step", v), |b| {
             b.iter(|| {
                 let (dx, dy) = DIRECTIONS[acts[k % acts.len()]];
                 k += 1;
-                let body = sim.robot_mut();
+                let body = world.robot_mut();
                 body.reset_forces(false);
                 let push = dx != 0.0 || dy != 0.0;
                 if push {
@@ -82,11 +82,11 @@ fn bench(c: &mut Criterion) {
                 }
                 for s in 0..substeps {
                     if push && s == push_steps {
-                        sim.robot_mut().reset_forces(false);
+                        world.robot_mut().reset_forces(false);
                     }
-                    sim.step(&mut pipeline);
+                    world.physics.step(&mut pipeline);
                 }
-                black_box(sim.robot().translation())
+                black_box(world.robot().translation())
             })
         });
 

@@ -162,7 +162,7 @@ fn reset_is_exact() {
                 // Delivery ends the control step at the substep it happens.
                 break;
             }
-            let b = &mut world.sets.bodies[world.rover];
+            let b = &mut world.physics.bodies[world.rover];
             b.reset_forces(false);
             if act != NONE {
                 b.add_force(
@@ -171,7 +171,7 @@ fn reset_is_exact() {
                 );
             }
             for _ in 0..substeps {
-                world.step(&mut pipeline);
+                world.physics.step(&mut pipeline);
             }
             let w = world.rover_state();
             for (i, wi) in w.iter().enumerate() {

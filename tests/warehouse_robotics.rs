@@ -46,7 +46,7 @@ fn load_err(overrides: &[&str]) -> cadent::ConfigError {
 
 /// The cell containing the robot's centre.
 fn cell_of(env: &WarehouseRobotics) -> (usize, usize) {
-    let p = env.sim().robot().translation();
+    let p = env.world().robot().translation();
     let c = env.params().cell_size;
     (
         (p.x as f64 / c).floor() as usize,
@@ -96,7 +96,7 @@ fn run_workflow(env: &mut WarehouseRobotics, seed: u64, limit: usize) -> Vec<Ste
         let goal = env.params().map.station(next);
         let mut a = first_move(env, cell_of(env), goal);
         if a == last && !steps.is_empty() && env.last_path() < 0.05 {
-            let p = env.sim().robot().translation();
+            let p = env.world().robot().translation();
             let c = env.params().cell_size;
             let (i, j) = cell_of(env);
             a = match a {

@@ -11,7 +11,7 @@
 //! specification, in Gymnasium's sections), `config.rs` (the raw
 //! `[source]`/`[target]` table `VariantFile`, validated into `Params`),
 //! `env.rs` (the [`Env`] implementation) and, for the rapier worlds,
-//! `world.rs` (the rapier world). Its parser receives an
+//! `world.rs` (on [`rapier::PhysicsState`]). Its parser receives an
 //! [`context::EnvContext`] and returns both variants ([`variants::Variants`]);
 //! [`registry`] has one row per environment. `docs/ADDING_AN_ENVIRONMENT.md`
 //! walks through adding one.
@@ -19,6 +19,7 @@
 pub mod checker;
 pub mod context;
 pub mod grid;
+pub mod rapier;
 pub mod registry;
 pub mod variants;
 

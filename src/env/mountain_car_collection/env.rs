@@ -73,7 +73,7 @@ pub struct MountainCarCollection {
     terrain: Terrain,
     /// Built once, rover parked above the walls, one collision pass run.
     template: World,
-    /// The episode's world: a clone of the template's sets.
+    /// The episode's world: a clone of the template's physics state.
     world: World,
     /// The pipeline is a workspace (not `Clone`): one per env, reused.
     pipeline: PhysicsPipeline,
@@ -94,7 +94,7 @@ impl MountainCarCollection {
         let terrain = Terrain::new(&params.terrain.keypoints, params.terrain.segment_length);
         let park = park_position(&params, &terrain);
         let mut template = build_world(&params, &terrain, park);
-        template.prime();
+        template.physics.prime();
         let world = template.clone();
         let obs = obs_dims(&params, &terrain);
         let max_steps = params.max_steps;
@@ -164,8 +164,8 @@ impl MountainCarCollection {
     pub fn reset_at(&mut self, x: f64) -> Obs {
         let r = self.params.physics.rover_radius;
         let y = self.terrain.rest_y(x, r);
-        self.world.sets.clone_from(&self.template.sets);
-        let b = &mut self.world.sets.bodies[self.world.rover];
+        self.world.physics.clone_from(&self.template.physics);
+        let b = &mut self.world.physics.bodies[self.world.rover];
         b.set_translation(Vector::new(x as f32, y as f32), true);
         self.battery = initial_charge(&self.params);
         self.collected = 0;
@@ -242,7 +242,7 @@ impl Env for MountainCarCollection {
         let had_charge = self.battery > 0;
         let push = action as f32 - 1.0;
         {
-            let b = &mut self.world.sets.bodies[self.world.rover];
+            let b = &mut self.world.physics.bodies[self.world.rover];
             b.reset_forces(false);
             if push != 0.0 && had_charge {
                 let f = push * self.params.physics.engine_force as f32;
@@ -254,7 +254,7 @@ impl Env for MountainCarCollection {
         let mut reward = self.params.rewards.step;
         let mut terminated = false;
         for _ in 0..self.params.physics.substeps {
-            self.world.step(&mut self.pipeline);
+            self.world.physics.step(&mut self.pipeline);
             let s = self.world.rover_state();
             if let Some(i) = s.iter().position(|v| !v.is_finite()) {
                 self.done = Some(true);

@@ -1,7 +1,9 @@
-//! The rapier2d world of Mountain Car Collection: terrain polyline, rover,
-//! sensor colliders, and the primed template that resets clone.
+//! The rapier2d world of Mountain Car Collection: terrain polyline, rover and
+//! sensor colliders on a [`PhysicsState`]; the environment primes one as the
+//! template that resets clone (`docs/PHYSICS.md`).
 
 use super::config::Params;
+use crate::env::rapier::PhysicsState;
 use rapier2d::prelude::*;
 
 /// Number of items (power cell, sensor array, data crystal, base station).
@@ -89,26 +91,11 @@ impl Terrain {
     }
 }
 
-/// Everything rapier steps, cloneable as one template.
-#[derive(Clone)]
-pub struct Sets {
-    pub bodies: RigidBodySet,
-    pub colliders: ColliderSet,
-    pub islands: IslandManager,
-    pub broad_phase: DefaultBroadPhase,
-    pub narrow_phase: NarrowPhase,
-    pub impulse_joints: ImpulseJointSet,
-    pub multibody_joints: MultibodyJointSet,
-    pub soft_bodies: SoftBodySet,
-    pub ccd: CCDSolver,
-}
-
-/// A built world: the sets, the constants of one variant and the handles.
+/// A built world: the rapier state of one variant and the handles.
 #[derive(Clone)]
 pub struct World {
-    pub sets: Sets,
-    pub params: IntegrationParameters,
-    pub gravity: Vector,
+    /// Everything rapier steps (cloned whole by a reset).
+    pub physics: PhysicsState,
     pub rover: RigidBodyHandle,
     pub rover_collider: ColliderHandle,
     /// Sensor colliders in collection order.
@@ -202,20 +189,9 @@ pub fn build_world(p: &Params, t: &Terrain, rover_at: (f64, f64)) -> World {
     };
 
     let reach = r as f32 + p.items.radius as f32;
+    let gravity = Vector::new(0.0, -(ph.gravity as f32));
     World {
-        sets: Sets {
-            bodies,
-            colliders,
-            islands: IslandManager::new(),
-            broad_phase: DefaultBroadPhase::new(),
-            narrow_phase: NarrowPhase::new(),
-            impulse_joints: ImpulseJointSet::new(),
-            multibody_joints: MultibodyJointSet::new(),
-            soft_bodies: SoftBodySet::new(),
-            ccd: CCDSolver::new(),
-        },
-        params,
-        gravity: Vector::new(0.0, -(ph.gravity as f32)),
+        physics: PhysicsState::new(bodies, colliders, params, gravity),
         rover,
         rover_collider,
         item_colliders,
@@ -226,47 +202,10 @@ pub fn build_world(p: &Params, t: &Terrain, rover_at: (f64, f64)) -> World {
 }
 
 impl World {
-    /// Runs one collision-detection pass without motion, so that the first
-    /// physics step after a clone is as cheap as any other ("primed" template).
-    pub fn prime(&mut self) {
-        let s = &mut self.sets;
-        CollisionPipeline::new().step(
-            self.params.prediction_distance(),
-            &mut s.islands,
-            &mut s.broad_phase,
-            &mut s.narrow_phase,
-            &mut s.bodies,
-            &mut s.colliders,
-            &(),
-            &(),
-        );
-    }
-
-    /// One physics step.
-    #[inline]
-    pub fn step(&mut self, pipeline: &mut PhysicsPipeline) {
-        let s = &mut self.sets;
-        pipeline.step(
-            self.gravity,
-            &self.params,
-            &mut s.islands,
-            &mut s.broad_phase,
-            &mut s.narrow_phase,
-            &mut s.bodies,
-            &mut s.colliders,
-            &mut s.impulse_joints,
-            &mut s.multibody_joints,
-            &mut s.soft_bodies,
-            &mut s.ccd,
-            &(),
-            &(),
-        );
-    }
-
     /// Rover `(x, y, vx, vy, angular velocity)` as f64.
     #[inline]
     pub fn rover_state(&self) -> [f64; 5] {
-        let b = &self.sets.bodies[self.rover];
+        let b = &self.physics.bodies[self.rover];
         let t = b.translation();
         let v = b.linvel();
         [

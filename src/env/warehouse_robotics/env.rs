@@ -3,7 +3,7 @@
 
 use super::config::{Params, Physics};
 use super::map::{Map, Station};
-use super::world::{cell_centre, Sim};
+use super::world::{cell_centre, World};
 use crate::env::variants::BuildEnv;
 use crate::env::{Env, EnvSpec, Labels, Obs, ObsDim, Scene, Step};
 use crate::error::EnvError;
@@ -62,9 +62,9 @@ pub struct WarehouseRobotics {
     params: Params,
     spec: EnvSpec,
     /// The primed world every episode starts from.
-    template: Sim,
+    template: World,
     /// The world of the current episode.
-    sim: Sim,
+    world: World,
     /// rapier's workspace, reused across steps and episodes.
     pipeline: PhysicsPipeline,
     /// Station centres, m, by `Station as usize`.
@@ -82,13 +82,13 @@ pub struct WarehouseRobotics {
 impl WarehouseRobotics {
     /// Builds the world of a validated variant (and its primed template).
     pub fn new(params: Params) -> Self {
-        let template = Sim::build(&params.map, params.cell_size, &params.physics);
+        let template = World::build(&params.map, params.cell_size, &params.physics);
         let spec = make_spec(&params);
         let cell = params.cell_size;
         let station_pos = Station::ALL.map(|s| cell_centre(params.map.station(s), cell));
         let start_pos = cell_centre(params.map.start, cell);
         WarehouseRobotics {
-            sim: template.clone(),
+            world: template.clone(),
             template,
             spec,
             pipeline: PhysicsPipeline::new(),
@@ -110,13 +110,13 @@ impl WarehouseRobotics {
 
     /// The primed template world (benches step a clone of it with a bare
     /// `PhysicsPipeline` to measure the environment's overhead).
-    pub fn template(&self) -> &Sim {
+    pub fn template(&self) -> &World {
         &self.template
     }
 
     /// The current world.
-    pub fn sim(&self) -> &Sim {
-        &self.sim
+    pub fn world(&self) -> &World {
+        &self.world
     }
 
     /// Workflow stage `0..=5` (see [`STAGE_DONE`]).
@@ -143,7 +143,7 @@ impl WarehouseRobotics {
     /// Only for tests that prove the clone exact; slower than [`Env::reset`].
     #[doc(hidden)]
     pub fn reset_rebuilt(&mut self, seed: u64) -> Obs {
-        self.template = Sim::build(
+        self.template = World::build(
             &self.params.map,
             self.params.cell_size,
             &self.params.physics,
@@ -186,7 +186,7 @@ impl WarehouseRobotics {
 
     /// The observation of the current state (see the table in [`super`]).
     fn observe(&self) -> Result<Obs, EnvError> {
-        let body = self.sim.robot();
+        let body = self.world.robot();
         if !body.is_enabled() {
             return Err(EnvError::NonFinite {
                 what: "robot state (rapier quarantined the body)".into(),
@@ -236,7 +236,7 @@ impl Env for WarehouseRobotics {
     }
 
     fn reset(&mut self, seed: u64) -> Obs {
-        self.sim.clone_from(&self.template);
+        self.world.clone_from(&self.template);
         let j = self.params.start_jitter;
         let (mut x, mut y) = self.start_pos;
         if j > 0.0 {
@@ -244,7 +244,7 @@ impl Env for WarehouseRobotics {
             x += j * (2.0 * rng.random::<f64>() - 1.0);
             y += j * (2.0 * rng.random::<f64>() - 1.0);
         }
-        self.sim
+        self.world
             .robot_mut()
             .set_translation(Vector::new(x as f32, y as f32), true);
         self.status = Status::Running;
@@ -271,20 +271,20 @@ impl Env for WarehouseRobotics {
         };
         let push = action != NOOP;
         {
-            let body = self.sim.robot_mut();
+            let body = self.world.robot_mut();
             body.reset_forces(false);
             if push {
                 body.add_force(force, true);
             }
         }
-        let mut prev = self.sim.robot().translation();
+        let mut prev = self.world.robot().translation();
         let mut path = 0.0f64;
         for k in 0..p.substeps {
             if push && k == p.push_steps {
-                self.sim.robot_mut().reset_forces(false);
+                self.world.robot_mut().reset_forces(false);
             }
-            self.sim.step(&mut self.pipeline);
-            let now = self.sim.robot().translation();
+            self.world.physics.step(&mut self.pipeline);
+            let now = self.world.robot().translation();
             path += ((now.x - prev.x) as f64).hypot((now.y - prev.y) as f64);
             prev = now;
         }
@@ -304,7 +304,7 @@ impl Env for WarehouseRobotics {
         let mut labels = Labels::new();
         self.battery = (self.battery - bat.drain_per_step - bat.drain_per_metre * path).max(0.0);
 
-        let pos = self.sim.robot().translation();
+        let pos = self.world.robot().translation();
         let (i, j) = self.cell_of(pos.x as f64, pos.y as f64);
         if let Some(st) = self.params.map.station_at(i, j) {
             labels.push(st as usize);

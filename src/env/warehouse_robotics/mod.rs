@@ -184,4 +184,4 @@ pub mod world;
 pub use config::{parse, Battery, Params, Physics, VariantFile};
 pub use env::{obs_dims, WarehouseRobotics, ACTIONS, LABELS, N_OBS, STAGE_DONE};
 pub use map::{Map, Station};
-pub use world::Sim;
+pub use world::World;

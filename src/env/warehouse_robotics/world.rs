@@ -1,41 +1,31 @@
-//! The rapier2d world of one variant: the robot, the static walls and shelves,
-//! and the "primed" template that every episode starts from.
-//!
-//! Built once per environment ([`Sim::build`]); a reset clones the template
-//! (all sets are `Clone`), which is exact and far cheaper than rebuilding
-//! (RAPIER-NOTES: the template has had one collision-detection pass, so the
-//! first step after a clone is as cheap as any other and bit-identical to the
-//! same step in a freshly built world).
+//! The rapier2d world of one variant: the robot and the static walls and
+//! shelves on a [`PhysicsState`], built once per environment
+//! ([`World::build`]) and primed; a reset clones it, which is exact and far
+//! cheaper than rebuilding (`docs/PHYSICS.md`: a primed clone steps
+//! bit-identically to a freshly built world).
 
 use super::config::Physics;
 use super::map::Map;
+use crate::env::rapier::PhysicsState;
 use rapier2d::prelude::*;
 
 /// No gravity: the world is seen from above.
 pub const GRAVITY: Vector = Vector::ZERO;
 
-/// Every piece of rapier state of one world (the `PhysicsPipeline` is a
-/// workspace and lives beside it, see [`Sim::step`]).
+/// One world: the rapier state (the `PhysicsPipeline` is a workspace and
+/// lives beside it, see [`PhysicsState::step`]) and the robot's handle.
 #[derive(Clone)]
-pub struct Sim {
-    pub params: IntegrationParameters,
-    pub islands: IslandManager,
-    pub broad_phase: DefaultBroadPhase,
-    pub narrow_phase: NarrowPhase,
-    pub bodies: RigidBodySet,
-    pub colliders: ColliderSet,
-    pub impulse_joints: ImpulseJointSet,
-    pub multibody_joints: MultibodyJointSet,
-    pub soft_bodies: SoftBodySet,
-    pub ccd: CCDSolver,
+pub struct World {
+    /// Everything rapier steps (cloned whole by a reset).
+    pub physics: PhysicsState,
     /// The robot's body.
     pub robot: RigidBodyHandle,
 }
 
-impl Sim {
+impl World {
     /// Builds the world of `map` with the robot at rest at the centre of the
     /// start cell, and primes it (one collision-detection pass, no motion).
-    pub fn build(map: &Map, cell: f64, p: &Physics) -> Sim {
+    pub fn build(map: &Map, cell: f64, p: &Physics) -> World {
         let params = IntegrationParameters {
             dt: p.dt as f32,
             num_solver_iterations: p.solver_iterations,
@@ -75,68 +65,24 @@ impl Sim {
                     .restitution(p.restitution as f32),
             );
         }
-        let mut sim = Sim {
-            params,
-            islands: IslandManager::new(),
-            broad_phase: DefaultBroadPhase::default(),
-            narrow_phase: NarrowPhase::new(),
-            bodies,
-            colliders,
-            impulse_joints: ImpulseJointSet::new(),
-            multibody_joints: MultibodyJointSet::new(),
-            soft_bodies: SoftBodySet::new(),
-            ccd: CCDSolver::new(),
+        let mut world = World {
+            physics: PhysicsState::new(bodies, colliders, params, GRAVITY),
             robot,
         };
-        sim.prime();
-        sim
-    }
-
-    /// One collision-detection pass without motion, so that broad and narrow
-    /// phase already hold the static pairs.
-    fn prime(&mut self) {
-        CollisionPipeline::new().step(
-            self.params.prediction_distance(),
-            &mut self.islands,
-            &mut self.broad_phase,
-            &mut self.narrow_phase,
-            &mut self.bodies,
-            &mut self.colliders,
-            &(),
-            &(),
-        );
-    }
-
-    /// One bare physics step (what the benches compare the env step against).
-    #[inline]
-    pub fn step(&mut self, pipeline: &mut PhysicsPipeline) {
-        pipeline.step(
-            GRAVITY,
-            &self.params,
-            &mut self.islands,
-            &mut self.broad_phase,
-            &mut self.narrow_phase,
-            &mut self.bodies,
-            &mut self.colliders,
-            &mut self.impulse_joints,
-            &mut self.multibody_joints,
-            &mut self.soft_bodies,
-            &mut self.ccd,
-            &(),
-            &(),
-        );
+        world.physics.prime();
+        world
     }
 
     /// The robot body.
     #[inline]
     pub fn robot(&self) -> &RigidBody {
-        &self.bodies[self.robot]
+        &self.physics.bodies[self.robot]
     }
 
     /// The robot body, mutably.
     #[inline]
     pub fn robot_mut(&mut self) -> &mut RigidBody {
-        &mut self.bodies[self.robot]
+        &mut self.physics.bodies[self.robot]
     }
 }
 
