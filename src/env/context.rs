@@ -26,6 +26,63 @@ pub struct Rewards {
     pub failure: f64,
 }
 
+impl Rewards {
+    /// Lower and upper bound on the return of one episode (and so on any
+    /// return-to-go, hence on any Q-value a correct learner reaches; see
+    /// [`EnvSpec::return_bounds`](crate::env::EnvSpec::return_bounds)): at most
+    /// `max_steps` step rewards, at most `n_subgoals` subgoal rewards, and the
+    /// end-of-episode rewards as `low` and `high` count them. Each reward
+    /// contributes its negative part to the lower bound and its positive part
+    /// to the upper one.
+    ///
+    /// The bounds enter run manifests (`q_allowed`) and run identity, so each
+    /// environment keeps the counting it has always used; the arithmetic is
+    /// done in the same order for all of them, so the values are
+    /// bit-identical to the environments' former formulas.
+    pub fn return_bounds(
+        &self,
+        max_steps: usize,
+        n_subgoals: usize,
+        low: Ending,
+        high: Ending,
+    ) -> (f64, f64) {
+        let steps = max_steps as f64;
+        let mut lo = self.step.min(0.0) * steps;
+        let mut hi = self.step.max(0.0) * steps;
+        if n_subgoals > 0 {
+            let n = n_subgoals as f64;
+            lo += self.subgoal.min(0.0) * n;
+            hi += self.subgoal.max(0.0) * n;
+        }
+        let (c, f) = (self.completion, self.failure);
+        let lo = match low {
+            Ending::Completion => lo + c.min(0.0),
+            Ending::CompletionOrFailure => lo + c.min(0.0).min(f),
+            Ending::CompletionAndFailure => lo + c.min(0.0) + f.min(0.0),
+        };
+        let hi = match high {
+            Ending::Completion => hi + c.max(0.0),
+            Ending::CompletionOrFailure => hi + c.max(0.0).max(f),
+            Ending::CompletionAndFailure => hi + c.max(0.0) + f.max(0.0),
+        };
+        (lo, hi)
+    }
+}
+
+/// How [`Rewards::return_bounds`] counts the end-of-episode rewards
+/// (`completion`, `failure`) of one episode.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Ending {
+    /// Only `completion` can end an episode (there is no failure state).
+    Completion,
+    /// An episode ends with at most one of `completion` and `failure` (the
+    /// tight count).
+    CompletionOrFailure,
+    /// `completion` and `failure` are counted independently, as if one
+    /// episode could collect both: a looser, still valid, count.
+    CompletionAndFailure,
+}
+
 /// Where an environment file came from: maps are looked up by built-in name
 /// first, then relative to the file.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -130,4 +187,124 @@ pub fn deserialize_table<T: DeserializeOwned>(
         };
         ConfigError::new(file, key, e.into_inner().to_string())
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Values where the sign of zero, min/max ties and rounding could differ.
+    const VALUES: [f64; 11] = [
+        0.0, -0.0, 1.0, -1.0, -0.1, 0.1, 100.0, -100.0, 3.7, -5.0, 1e300,
+    ];
+
+    fn bits((lo, hi): (f64, f64)) -> (u64, u64) {
+        (lo.to_bits(), hi.to_bits())
+    }
+
+    /// The formulas each environment computed before [`Rewards::return_bounds`]
+    /// (copied verbatim): the shared function gives the same bits.
+    #[test]
+    fn return_bounds_equal_each_environments_former_formula() {
+        let grid = |r: &Rewards, max_steps: usize, n_sub: usize, can_fail: bool| {
+            let n_sub = n_sub as f64;
+            let steps = max_steps as f64;
+            let mut end_lo = r.completion.min(0.0);
+            let mut end_hi = r.completion.max(0.0);
+            if can_fail {
+                end_lo = end_lo.min(r.failure);
+                end_hi = end_hi.max(r.failure);
+            }
+            let lo = r.step.min(0.0) * steps + r.subgoal.min(0.0) * n_sub + end_lo;
+            let hi = r.step.max(0.0) * steps + r.subgoal.max(0.0) * n_sub + end_hi;
+            (lo, hi)
+        };
+        let classic = |r: &Rewards, max_steps: usize| {
+            let lo = r.step.min(0.0) * max_steps as f64 + r.completion.min(0.0);
+            let hi = r.step.max(0.0) * max_steps as f64 + r.completion.max(0.0);
+            (lo, hi)
+        };
+        let rover = |r: &Rewards, max_steps: usize| {
+            let subgoals = 3.0;
+            let lo = r.step.min(0.0) * max_steps as f64
+                + subgoals * r.subgoal.min(0.0)
+                + r.completion.min(0.0)
+                + r.failure.min(0.0);
+            let hi = r.step.max(0.0) * max_steps as f64
+                + subgoals * r.subgoal.max(0.0)
+                + r.completion.max(0.0)
+                + r.failure.max(0.0);
+            (lo, hi)
+        };
+        let warehouse = |r: &Rewards, max_steps: usize| {
+            let n_sub = 4.0;
+            let steps = max_steps as f64;
+            let lo = r.step.min(0.0) * steps
+                + n_sub * r.subgoal.min(0.0)
+                + r.completion.min(0.0)
+                + r.failure.min(0.0);
+            let hi = r.step.max(0.0) * steps
+                + n_sub * r.subgoal.max(0.0)
+                + r.completion.max(r.failure).max(0.0);
+            (lo, hi)
+        };
+        use Ending::*;
+        let mut checked = 0;
+        for step in VALUES {
+            for subgoal in VALUES {
+                for completion in VALUES {
+                    for failure in VALUES {
+                        let r = Rewards {
+                            step,
+                            subgoal,
+                            completion,
+                            failure,
+                        };
+                        let at = format!("{r:?}");
+                        for max_steps in [1, 200, 1000, 10_000_000] {
+                            for (n_sub, can_fail) in [(3, true), (6, false), (2, false)] {
+                                let ending = if can_fail {
+                                    CompletionOrFailure
+                                } else {
+                                    Completion
+                                };
+                                assert_eq!(
+                                    bits(r.return_bounds(max_steps, n_sub, ending, ending)),
+                                    bits(grid(&r, max_steps, n_sub, can_fail)),
+                                    "grid {at}"
+                                );
+                            }
+                            assert_eq!(
+                                bits(r.return_bounds(max_steps, 0, Completion, Completion)),
+                                bits(classic(&r, max_steps)),
+                                "mountain_car {at}"
+                            );
+                            assert_eq!(
+                                bits(r.return_bounds(
+                                    max_steps,
+                                    3,
+                                    CompletionAndFailure,
+                                    CompletionAndFailure
+                                )),
+                                bits(rover(&r, max_steps)),
+                                "mountain_car_collection {at}"
+                            );
+                            assert_eq!(
+                                bits(r.return_bounds(
+                                    max_steps,
+                                    4,
+                                    CompletionAndFailure,
+                                    CompletionOrFailure
+                                )),
+                                bits(warehouse(&r, max_steps)),
+                                "warehouse_robotics {at}"
+                            );
+                            checked += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert_eq!(checked, 4 * VALUES.len().pow(4));
+    }
 }

@@ -94,7 +94,8 @@ pub struct EnvSpec {
     /// expects different seeds to give different starts).
     pub random_start: bool,
     /// Lower and upper bound on any return-to-go (and so on any Q-value a
-    /// correct learner can reach): used to flag diverging Q-tables.
+    /// correct learner can reach): used to flag diverging Q-tables. Computed
+    /// by [`Rewards::return_bounds`](crate::env::context::Rewards::return_bounds).
     pub return_bounds: (f64, f64),
     /// A short human-readable size, e.g. `25x25 grid`.
     pub size: String,

@@ -23,7 +23,7 @@
 //! index in `0..n_states` is a reachable state and vice versa.
 
 use super::map::{Map, Tile};
-use crate::env::context::{EnvContext, Rewards};
+use crate::env::context::{Ending, EnvContext, Rewards};
 use crate::env::{Env, EnvSpec, Labels, Obs, ObsDim, Scene, Step, Variant, MAX_OBS};
 // `Obs`'s fields are private to `crate::env`, which this module is inside;
 // the engine writes them in place (see `GridEnv::obs`).
@@ -184,17 +184,14 @@ impl<G: Game> GridEnv<G> {
             ObsDim::new("y", 0.0, (map.height - 1) as f64, "cell"),
         ];
         obs.extend(game.obs_dims());
-        let n_sub = game.max_subgoals() as f64;
-        let steps = params.max_steps as f64;
-        let r = rewards;
-        let mut end_lo = r.completion.min(0.0);
-        let mut end_hi = r.completion.max(0.0);
-        if game.can_fail() {
-            end_lo = end_lo.min(r.failure);
-            end_hi = end_hi.max(r.failure);
-        }
-        let lo = r.step.min(0.0) * steps + r.subgoal.min(0.0) * n_sub + end_lo;
-        let hi = r.step.max(0.0) * steps + r.subgoal.max(0.0) * n_sub + end_hi;
+        // One outcome ends an episode: completion, or failure if the game has it.
+        let ending = if game.can_fail() {
+            Ending::CompletionOrFailure
+        } else {
+            Ending::Completion
+        };
+        let return_bounds =
+            rewards.return_bounds(params.max_steps, game.max_subgoals(), ending, ending);
         let spec = EnvSpec {
             name: name.to_string(),
             variant,
@@ -204,7 +201,7 @@ impl<G: Game> GridEnv<G> {
             n_states,
             max_steps: params.max_steps,
             random_start: params.random_start && map.floor_cells.len() > 1,
-            return_bounds: (lo, hi),
+            return_bounds,
             size: format!("{}x{} grid, {}", map.width, map.height, game.size_note()),
         };
         let inv = game.start();

@@ -2,6 +2,7 @@
 //! implementation (see [`super`] for the specification).
 
 use super::config::Params;
+use crate::env::context::Ending;
 use crate::env::variants::BuildEnv;
 use crate::env::{Env, EnvSpec, Labels, Obs, ObsDim, Scene, Step};
 use crate::error::EnvError;
@@ -58,9 +59,11 @@ impl MountainCar {
     /// A car of one validated variant.
     pub fn new(params: Params) -> Self {
         let max_steps = params.max_steps;
-        let r = params.rewards;
-        let lo = r.step.min(0.0) * max_steps as f64 + r.completion.min(0.0);
-        let hi = r.step.max(0.0) * max_steps as f64 + r.completion.max(0.0);
+        // No subgoals and no failure: only the goal ends an episode with a reward.
+        let return_bounds =
+            params
+                .rewards
+                .return_bounds(max_steps, 0, Ending::Completion, Ending::Completion);
         let spec = EnvSpec {
             name: params.name.clone(),
             variant: params.variant,
@@ -70,7 +73,7 @@ impl MountainCar {
             n_states: params.discretizer.n_states(),
             max_steps,
             random_start: true,
-            return_bounds: (lo, hi),
+            return_bounds,
             size: format!("1-D valley, {} states", params.discretizer.n_states()),
         };
         MountainCar {

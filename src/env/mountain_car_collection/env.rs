@@ -3,6 +3,7 @@
 
 use super::config::{OnEmpty, Params};
 use super::world::{self, build_world, Terrain, World, N_ITEMS};
+use crate::env::context::Ending;
 use crate::env::variants::BuildEnv;
 use crate::env::{Env, EnvSpec, Labels, Obs, ObsDim, Scene, Step};
 use crate::error::EnvError;
@@ -90,7 +91,6 @@ pub struct MountainCarCollection {
 impl MountainCarCollection {
     /// Builds the template world of a validated variant.
     pub fn new(params: Params) -> Self {
-        let rewards = params.rewards;
         let terrain = Terrain::new(&params.terrain.keypoints, params.terrain.segment_length);
         let park = park_position(&params, &terrain);
         let mut template = build_world(&params, &terrain, park);
@@ -98,15 +98,15 @@ impl MountainCarCollection {
         let world = template.clone();
         let obs = obs_dims(&params, &terrain);
         let max_steps = params.max_steps;
-        let subgoals = (N_ITEMS - 1) as f64;
-        let lo = rewards.step.min(0.0) * max_steps as f64
-            + subgoals * rewards.subgoal.min(0.0)
-            + rewards.completion.min(0.0)
-            + rewards.failure.min(0.0);
-        let hi = rewards.step.max(0.0) * max_steps as f64
-            + subgoals * rewards.subgoal.max(0.0)
-            + rewards.completion.max(0.0)
-            + rewards.failure.max(0.0);
+        // Three subgoal items (the fourth is the delivery); completion and
+        // failure are counted independently (the bound has always been this
+        // loose: a failure never follows a delivery).
+        let return_bounds = params.rewards.return_bounds(
+            max_steps,
+            N_ITEMS - 1,
+            Ending::CompletionAndFailure,
+            Ending::CompletionAndFailure,
+        );
         let size = format!(
             "{:.1} m terrain, {} segments, {} states",
             terrain.x_max - terrain.x_min,
@@ -122,7 +122,7 @@ impl MountainCarCollection {
             n_states: params.discretizer.n_states(),
             max_steps,
             random_start: params.start_x.1 > params.start_x.0,
-            return_bounds: (lo, hi),
+            return_bounds,
             size,
         };
         MountainCarCollection {

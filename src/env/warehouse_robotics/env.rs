@@ -4,6 +4,7 @@
 use super::config::{Params, Physics};
 use super::map::{Map, Station};
 use super::world::{cell_centre, World};
+use crate::env::context::Ending;
 use crate::env::variants::BuildEnv;
 use crate::env::{Env, EnvSpec, Labels, Obs, ObsDim, Scene, Step};
 use crate::error::EnvError;
@@ -384,16 +385,15 @@ impl Env for WarehouseRobotics {
 
 /// The static description of a variant.
 fn make_spec(params: &Params) -> EnvSpec {
-    let rw = params.rewards;
-    let n_sub = (Station::ALL.len() - 1) as f64;
-    let steps = params.max_steps as f64;
-    let lo = rw.step.min(0.0) * steps
-        + n_sub * rw.subgoal.min(0.0)
-        + rw.completion.min(0.0)
-        + rw.failure.min(0.0);
-    let hi = rw.step.max(0.0) * steps
-        + n_sub * rw.subgoal.max(0.0)
-        + rw.completion.max(rw.failure).max(0.0);
+    // Four subgoal stages (the fifth is the delivery). Delivery and battery
+    // failure exclude each other; the lower bound has always counted them
+    // independently (looser), the upper one as one outcome.
+    let return_bounds = params.rewards.return_bounds(
+        params.max_steps,
+        Station::ALL.len() - 1,
+        Ending::CompletionAndFailure,
+        Ending::CompletionOrFailure,
+    );
     let m = &params.map;
     EnvSpec {
         name: params.name.clone(),
@@ -404,7 +404,7 @@ fn make_spec(params: &Params) -> EnvSpec {
         n_states: params.discretizer.n_states(),
         max_steps: params.max_steps,
         random_start: params.start_jitter > 0.0,
-        return_bounds: (lo, hi),
+        return_bounds,
         size: format!(
             "{}x{} floor ({}x{} cells of {} m), rapier2d",
             m.height - 2,
