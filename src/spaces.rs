@@ -39,15 +39,6 @@ impl Obs {
     pub fn is_empty(&self) -> bool {
         self.len == 0
     }
-
-    /// The first non-finite component, if any.
-    pub fn first_non_finite(&self) -> Option<(usize, f64)> {
-        self.as_slice()
-            .iter()
-            .copied()
-            .enumerate()
-            .find(|(_, v)| !v.is_finite())
-    }
 }
 
 impl std::ops::Index<usize> for Obs {
@@ -58,7 +49,7 @@ impl std::ops::Index<usize> for Obs {
 }
 
 /// The labels (atomic propositions) that hold after a step, as indices into
-/// [`EnvSpec::labels`], in the order the environment reports them. The DFA
+/// [`EnvSpec::labels`](crate::env::EnvSpec::labels), in the order the environment reports them. The DFA
 /// consumes them in this order; a label may repeat (e.g. one `factory` per tool).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Labels {

@@ -106,11 +106,6 @@ impl EnvSpec {
         self.actions.len()
     }
 
-    /// The id of a label name.
-    pub fn label_id(&self, name: &str) -> Option<usize> {
-        self.labels.iter().position(|l| l == name)
-    }
-
     /// Names of the labels in `labels`, in order.
     pub fn label_names(&self, labels: &Labels) -> Vec<&str> {
         labels.iter().map(|i| self.labels[i].as_str()).collect()

@@ -60,14 +60,6 @@ impl<T> Variants<T> {
         Ok(Variants { source, target })
     }
 
-    /// Both values by reference.
-    pub fn as_ref(&self) -> Variants<&T> {
-        Variants {
-            source: &self.source,
-            target: &self.target,
-        }
-    }
-
     /// `(variant, value)` pairs, source first.
     pub fn iter(&self) -> impl Iterator<Item = (Variant, &T)> {
         [

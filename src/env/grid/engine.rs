@@ -238,11 +238,6 @@ impl<G: Game> GridEnv<G> {
         &self.game
     }
 
-    /// The validated settings of this variant.
-    pub fn params(&self) -> Params {
-        self.params
-    }
-
     /// The agent's `(x, y)`.
     pub fn position(&self) -> (u16, u16) {
         self.map.coords[self.cell as usize]
@@ -251,11 +246,6 @@ impl<G: Game> GridEnv<G> {
     /// The current inventory.
     pub fn inventory(&self) -> G::Inv {
         self.inv
-    }
-
-    /// Steps taken in this episode.
-    pub fn steps(&self) -> usize {
-        self.steps
     }
 
     /// The tabular index of the current state (equal to `state_index` of the

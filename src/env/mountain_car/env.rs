@@ -27,8 +27,6 @@ pub const GOAL_VELOCITY: f64 = 0.0;
 pub const START_LOW: f64 = -0.6;
 /// See [`START_LOW`].
 pub const START_HIGH: f64 = -0.4;
-/// Gymnasium's `TimeLimit` for `MountainCar-v0`.
-pub const GYMNASIUM_MAX_STEPS: usize = 200;
 
 /// The one label: the goal was reached.
 pub const LABELS: [&str; 1] = ["goal"];
@@ -93,11 +91,6 @@ impl MountainCar {
         self.steps = 0;
         self.done = Some(false);
         self.obs()
-    }
-
-    /// The float64 state `(position, velocity)`.
-    pub fn state(&self) -> (f64, f64) {
-        (self.position, self.velocity)
     }
 
     fn obs(&self) -> Obs {

@@ -86,6 +86,6 @@ pub mod env;
 
 pub use config::{parse, Params, VariantFile};
 pub use env::{
-    gym_step, obs_dims, MountainCar, ACTIONS, FORCE, GOAL_POSITION, GOAL_VELOCITY, GRAVITY,
-    GYMNASIUM_MAX_STEPS, LABELS, MAX_POSITION, MAX_SPEED, MIN_POSITION, START_HIGH, START_LOW,
+    gym_step, obs_dims, MountainCar, ACTIONS, FORCE, GOAL_POSITION, GOAL_VELOCITY, GRAVITY, LABELS,
+    MAX_POSITION, MAX_SPEED, MIN_POSITION, START_HIGH, START_LOW,
 };

@@ -97,9 +97,6 @@ pub struct World {
     /// Everything rapier steps (cloned whole by a reset).
     pub physics: PhysicsState,
     pub rover: RigidBodyHandle,
-    pub rover_collider: ColliderHandle,
-    /// Sensor colliders in collection order.
-    pub item_colliders: [ColliderHandle; N_ITEMS],
     /// Sensor centres `(x, y)` in collection order (f32 values as f64).
     pub item_centres: [(f64, f64); N_ITEMS],
     /// Squared centre distance at which the rover disc overlaps a sensor disc.
@@ -144,19 +141,19 @@ pub fn build_world(p: &Params, t: &Terrain, rover_at: (f64, f64)) -> World {
         &mut bodies,
     );
 
-    // Items: sensor discs centred where the rover's centre passes.
+    // Items: sensor discs centred where the rover's centre passes. Collection
+    // is the exact disc–disc test of `World::overlaps`, not sensor events.
     let xs = [
         p.items.power_cell,
         p.items.sensor_array,
         p.items.data_crystal,
         p.items.base_station,
     ];
-    let mut item_colliders = [ColliderHandle::invalid(); N_ITEMS];
     let mut item_centres = [(0.0, 0.0); N_ITEMS];
     for (k, &x) in xs.iter().enumerate() {
         let c = Vector::new(x as f32, t.rest_y(x, r) as f32);
         item_centres[k] = (c.x as f64, c.y as f64);
-        item_colliders[k] = colliders.insert_with_parent(
+        colliders.insert_with_parent(
             ColliderBuilder::ball(p.items.radius as f32)
                 .sensor(true)
                 .translation(c),
@@ -172,7 +169,7 @@ pub fn build_world(p: &Params, t: &Terrain, rover_at: (f64, f64)) -> World {
             .angular_damping(ph.angular_damping as f32)
             .can_sleep(false),
     );
-    let rover_collider = colliders.insert_with_parent(
+    colliders.insert_with_parent(
         ColliderBuilder::ball(r as f32)
             .mass(ph.mass as f32)
             .friction(ph.friction as f32)
@@ -193,8 +190,6 @@ pub fn build_world(p: &Params, t: &Terrain, rover_at: (f64, f64)) -> World {
     World {
         physics: PhysicsState::new(bodies, colliders, params, gravity),
         rover,
-        rover_collider,
-        item_colliders,
         item_centres,
         trigger_dist2: (reach as f64) * (reach as f64),
         wall_top,

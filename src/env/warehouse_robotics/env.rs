@@ -130,11 +130,6 @@ impl WarehouseRobotics {
         self.battery
     }
 
-    /// Control steps taken in this episode.
-    pub fn steps(&self) -> usize {
-        self.steps
-    }
-
     /// Distance the robot travelled during the last control step, m.
     pub fn last_path(&self) -> f64 {
         self.last_path

@@ -241,11 +241,6 @@ impl Map {
         self.cell(i, j).is_blocked()
     }
 
-    /// Number of floor (non-blocked) cells.
-    pub fn free_cells(&self) -> usize {
-        self.cells.iter().filter(|c| !c.is_blocked()).count()
-    }
-
     /// The station at `(i, j)`, if any.
     pub fn station_at(&self, i: usize, j: usize) -> Option<Station> {
         match self.cell(i, j) {
