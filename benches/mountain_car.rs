@@ -10,7 +10,7 @@
 //! - `mcc/reset_clone` vs `mcc/build_from_scratch`: an episode reset (clone of
 //!   the primed template) against building the world anew.
 //! - `mountain_car/step`: the classic Gymnasium car (compare Gymnasium's
-//!   MountainCar-v0 at about 9 µs per step, RAPIER-NOTES).
+//!   MountainCar-v0 at about 9 µs per step in Python; docs/PHYSICS.md).
 
 use cadent::env::mountain_car_collection::{self, MountainCarCollection};
 use cadent::{Env, EnvConfig, Variant};

@@ -75,7 +75,7 @@ fn checker_passes_on_both_variants() {
         let mut e = cfg.build(v).unwrap();
         let r = check_env(e.as_mut(), CheckOptions::default()).unwrap();
         assert!(r.distinct_starts > 8, "{v}: random starts");
-        assert_eq!(e.spec().obs.len(), 9, "9-D observation (SPEC §3.3)");
+        assert_eq!(e.spec().obs.len(), 9, "9-D observation (paper §5)");
         assert_eq!(e.spec().labels, LABELS);
     }
 }
@@ -521,7 +521,7 @@ fn items_rise_in_altitude_and_scene_draws_them() {
 }
 
 /// With the built-in budget the teacher (the crate's Q-learning on the
-/// product MDP) solves the source task: greedy success >= 0.8 (SPEC).
+/// product MDP) solves the source task: greedy success >= 0.8.
 #[test]
 fn teacher_solves_the_source_task_within_budget() {
     use cadent::learn::teacher::{train_teacher, TeacherOptions};

@@ -64,6 +64,11 @@
 //! observation is the state at delivery).
 //! A non-finite readout is [`EnvError::NonFinite`](crate::error::EnvError::NonFinite).
 //!
+//! A reset clones the variant's primed template world and places the rover:
+//! the episode is bit-identical to one in a world built from scratch. `dt`,
+//! `substeps` and `solver_iterations` change trajectories and are fixed per
+//! environment version (`docs/PHYSICS.md`, sections 2 and 4).
+//!
 //! ## Labels and DFA
 //!
 //! `power_cell`, `sensor_array`, `data_crystal`, `base_station` (each on the
@@ -120,7 +125,8 @@
 //!
 //! ## Version History
 //!
-//! - v0 (cadent 0.1): rapier2d 0.36 (f32, enhanced determinism).
+//! - v0 (cadent 0.1): rapier2d 0.36 (f32, `enhanced-determinism`: the same
+//!   bits on every platform, `docs/PHYSICS.md` section 5).
 
 pub mod config;
 pub mod env;

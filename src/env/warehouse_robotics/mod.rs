@@ -86,6 +86,11 @@
 //! Stations are exact geometric tests on the robot's centre at the end of the
 //! control step (no sensor colliders). Wrong-order visits do nothing.
 //!
+//! A reset clones the variant's primed template world and places the robot:
+//! the episode is bit-identical to one in a world built from scratch. `dt`,
+//! `substeps` and `solver_iterations` change trajectories and are fixed per
+//! environment version (`docs/PHYSICS.md`, sections 2 and 4).
+//!
 //! ## Labels and DFA
 //!
 //! **Labels** (ids in this order): `scanner`, `scan`, `charging_station`,
