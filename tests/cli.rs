@@ -324,6 +324,79 @@ fn envs_lists_every_builtin_environment() {
     }
 }
 
+/// Splits a row of `cadent envs`' table into its cells (columns are joined by
+/// at least two spaces; no cell holds two spaces in a row).
+fn table_cells(line: &str) -> Vec<String> {
+    line.split("  ")
+        .map(str::trim)
+        .filter(|c| !c.is_empty())
+        .map(str::to_string)
+        .collect()
+}
+
+/// Every number `cadent envs` prints is what the environment itself reports:
+/// size, action count, observation length, tabular states, |Q|, the product
+/// and the step limit, for every built-in environment and variant.
+#[test]
+fn envs_table_matches_what_each_environment_reports() {
+    let d = tempfile::tempdir().unwrap();
+    let out = cadent(d.path()).arg("envs").assert().success();
+    let text = String::from_utf8_lossy(&out.get_output().stdout).to_string();
+    let mut lines = text.lines();
+    let header = table_cells(lines.next().unwrap());
+    assert_eq!(
+        header,
+        [
+            "ENV",
+            "VARIANT",
+            "SIZE",
+            "ACTIONS",
+            "OBS",
+            "STATES",
+            "|Q|",
+            "STATES×|Q|",
+            "MAX_STEPS"
+        ]
+    );
+    let mut seen = Vec::new();
+    for line in lines.by_ref().take_while(|l| !l.is_empty()) {
+        let c = table_cells(line);
+        assert_eq!(c.len(), header.len(), "{line}");
+        let cfg = cadent::EnvConfig::load(&c[0], &[]).unwrap();
+        let v = match c[1].as_str() {
+            "source" => cadent::Variant::Source,
+            "target" => cadent::Variant::Target,
+            other => panic!("variant `{other}` in {line}"),
+        };
+        let env = cfg.build(v).unwrap();
+        let s = env.spec();
+        let q = cfg.dfa.n_states();
+        let want = [
+            s.size.clone(),
+            s.n_actions().to_string(),
+            s.obs.len().to_string(),
+            s.n_states.to_string(),
+            q.to_string(),
+            (s.n_states * q).to_string(),
+            s.max_steps.to_string(),
+        ];
+        assert_eq!(c[2..], want, "{line}");
+        seen.push((c[0].clone(), c[1].clone()));
+    }
+    let mut expected: Vec<(String, String)> = cadent::env::registry::env_names()
+        .into_iter()
+        .flat_map(|n| ["source", "target"].map(|v| (n.to_string(), v.to_string())))
+        .collect();
+    expected.sort();
+    seen.sort();
+    assert_eq!(
+        seen, expected,
+        "one row per built-in environment and variant"
+    );
+    let kinds = cadent::env::EnvKind::ALL.map(|k| k.name()).join(", ");
+    assert!(text.contains(&format!("kinds: {kinds}\n")), "{text}");
+}
+
 #[test]
 fn rollout_is_reproducible_and_follows_the_action_list() {
     let d = tempfile::tempdir().unwrap();
@@ -424,4 +497,95 @@ fn render_draws_the_layout_and_a_rollout() {
         .code(2);
     assert!(String::from_utf8_lossy(&out.get_output().stderr).contains(".svg or .png"));
     assert!(!d.path().join("x.jpg").exists());
+}
+
+/// The points of the longest polyline an SVG draws in `stroke` (`#rrggbb`).
+fn polyline_points(svg: &str, stroke: &str) -> Vec<(f64, f64)> {
+    svg.split("<polyline")
+        .skip(1)
+        .map(|p| &p[..p.find("/>").unwrap()])
+        .filter(|p| p.contains(&format!("stroke=\"{stroke}\"")))
+        .map(|p| {
+            let start = p.find("points=\"").unwrap() + "points=\"".len();
+            let end = start + p[start..].find('"').unwrap();
+            p[start..end]
+                .split_whitespace()
+                .map(|xy| {
+                    let (x, y) = xy.split_once(',').unwrap();
+                    (x.parse().unwrap(), y.parse().unwrap())
+                })
+                .collect::<Vec<(f64, f64)>>()
+        })
+        .max_by_key(|p| p.len())
+        .unwrap_or_default()
+}
+
+/// `cadent render ENV --rollout-policy random` draws the path of the very
+/// episode `cadent rollout ENV --policy random` plays with the same seed: one
+/// point for the start and one per step, each the image of the step's `(x, y)`
+/// under one affine map (the chart's axes), to the pixel.
+fn render_draws_the_rollout_of(env: &str, seed: &str) {
+    let d = tempfile::tempdir().unwrap();
+    cadent(d.path())
+        .args(["render", env, "--rollout-policy", "random", "--seed", seed])
+        .args(["--out", "x.svg"])
+        .assert()
+        .success();
+    let svg = std::fs::read_to_string(d.path().join("x.svg")).unwrap();
+    // The rollout is drawn in crimson, RGB(220, 20, 60) (src/plot/render.rs).
+    let path = polyline_points(&svg, "#DC143C");
+    let out = cadent(d.path())
+        .args(["rollout", env, "--policy", "random", "--seed", seed])
+        .assert()
+        .success();
+    let csv = String::from_utf8_lossy(&out.get_output().stdout).to_string();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (ix, iy) = (col("x"), col("y"));
+    let steps: Vec<(f64, f64)> = lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (f[ix].parse().unwrap(), f[iy].parse().unwrap())
+        })
+        .collect();
+    assert!(steps.len() > 10, "{env}: {} steps", steps.len());
+    assert_eq!(
+        path.len(),
+        steps.len() + 1,
+        "{env}: the drawn path has one point per rollout step plus the start"
+    );
+    // Fit the axis maps on the extreme steps, then check every step.
+    let fit = |get: fn(&(f64, f64)) -> f64| {
+        let (lo, hi) = (0..steps.len()).fold((0, 0), |(lo, hi), i| {
+            let v = get(&steps[i]);
+            (
+                if v < get(&steps[lo]) { i } else { lo },
+                if v > get(&steps[hi]) { i } else { hi },
+            )
+        });
+        let span = get(&steps[hi]) - get(&steps[lo]);
+        assert!(span > 0.0, "{env}: the rollout should move along both axes");
+        let a = (get(&path[hi + 1]) - get(&path[lo + 1])) / span;
+        (a, get(&path[lo + 1]) - a * get(&steps[lo]))
+    };
+    let (ax, bx) = fit(|p| p.0);
+    let (ay, by) = fit(|p| p.1);
+    assert!(ax > 0.0 && ay < 0.0, "{env}: x grows right, y grows up");
+    for (t, (&(x, y), &(px, py))) in steps.iter().zip(&path[1..]).enumerate() {
+        assert!(
+            (ax * x + bx - px).abs() <= 1.5 && (ay * y + by - py).abs() <= 1.5,
+            "{env}: step {t} at ({x}, {y}) is drawn at ({px}, {py})"
+        );
+    }
+}
+
+#[test]
+fn render_draws_the_rollout_path_of_a_grid_world() {
+    render_draws_the_rollout_of("dungeon_quest", "3");
+}
+
+#[test]
+fn render_draws_the_rollout_path_of_a_physics_world() {
+    render_draws_the_rollout_of("warehouse_robotics", "5");
 }

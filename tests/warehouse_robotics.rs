@@ -459,6 +459,84 @@ fn reset_is_exact() {
     }
 }
 
+/// A template-clone reset steps bit-identically to a world built really from
+/// scratch: a brand-new environment from the configuration (its own template
+/// and pipeline) is used for other episodes first; then, from the start its
+/// seeded reset draws, a world built anew (no template, never primed) with the
+/// robot placed there by construction is stepped beside it with a new pipeline
+/// and the environment's force protocol, for hundreds of control steps of a
+/// fixed random action sequence (contacts with walls and shelves included).
+#[test]
+fn reset_matches_a_world_built_from_scratch() {
+    // Episodes that do not end (no battery drain, no step limit), so the
+    // comparison runs over the whole action sequence.
+    let long: Vec<String> = Variant::ALL
+        .iter()
+        .flat_map(|v| {
+            [
+                format!("{v}.battery.drain_per_metre=0"),
+                format!("{v}.max_steps=100000"),
+            ]
+        })
+        .collect();
+    let long: Vec<&str> = long.iter().map(String::as_str).collect();
+    let mut rng = ChaCha8Rng::seed_from_u64(23);
+    let actions: Vec<usize> = (0..400).map(|_| rng.random_range(0..5)).collect();
+    for v in Variant::ALL {
+        let (_, mut env) = env_with(&long, v);
+        for ep in 0..3 {
+            env.reset(ep);
+            for &a in &actions[..100] {
+                env.step(a).unwrap();
+            }
+        }
+        let o = env.reset(42);
+        assert!(
+            o[0] != (env.params().map.start.0 as f64 + 0.5) * env.params().cell_size,
+            "{v}: a jittered start"
+        );
+        let mut world = env.fresh_world_at(o[0], o[1]);
+        let mut pipeline = rapier2d::prelude::PhysicsPipeline::new();
+        let p = env.params().physics;
+        let directions = [(0.0, 1.0), (1.0, 0.0), (0.0, -1.0), (-1.0, 0.0), (0.0, 0.0)];
+        let mut touched = false;
+        for (t, &a) in actions.iter().enumerate() {
+            let s = env.step(a).unwrap();
+            assert!(!s.terminated && !s.truncated);
+            let (dx, dy): (f32, f32) = directions[a];
+            let f = p.push_force as f32;
+            let push = a != NOOP;
+            let body = world.robot_mut();
+            body.reset_forces(false);
+            if push {
+                body.add_force(rapier2d::prelude::Vector::new(dx * f, dy * f), true);
+            }
+            for k in 0..p.substeps {
+                if push && k == p.push_steps {
+                    world.robot_mut().reset_forces(false);
+                }
+                world.physics.step(&mut pipeline);
+            }
+            let (pos, vel) = (world.robot().translation(), world.robot().linvel());
+            let fresh = [pos.x as f64, pos.y as f64, vel.x as f64, vel.y as f64];
+            for (i, w) in fresh.iter().enumerate() {
+                assert_eq!(
+                    s.obs[i].to_bits(),
+                    w.to_bits(),
+                    "{v}: step {t}, {}: template clone {} vs world built from scratch {w}",
+                    env.spec().obs[i].name,
+                    s.obs[i]
+                );
+            }
+            touched |= s.obs[11] < 0.01;
+        }
+        assert!(
+            touched,
+            "{v}: the sequence should push the robot against a wall"
+        );
+    }
+}
+
 /// Runs `steps` random control steps, checking every value and that the
 /// robot never leaves the floor. Returns the largest speed component seen
 /// relative to the declared bound.

@@ -135,8 +135,9 @@ impl WarehouseRobotics {
         self.last_path
     }
 
-    /// Resets with a world rebuilt from scratch instead of the template clone.
-    /// Only for tests that prove the clone exact; slower than [`Env::reset`].
+    /// Rebuilds the template (and the pipeline) from the parameters, then
+    /// resets from it: the cost a template clone saves (benches), and the
+    /// same episode (tests). Slower than [`Env::reset`].
     #[doc(hidden)]
     pub fn reset_rebuilt(&mut self, seed: u64) -> Obs {
         self.template = World::build(
@@ -146,6 +147,14 @@ impl WarehouseRobotics {
         );
         self.pipeline = PhysicsPipeline::new();
         self.reset(seed)
+    }
+
+    /// A world built from scratch (no template, not primed) with the robot at
+    /// rest at `(x, y)`, as a reset that starts there would place it (for
+    /// exactness tests: step it beside the environment).
+    pub fn fresh_world_at(&self, x: f64, y: f64) -> World {
+        let p = &self.params;
+        World::build_at(&p.map, p.cell_size, &p.physics, (x, y))
     }
 
     /// The map cell containing `(x, y)`, clamped to the map.

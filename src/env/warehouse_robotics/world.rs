@@ -24,8 +24,17 @@ pub struct World {
 
 impl World {
     /// Builds the world of `map` with the robot at rest at the centre of the
-    /// start cell, and primes it (one collision-detection pass, no motion).
+    /// start cell, and primes it (one collision-detection pass, no motion):
+    /// the template of every episode.
     pub fn build(map: &Map, cell: f64, p: &Physics) -> World {
+        let mut world = World::build_at(map, cell, p, cell_centre(map.start, cell));
+        world.physics.prime();
+        world
+    }
+
+    /// Builds the world of `map` from scratch with the robot at rest at
+    /// `start` (m), not primed: what a reset's template clone must equal.
+    pub fn build_at(map: &Map, cell: f64, p: &Physics, start: (f64, f64)) -> World {
         let params = IntegrationParameters {
             dt: p.dt as f32,
             num_solver_iterations: p.solver_iterations,
@@ -33,7 +42,6 @@ impl World {
         };
         let mut bodies = RigidBodySet::new();
         let mut colliders = ColliderSet::new();
-        let start = cell_centre(map.start, cell);
         let robot = bodies.insert(
             RigidBodyBuilder::dynamic()
                 .translation(Vector::new(start.0 as f32, start.1 as f32))
@@ -65,12 +73,10 @@ impl World {
                     .restitution(p.restitution as f32),
             );
         }
-        let mut world = World {
+        World {
             physics: PhysicsState::new(bodies, colliders, params, GRAVITY),
             robot,
-        };
-        world.physics.prime();
-        world
+        }
     }
 
     /// The robot body.
