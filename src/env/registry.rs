@@ -7,8 +7,6 @@
 
 use crate::env::context::EnvContext;
 use crate::env::variants::{BuildEnv, Variants};
-use crate::env::{blind_craftsman, dungeon_quest, mountain_car};
-use crate::env::{mountain_car_collection, warehouse_robotics};
 use crate::env::{Env, Variant};
 use crate::error::{ConfigError, Result};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
@@ -48,7 +46,7 @@ pub const ENVIRONMENTS: &[Environment] = &[
             map!("blind_craftsman_source.txt"),
             map!("blind_craftsman_target.txt"),
         ],
-        parse: |ctx| factory(blind_craftsman::parse(ctx)),
+        parse: |ctx| factory(super::blind_craftsman::parse(ctx)),
     },
     // Grid maze: key, chest/sword, shield, dragon (paper §5).
     Environment {
@@ -58,28 +56,28 @@ pub const ENVIRONMENTS: &[Environment] = &[
             map!("dungeon_quest_source.txt"),
             map!("dungeon_quest_target.txt"),
         ],
-        parse: |ctx| factory(dungeon_quest::parse(ctx)),
+        parse: |ctx| factory(super::dungeon_quest::parse(ctx)),
     },
     // rapier2d rover on hilly terrain collecting parts (paper §5).
     Environment {
         name: "mountain_car_collection",
         file: include_str!("../../envs/mountain_car_collection.toml"),
         maps: &[],
-        parse: |ctx| factory(mountain_car_collection::parse(ctx)),
+        parse: |ctx| factory(super::mountain_car_collection::parse(ctx)),
     },
     // rapier2d top-down robot in a warehouse (paper §5).
     Environment {
         name: "warehouse_robotics",
         file: include_str!("../../envs/warehouse_robotics.toml"),
         maps: &[map!("warehouse_source.txt"), map!("warehouse_target.txt")],
-        parse: |ctx| factory(warehouse_robotics::parse(ctx)),
+        parse: |ctx| factory(super::warehouse_robotics::parse(ctx)),
     },
     // Gymnasium MountainCar-v0, exactly.
     Environment {
         name: "mountain_car",
         file: include_str!("../../envs/mountain_car.toml"),
         maps: &[],
-        parse: |ctx| factory(mountain_car::parse(ctx)),
+        parse: |ctx| factory(super::mountain_car::parse(ctx)),
     },
 ];
 
