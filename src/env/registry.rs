@@ -104,6 +104,7 @@ pub trait EnvFactory: Send + Sync {
 pub struct EnvKind(u8);
 
 const N: usize = ENVIRONMENTS.len();
+const _: () = assert!(N <= u8::MAX as usize, "EnvKind holds a row index in a u8");
 
 /// Every kind's name, in row order (what an unknown `env.kind` is told).
 const NAMES: [&str; N] = {
