@@ -25,8 +25,8 @@
 use super::map::{Map, Tile};
 use crate::env::context::{Ending, EnvContext, Rewards};
 use crate::env::{Env, EnvSpec, Labels, Obs, ObsDim, Scene, Step, Variant, MAX_OBS};
-// `Obs`'s fields are private to `crate::env`, which this module is inside;
-// the engine writes them in place (see `GridEnv::obs`).
+// `Obs`'s fields are `pub(crate)` (crate::spaces): the engine writes them in
+// place (see `GridEnv::obs`).
 use crate::error::{ConfigError, EnvError};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
