@@ -359,7 +359,7 @@ fn the_parser_reads_merged_labels_and_escapes() {
 #[test]
 fn dot_export_is_the_environments_dfa_for_every_builtin() {
     let d = tempfile::tempdir().unwrap();
-    let names = cadent::builtin::env_names();
+    let names = cadent::env::registry::env_names();
     assert!(names.len() >= 5, "{names:?}");
     for name in names {
         let cfg = EnvConfig::load(name, &[]).unwrap();
@@ -439,7 +439,7 @@ fn the_dfa_dot_a_teacher_writes_is_the_exported_one() {
 #[ignore = "bug: dfa::Dfa::to_dot writes state names into quoted DOT strings without escaping; a state named `the \"start\"` gives `label=\"the \"start\"\"`, which is not valid DOT"]
 fn dot_export_escapes_state_names() {
     let d = tempfile::tempdir().unwrap();
-    let text = cadent::builtin::env_file("dungeon_quest")
+    let text = cadent::env::registry::env_file("dungeon_quest")
         .unwrap()
         .1
         .replace("\"start\"", "\"the \\\"start\\\" \\\\ here\"");

@@ -3,11 +3,10 @@
 //! rejection of bad files and maps.
 
 use cadent::config::{EnvConfig, EnvContext, Origin};
+use cadent::env::blind_craftsman::{self, BlindCraftsman};
 use cadent::env::checker::{check_env, CheckOptions};
-use cadent::env::grid::{
-    blind_craftsman, dungeon_quest, map::Map, BlindCraftsman, DungeonQuest, Game, GridEnv,
-    INTERACT, NOOP,
-};
+use cadent::env::dungeon_quest::{self, DungeonQuest};
+use cadent::env::grid::{map::Map, Game, GridEnv, INTERACT, NOOP};
 use cadent::env::{Env, Obs, Step, Variant};
 use cadent::error::Error;
 use rand::{Rng, SeedableRng};
@@ -720,7 +719,7 @@ fn slip_replaces_a_share_of_moves_by_a_random_direction() {
         map.push('\n');
     }
     std::fs::write(dir.path().join("room.txt"), map).unwrap();
-    let text = cadent::builtin::env_file(DQ).unwrap().1;
+    let text = cadent::env::registry::env_file(DQ).unwrap().1;
     let path = dir.path().join("dq.toml");
     std::fs::write(&path, text).unwrap();
     let sets = vec![

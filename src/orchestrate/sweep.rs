@@ -168,7 +168,7 @@ fn value_configs(
         o.push(format!("{key}={v}"));
         let text = match &source {
             crate::config::Origin::Builtin(n) => {
-                crate::builtin::env_file(n).map(|x| x.1.to_string())
+                crate::env::registry::env_file(n).map(|x| x.1.to_string())
             }
             crate::config::Origin::Path(p) => std::fs::read_to_string(p).ok(),
         }
