@@ -1,5 +1,5 @@
 //! Each built-in teacher solves its source task within the default budget,
-//! and its distilled knowledge has the shape SPEC §2 defines.
+//! and its distilled knowledge has the shape docs/METHODS.md §3 defines.
 
 use cadent::config::EnvConfig;
 use cadent::learn::{train_teacher, TeacherOptions, TrainedTeacher};

@@ -52,7 +52,7 @@ pub struct UpdateInfo {
     pub trust: f64,
     /// Automaton reward r_AD (0 when q = q').
     pub r_ad: f64,
-    /// Policy term g_PD[a].
+    /// Policy term `g_PD[a]`.
     pub g_pd: f64,
     /// `ad_blend` weight w (None for other methods or when q = q').
     pub blend_w: Option<f64>,

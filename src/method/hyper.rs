@@ -4,7 +4,7 @@
 //! From this one list come the validated [`Transfer`] values a learner uses,
 //! the [`TransferOverride`] of a per-method `[transfer.<table>]`, the range
 //! checks, and the tuning space. Adding a hyperparameter is one line in
-//! [`hyperparameters!`] below (plus its default in each environment file's
+//! `hyperparameters!` below (plus its default in each environment file's
 //! `[transfer]` table, where every value is required).
 //!
 //! An environment file's `[transfer]` holds the shared values and optional
