@@ -10,9 +10,9 @@
 //! - `mcc/reset_clone` vs `mcc/build_from_scratch`: an episode reset (clone of
 //!   the primed template) against building the world anew.
 //! - `mountain_car/step`: the classic Gymnasium car (compare Gymnasium's
-//!   MountainCar-v0 at about 9 µs per step, RAPIER-NOTES).
+//!   MountainCar-v0 at about 9 µs per step in Python; docs/PHYSICS.md).
 
-use cadent::env::mountain_car_collection::from_context;
+use cadent::env::mountain_car_collection::{self, MountainCarCollection};
 use cadent::{Env, EnvConfig, Variant};
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use rapier2d::prelude::{PhysicsPipeline, Vector};
@@ -33,7 +33,8 @@ fn mcc(c: &mut Criterion) {
     let cfg = EnvConfig::load("mountain_car_collection", &[]).unwrap();
     let mut g = c.benchmark_group("mcc");
     for v in Variant::ALL {
-        let mut env = from_context(&cfg.context(), v).unwrap();
+        let params = mountain_car_collection::parse(&cfg.context()).unwrap();
+        let mut env = MountainCarCollection::new(params.take(v));
         let mut seed = 0;
         let mut o = env.reset(seed);
         g.bench_function(format!("env_step/{v}"), |b| {
@@ -55,7 +56,7 @@ fn mcc(c: &mut Criterion) {
         let mut pipeline = PhysicsPipeline::new();
         g.bench_function(format!("bare_pipeline/{v}"), |b| {
             b.iter(|| {
-                let body = &mut world.sets.bodies[world.rover];
+                let body = &mut world.physics.bodies[world.rover];
                 let (x, vx) = (body.translation().x as f64, body.linvel().x as f64);
                 body.reset_forces(false);
                 let a = pump(x, vx);
@@ -63,9 +64,9 @@ fn mcc(c: &mut Criterion) {
                     body.add_force(Vector::new((a as f32 - 1.0) * force, 0.0), true);
                 }
                 for _ in 0..substeps {
-                    world.step(&mut pipeline);
+                    world.physics.step(&mut pipeline);
                 }
-                black_box(world.sets.bodies[world.rover].translation());
+                black_box(world.physics.bodies[world.rover].translation());
             })
         });
 

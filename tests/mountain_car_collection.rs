@@ -2,7 +2,7 @@
 //! resets, collection order, battery, and the underpowered engine.
 
 use cadent::env::checker::{check_env, CheckOptions};
-use cadent::env::mountain_car_collection::{from_context, MountainCarCollection, LABELS};
+use cadent::env::mountain_car_collection::{self, MountainCarCollection, LABELS};
 use cadent::{Env, EnvConfig, Obs, Step, Variant};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -17,7 +17,12 @@ fn config(overrides: &[&str]) -> cadent::Result<EnvConfig> {
 }
 
 fn env(v: Variant, overrides: &[&str]) -> MountainCarCollection {
-    from_context(&config(overrides).unwrap().context(), v).unwrap()
+    let cfg = config(overrides).unwrap();
+    MountainCarCollection::new(
+        mountain_car_collection::parse(&cfg.context())
+            .unwrap()
+            .take(v),
+    )
 }
 
 /// Pushes along the velocity (left when at rest): the textbook momentum policy.
@@ -70,7 +75,7 @@ fn checker_passes_on_both_variants() {
         let mut e = cfg.build(v).unwrap();
         let r = check_env(e.as_mut(), CheckOptions::default()).unwrap();
         assert!(r.distinct_starts > 8, "{v}: random starts");
-        assert_eq!(e.spec().obs.len(), 9, "9-D observation (SPEC §3.3)");
+        assert_eq!(e.spec().obs.len(), 9, "9-D observation (paper §5)");
         assert_eq!(e.spec().labels, LABELS);
     }
 }
@@ -157,7 +162,7 @@ fn reset_is_exact() {
                 // Delivery ends the control step at the substep it happens.
                 break;
             }
-            let b = &mut world.sets.bodies[world.rover];
+            let b = &mut world.physics.bodies[world.rover];
             b.reset_forces(false);
             if act != NONE {
                 b.add_force(
@@ -166,7 +171,7 @@ fn reset_is_exact() {
                 );
             }
             for _ in 0..substeps {
-                world.step(&mut pipeline);
+                world.physics.step(&mut pipeline);
             }
             let w = world.rover_state();
             for (i, wi) in w.iter().enumerate() {
@@ -516,7 +521,7 @@ fn items_rise_in_altitude_and_scene_draws_them() {
 }
 
 /// With the built-in budget the teacher (the crate's Q-learning on the
-/// product MDP) solves the source task: greedy success >= 0.8 (SPEC).
+/// product MDP) solves the source task: greedy success >= 0.8.
 #[test]
 fn teacher_solves_the_source_task_within_budget() {
     use cadent::learn::teacher::{train_teacher, TeacherOptions};

@@ -6,13 +6,27 @@
 //! truncated (step limit) are distinct. Every environment also maps its
 //! observation to a tabular index ([`Env::state_index`]); the grid worlds do so
 //! natively, the physics worlds through a [`crate::discretize::Discretizer`].
+//!
+//! Every environment is a folder with the same files: `mod.rs` (the
+//! specification, in Gymnasium's sections), `config.rs` (the raw
+//! `[source]`/`[target]` table `VariantFile`, validated into `Params`),
+//! `env.rs` (the [`Env`] implementation) and, for the rapier worlds,
+//! `world.rs` (on [`rapier::PhysicsState`]). Its parser receives an
+//! [`context::EnvContext`] and returns both variants ([`variants::Variants`]);
+//! [`registry`] has one row per environment. `docs/ADDING_AN_ENVIRONMENT.md`
+//! walks through adding one.
 
 pub mod checker;
 pub mod context;
 pub mod grid;
+pub mod rapier;
+pub mod registry;
+pub mod variants;
+
+pub mod blind_craftsman;
+pub mod dungeon_quest;
 pub mod mountain_car;
 pub mod mountain_car_collection;
-pub mod registry;
 pub mod warehouse_robotics;
 
 pub use registry::{EnvFactory, EnvKind};
@@ -80,7 +94,8 @@ pub struct EnvSpec {
     /// expects different seeds to give different starts).
     pub random_start: bool,
     /// Lower and upper bound on any return-to-go (and so on any Q-value a
-    /// correct learner can reach): used to flag diverging Q-tables.
+    /// correct learner can reach): used to flag diverging Q-tables. Computed
+    /// by [`Rewards::return_bounds`](crate::env::context::Rewards::return_bounds).
     pub return_bounds: (f64, f64),
     /// A short human-readable size, e.g. `25x25 grid`.
     pub size: String,
@@ -89,11 +104,6 @@ pub struct EnvSpec {
 impl EnvSpec {
     pub fn n_actions(&self) -> usize {
         self.actions.len()
-    }
-
-    /// The id of a label name.
-    pub fn label_id(&self, name: &str) -> Option<usize> {
-        self.labels.iter().position(|l| l == name)
     }
 
     /// Names of the labels in `labels`, in order.

@@ -23,10 +23,10 @@
 //! index in `0..n_states` is a reachable state and vice versa.
 
 use super::map::{Map, Tile};
-use crate::env::context::{EnvContext, Rewards};
+use crate::env::context::{Ending, EnvContext, Rewards};
 use crate::env::{Env, EnvSpec, Labels, Obs, ObsDim, Scene, Step, Variant, MAX_OBS};
-// `Obs`'s fields are private to `crate::env`, which this module is inside;
-// the engine writes them in place (see `GridEnv::obs`).
+// `Obs`'s fields are `pub(crate)` (crate::spaces): the engine writes them in
+// place (see `GridEnv::obs`).
 use crate::error::{ConfigError, EnvError};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -101,9 +101,9 @@ pub trait Game: Clone + Send + Sync + 'static {
     fn failing_words(&self) -> Vec<Vec<&'static str>>;
 }
 
-/// Validated variant settings shared by both games.
+/// The validated variant settings every grid game shares.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Settings {
+pub struct Params {
     /// Step limit.
     pub max_steps: usize,
     /// Probability that a movement action is replaced by a random direction, in [0, 1).
@@ -119,7 +119,7 @@ enum Phase {
     Over,
 }
 
-/// A grid-world environment: one map, one game, one variant's settings.
+/// A grid-world environment: one map, one game, one variant's settings ([`Params`]).
 ///
 /// Cloning is cheap (the map and spec are shared) and copies the whole
 /// dynamic state, including the random generator, so a clone continues
@@ -130,7 +130,7 @@ pub struct GridEnv<G: Game> {
     map: Arc<Map>,
     game: G,
     rewards: Rewards,
-    settings: Settings,
+    params: Params,
     n_inv: usize,
     /// Cell id → `[x, y]` as observation values.
     xy: Arc<[[f64; 2]]>,
@@ -152,7 +152,7 @@ impl<G: Game> GridEnv<G> {
         variant: Variant,
         map: Map,
         game: G,
-        settings: Settings,
+        params: Params,
     ) -> Result<Self, ConfigError> {
         let (name, rewards, file) = (&ctx.name, ctx.rewards, &ctx.label);
         let key = format!("{variant}.map");
@@ -184,17 +184,14 @@ impl<G: Game> GridEnv<G> {
             ObsDim::new("y", 0.0, (map.height - 1) as f64, "cell"),
         ];
         obs.extend(game.obs_dims());
-        let n_sub = game.max_subgoals() as f64;
-        let steps = settings.max_steps as f64;
-        let r = rewards;
-        let mut end_lo = r.completion.min(0.0);
-        let mut end_hi = r.completion.max(0.0);
-        if game.can_fail() {
-            end_lo = end_lo.min(r.failure);
-            end_hi = end_hi.max(r.failure);
-        }
-        let lo = r.step.min(0.0) * steps + r.subgoal.min(0.0) * n_sub + end_lo;
-        let hi = r.step.max(0.0) * steps + r.subgoal.max(0.0) * n_sub + end_hi;
+        // One outcome ends an episode: completion, or failure if the game has it.
+        let ending = if game.can_fail() {
+            Ending::CompletionOrFailure
+        } else {
+            Ending::Completion
+        };
+        let return_bounds =
+            rewards.return_bounds(params.max_steps, game.max_subgoals(), ending, ending);
         let spec = EnvSpec {
             name: name.to_string(),
             variant,
@@ -202,9 +199,9 @@ impl<G: Game> GridEnv<G> {
             labels: game.labels().iter().map(|s| s.to_string()).collect(),
             obs,
             n_states,
-            max_steps: settings.max_steps,
-            random_start: settings.random_start && map.floor_cells.len() > 1,
-            return_bounds: (lo, hi),
+            max_steps: params.max_steps,
+            random_start: params.random_start && map.floor_cells.len() > 1,
+            return_bounds,
             size: format!("{}x{} grid, {}", map.width, map.height, game.size_note()),
         };
         let inv = game.start();
@@ -221,7 +218,7 @@ impl<G: Game> GridEnv<G> {
             inv,
             game,
             rewards,
-            settings,
+            params,
             n_inv,
             xy,
             obs,
@@ -241,11 +238,6 @@ impl<G: Game> GridEnv<G> {
         &self.game
     }
 
-    /// The validated settings.
-    pub fn settings(&self) -> Settings {
-        self.settings
-    }
-
     /// The agent's `(x, y)`.
     pub fn position(&self) -> (u16, u16) {
         self.map.coords[self.cell as usize]
@@ -254,11 +246,6 @@ impl<G: Game> GridEnv<G> {
     /// The current inventory.
     pub fn inventory(&self) -> G::Inv {
         self.inv
-    }
-
-    /// Steps taken in this episode.
-    pub fn steps(&self) -> usize {
-        self.steps
     }
 
     /// The tabular index of the current state (equal to `state_index` of the
@@ -338,7 +325,7 @@ impl<G: Game> Env for GridEnv<G> {
 
     fn reset(&mut self, seed: u64) -> Obs {
         self.rng = ChaCha8Rng::seed_from_u64(seed);
-        self.cell = if self.settings.random_start {
+        self.cell = if self.params.random_start {
             let f = &self.map.floor_cells;
             f[self.rng.random_range(0..f.len())]
         } else {
@@ -365,7 +352,7 @@ impl<G: Game> Env for GridEnv<G> {
         let mut terminated = false;
         if action < NOOP {
             let mut dir = action;
-            if self.settings.slip > 0.0 && self.rng.random::<f64>() < self.settings.slip {
+            if self.params.slip > 0.0 && self.rng.random::<f64>() < self.params.slip {
                 dir = self.rng.random_range(0..4);
             }
             self.cell = self.map.next[self.cell as usize][dir];
@@ -395,7 +382,7 @@ impl<G: Game> Env for GridEnv<G> {
             }
         }
         self.steps += 1;
-        let truncated = !terminated && self.steps >= self.settings.max_steps;
+        let truncated = !terminated && self.steps >= self.params.max_steps;
         if terminated || truncated {
             self.phase = Phase::Over;
         }

@@ -1,7 +1,9 @@
-//! The rapier2d world of Mountain Car Collection: terrain polyline, rover,
-//! sensor colliders, and the primed template that resets clone.
+//! The rapier2d world of Mountain Car Collection: terrain polyline, rover and
+//! sensor colliders on a [`PhysicsState`]; the environment primes one as the
+//! template that resets clone (`docs/PHYSICS.md`).
 
 use super::config::Params;
+use crate::env::rapier::PhysicsState;
 use rapier2d::prelude::*;
 
 /// Number of items (power cell, sensor array, data crystal, base station).
@@ -89,30 +91,12 @@ impl Terrain {
     }
 }
 
-/// Everything rapier steps, cloneable as one template.
-#[derive(Clone)]
-pub struct Sets {
-    pub bodies: RigidBodySet,
-    pub colliders: ColliderSet,
-    pub islands: IslandManager,
-    pub broad_phase: DefaultBroadPhase,
-    pub narrow_phase: NarrowPhase,
-    pub impulse_joints: ImpulseJointSet,
-    pub multibody_joints: MultibodyJointSet,
-    pub soft_bodies: SoftBodySet,
-    pub ccd: CCDSolver,
-}
-
-/// A built world: the sets, the constants of one variant and the handles.
+/// A built world: the rapier state of one variant and the handles.
 #[derive(Clone)]
 pub struct World {
-    pub sets: Sets,
-    pub params: IntegrationParameters,
-    pub gravity: Vector,
+    /// Everything rapier steps (cloned whole by a reset).
+    pub physics: PhysicsState,
     pub rover: RigidBodyHandle,
-    pub rover_collider: ColliderHandle,
-    /// Sensor colliders in collection order.
-    pub item_colliders: [ColliderHandle; N_ITEMS],
     /// Sensor centres `(x, y)` in collection order (f32 values as f64).
     pub item_centres: [(f64, f64); N_ITEMS],
     /// Squared centre distance at which the rover disc overlaps a sensor disc.
@@ -157,19 +141,19 @@ pub fn build_world(p: &Params, t: &Terrain, rover_at: (f64, f64)) -> World {
         &mut bodies,
     );
 
-    // Items: sensor discs centred where the rover's centre passes.
+    // Items: sensor discs centred where the rover's centre passes. Collection
+    // is the exact disc–disc test of `World::overlaps`, not sensor events.
     let xs = [
         p.items.power_cell,
         p.items.sensor_array,
         p.items.data_crystal,
         p.items.base_station,
     ];
-    let mut item_colliders = [ColliderHandle::invalid(); N_ITEMS];
     let mut item_centres = [(0.0, 0.0); N_ITEMS];
     for (k, &x) in xs.iter().enumerate() {
         let c = Vector::new(x as f32, t.rest_y(x, r) as f32);
         item_centres[k] = (c.x as f64, c.y as f64);
-        item_colliders[k] = colliders.insert_with_parent(
+        colliders.insert_with_parent(
             ColliderBuilder::ball(p.items.radius as f32)
                 .sensor(true)
                 .translation(c),
@@ -185,7 +169,7 @@ pub fn build_world(p: &Params, t: &Terrain, rover_at: (f64, f64)) -> World {
             .angular_damping(ph.angular_damping as f32)
             .can_sleep(false),
     );
-    let rover_collider = colliders.insert_with_parent(
+    colliders.insert_with_parent(
         ColliderBuilder::ball(r as f32)
             .mass(ph.mass as f32)
             .friction(ph.friction as f32)
@@ -202,23 +186,10 @@ pub fn build_world(p: &Params, t: &Terrain, rover_at: (f64, f64)) -> World {
     };
 
     let reach = r as f32 + p.items.radius as f32;
+    let gravity = Vector::new(0.0, -(ph.gravity as f32));
     World {
-        sets: Sets {
-            bodies,
-            colliders,
-            islands: IslandManager::new(),
-            broad_phase: DefaultBroadPhase::new(),
-            narrow_phase: NarrowPhase::new(),
-            impulse_joints: ImpulseJointSet::new(),
-            multibody_joints: MultibodyJointSet::new(),
-            soft_bodies: SoftBodySet::new(),
-            ccd: CCDSolver::new(),
-        },
-        params,
-        gravity: Vector::new(0.0, -(ph.gravity as f32)),
+        physics: PhysicsState::new(bodies, colliders, params, gravity),
         rover,
-        rover_collider,
-        item_colliders,
         item_centres,
         trigger_dist2: (reach as f64) * (reach as f64),
         wall_top,
@@ -226,47 +197,10 @@ pub fn build_world(p: &Params, t: &Terrain, rover_at: (f64, f64)) -> World {
 }
 
 impl World {
-    /// Runs one collision-detection pass without motion, so that the first
-    /// physics step after a clone is as cheap as any other ("primed" template).
-    pub fn prime(&mut self) {
-        let s = &mut self.sets;
-        CollisionPipeline::new().step(
-            self.params.prediction_distance(),
-            &mut s.islands,
-            &mut s.broad_phase,
-            &mut s.narrow_phase,
-            &mut s.bodies,
-            &mut s.colliders,
-            &(),
-            &(),
-        );
-    }
-
-    /// One physics step.
-    #[inline]
-    pub fn step(&mut self, pipeline: &mut PhysicsPipeline) {
-        let s = &mut self.sets;
-        pipeline.step(
-            self.gravity,
-            &self.params,
-            &mut s.islands,
-            &mut s.broad_phase,
-            &mut s.narrow_phase,
-            &mut s.bodies,
-            &mut s.colliders,
-            &mut s.impulse_joints,
-            &mut s.multibody_joints,
-            &mut s.soft_bodies,
-            &mut s.ccd,
-            &(),
-            &(),
-        );
-    }
-
     /// Rover `(x, y, vx, vy, angular velocity)` as f64.
     #[inline]
     pub fn rover_state(&self) -> [f64; 5] {
-        let b = &self.sets.bodies[self.rover];
+        let b = &self.physics.bodies[self.rover];
         let t = b.translation();
         let v = b.linvel();
         [

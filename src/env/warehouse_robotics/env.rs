@@ -1,16 +1,45 @@
 //! [`WarehouseRobotics`]: the [`Env`] implementation (see the module
 //! documentation of [`super`] for the specification).
 
-use super::config::VariantConfig;
-use super::map::Station;
-use super::world::{cell_centre, Sim};
-use super::{obs_dims, ACTIONS, LABELS, N_OBS};
-use crate::env::{Env, EnvSpec, Labels, Obs, Scene, Step};
+use super::config::{Params, Physics};
+use super::map::{Map, Station};
+use super::world::{cell_centre, World};
+use crate::env::context::Ending;
+use crate::env::variants::BuildEnv;
+use crate::env::{Env, EnvSpec, Labels, Obs, ObsDim, Scene, Step};
 use crate::error::EnvError;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rapier2d::prelude::{PhysicsPipeline, Vector};
-use std::sync::Arc;
+
+/// Action names, in action-id order.
+pub const ACTIONS: [&str; 5] = ["north", "east", "south", "west", "noop"];
+/// Label names, in label-id order (= workflow order, = [`Station`] order).
+pub const LABELS: [&str; 5] = ["scanner", "scan", "charging_station", "item", "deliver"];
+/// Observation length.
+pub const N_OBS: usize = 12;
+
+/// The observation components of a variant, with their bounds.
+pub fn obs_dims(map: &Map, cell: f64, p: &Physics) -> Vec<ObsDim> {
+    let w = map.width as f64 * cell;
+    let h = map.height as f64 * cell;
+    let diag = w.hypot(h);
+    let v = p.terminal_speed();
+    vec![
+        ObsDim::new("x", 0.0, w, "m"),
+        ObsDim::new("y", 0.0, h, "m"),
+        ObsDim::new("vx", -v, v, "m/s"),
+        ObsDim::new("vy", -v, v, "m/s"),
+        ObsDim::new("battery", 0.0, 1.0, "fraction"),
+        ObsDim::new("has_scanner", 0.0, 1.0, "flag"),
+        ObsDim::new("scanned", 0.0, 1.0, "flag"),
+        ObsDim::new("scanner_returned", 0.0, 1.0, "flag"),
+        ObsDim::new("has_item", 0.0, 1.0, "flag"),
+        ObsDim::new("next_station_distance", 0.0, diag, "m"),
+        ObsDim::new("charger_distance", 0.0, diag, "m"),
+        ObsDim::new("clearance", 0.0, cell - p.robot_radius, "m"),
+    ]
+}
 
 /// Workflow stage: how many stations of `R → S → I → C → P → D` are done.
 /// Mirrors the default DFA (`start`, `has_scanner`, `scanned`, `returned`,
@@ -31,12 +60,12 @@ enum Status {
 
 /// The warehouse robot environment of one variant.
 pub struct WarehouseRobotics {
-    cfg: Arc<VariantConfig>,
+    params: Params,
     spec: EnvSpec,
     /// The primed world every episode starts from.
-    template: Sim,
+    template: World,
     /// The world of the current episode.
-    sim: Sim,
+    world: World,
     /// rapier's workspace, reused across steps and episodes.
     pipeline: PhysicsPipeline,
     /// Station centres, m, by `Station as usize`.
@@ -53,14 +82,14 @@ pub struct WarehouseRobotics {
 
 impl WarehouseRobotics {
     /// Builds the world of a validated variant (and its primed template).
-    pub fn new(cfg: Arc<VariantConfig>) -> Self {
-        let template = Sim::build(&cfg.map, cfg.cell_size, &cfg.physics);
-        let spec = make_spec(&cfg);
-        let cell = cfg.cell_size;
-        let station_pos = Station::ALL.map(|s| cell_centre(cfg.map.station(s), cell));
-        let start_pos = cell_centre(cfg.map.start, cell);
+    pub fn new(params: Params) -> Self {
+        let template = World::build(&params.map, params.cell_size, &params.physics);
+        let spec = make_spec(&params);
+        let cell = params.cell_size;
+        let station_pos = Station::ALL.map(|s| cell_centre(params.map.station(s), cell));
+        let start_pos = cell_centre(params.map.start, cell);
         WarehouseRobotics {
-            sim: template.clone(),
+            world: template.clone(),
             template,
             spec,
             pipeline: PhysicsPipeline::new(),
@@ -68,27 +97,27 @@ impl WarehouseRobotics {
             start_pos,
             status: Status::NotReset,
             steps: 0,
-            battery: cfg.battery.initial,
+            battery: params.battery.initial,
             stage: 0,
             last_path: 0.0,
-            cfg,
+            params,
         }
     }
 
-    /// The validated configuration of this variant.
-    pub fn config(&self) -> &VariantConfig {
-        &self.cfg
+    /// The validated parameters of this variant.
+    pub fn params(&self) -> &Params {
+        &self.params
     }
 
     /// The primed template world (benches step a clone of it with a bare
     /// `PhysicsPipeline` to measure the environment's overhead).
-    pub fn template(&self) -> &Sim {
+    pub fn template(&self) -> &World {
         &self.template
     }
 
     /// The current world.
-    pub fn sim(&self) -> &Sim {
-        &self.sim
+    pub fn world(&self) -> &World {
+        &self.world
     }
 
     /// Workflow stage `0..=5` (see [`STAGE_DONE`]).
@@ -101,29 +130,37 @@ impl WarehouseRobotics {
         self.battery
     }
 
-    /// Control steps taken in this episode.
-    pub fn steps(&self) -> usize {
-        self.steps
-    }
-
     /// Distance the robot travelled during the last control step, m.
     pub fn last_path(&self) -> f64 {
         self.last_path
     }
 
-    /// Resets with a world rebuilt from scratch instead of the template clone.
-    /// Only for tests that prove the clone exact; slower than [`Env::reset`].
+    /// Rebuilds the template (and the pipeline) from the parameters, then
+    /// resets from it: the cost a template clone saves (benches), and the
+    /// same episode (tests). Slower than [`Env::reset`].
     #[doc(hidden)]
     pub fn reset_rebuilt(&mut self, seed: u64) -> Obs {
-        self.template = Sim::build(&self.cfg.map, self.cfg.cell_size, &self.cfg.physics);
+        self.template = World::build(
+            &self.params.map,
+            self.params.cell_size,
+            &self.params.physics,
+        );
         self.pipeline = PhysicsPipeline::new();
         self.reset(seed)
     }
 
+    /// A world built from scratch (no template, not primed) with the robot at
+    /// rest at `(x, y)`, as a reset that starts there would place it (for
+    /// exactness tests: step it beside the environment).
+    pub fn fresh_world_at(&self, x: f64, y: f64) -> World {
+        let p = &self.params;
+        World::build_at(&p.map, p.cell_size, &p.physics, (x, y))
+    }
+
     /// The map cell containing `(x, y)`, clamped to the map.
     fn cell_of(&self, x: f64, y: f64) -> (usize, usize) {
-        let m = &self.cfg.map;
-        let c = self.cfg.cell_size;
+        let m = &self.params.map;
+        let c = self.params.cell_size;
         let i = ((x / c).floor().max(0.0) as usize).min(m.width - 1);
         let j = ((y / c).floor().max(0.0) as usize).min(m.height - 1);
         (i, j)
@@ -133,9 +170,9 @@ impl WarehouseRobotics {
     /// clamped to `[0, cell_size − radius]`. Exact: obstacles are whole cells,
     /// and any cell outside the 3×3 neighbourhood is at least one cell away.
     fn clearance(&self, x: f64, y: f64) -> f64 {
-        let m = &self.cfg.map;
-        let c = self.cfg.cell_size;
-        let r = self.cfg.physics.robot_radius;
+        let m = &self.params.map;
+        let c = self.params.cell_size;
+        let r = self.params.physics.robot_radius;
         let (i, j) = self.cell_of(x, y);
         let mut best = c;
         for b in j.saturating_sub(1)..=(j + 1).min(m.height - 1) {
@@ -154,7 +191,7 @@ impl WarehouseRobotics {
 
     /// The observation of the current state (see the table in [`super`]).
     fn observe(&self) -> Result<Obs, EnvError> {
-        let body = self.sim.robot();
+        let body = self.world.robot();
         if !body.is_enabled() {
             return Err(EnvError::NonFinite {
                 what: "robot state (rapier quarantined the body)".into(),
@@ -204,20 +241,20 @@ impl Env for WarehouseRobotics {
     }
 
     fn reset(&mut self, seed: u64) -> Obs {
-        self.sim.clone_from(&self.template);
-        let j = self.cfg.start_jitter;
+        self.world.clone_from(&self.template);
+        let j = self.params.start_jitter;
         let (mut x, mut y) = self.start_pos;
         if j > 0.0 {
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
             x += j * (2.0 * rng.random::<f64>() - 1.0);
             y += j * (2.0 * rng.random::<f64>() - 1.0);
         }
-        self.sim
+        self.world
             .robot_mut()
             .set_translation(Vector::new(x as f32, y as f32), true);
         self.status = Status::Running;
         self.steps = 0;
-        self.battery = self.cfg.battery.initial;
+        self.battery = self.params.battery.initial;
         self.stage = 0;
         self.last_path = 0.0;
         self.observe()
@@ -231,7 +268,7 @@ impl Env for WarehouseRobotics {
             Status::Over => return Err(EnvError::EpisodeOver),
             Status::Running => {}
         }
-        let p = &self.cfg.physics;
+        let p = &self.params.physics;
         let force = {
             let (dx, dy) = DIRECTIONS[action];
             let f = p.push_force as f32;
@@ -239,20 +276,20 @@ impl Env for WarehouseRobotics {
         };
         let push = action != NOOP;
         {
-            let body = self.sim.robot_mut();
+            let body = self.world.robot_mut();
             body.reset_forces(false);
             if push {
                 body.add_force(force, true);
             }
         }
-        let mut prev = self.sim.robot().translation();
+        let mut prev = self.world.robot().translation();
         let mut path = 0.0f64;
         for k in 0..p.substeps {
             if push && k == p.push_steps {
-                self.sim.robot_mut().reset_forces(false);
+                self.world.robot_mut().reset_forces(false);
             }
-            self.sim.step(&mut self.pipeline);
-            let now = self.sim.robot().translation();
+            self.world.physics.step(&mut self.pipeline);
+            let now = self.world.robot().translation();
             path += ((now.x - prev.x) as f64).hypot((now.y - prev.y) as f64);
             prev = now;
         }
@@ -266,15 +303,15 @@ impl Env for WarehouseRobotics {
         self.last_path = path;
         self.steps += 1;
 
-        let rw = self.cfg.rewards;
-        let bat = self.cfg.battery;
+        let rw = self.params.rewards;
+        let bat = self.params.battery;
         let mut reward = rw.step;
         let mut labels = Labels::new();
         self.battery = (self.battery - bat.drain_per_step - bat.drain_per_metre * path).max(0.0);
 
-        let pos = self.sim.robot().translation();
+        let pos = self.world.robot().translation();
         let (i, j) = self.cell_of(pos.x as f64, pos.y as f64);
-        if let Some(st) = self.cfg.map.station_at(i, j) {
+        if let Some(st) = self.params.map.station_at(i, j) {
             labels.push(st as usize);
             if st as u8 == self.stage {
                 self.stage += 1;
@@ -293,7 +330,7 @@ impl Env for WarehouseRobotics {
             terminated = true;
             reward += rw.failure;
         }
-        let truncated = !terminated && self.steps >= self.cfg.max_steps;
+        let truncated = !terminated && self.steps >= self.params.max_steps;
         let obs = match self.observe() {
             Ok(o) => o,
             Err(e) => {
@@ -314,12 +351,12 @@ impl Env for WarehouseRobotics {
     }
 
     fn state_index(&self, obs: &Obs) -> Result<usize, EnvError> {
-        self.cfg.discretizer.index(obs)
+        self.params.discretizer.index(obs)
     }
 
     fn scene(&self) -> Scene {
-        let m = &self.cfg.map;
-        let c = self.cfg.cell_size;
+        let m = &self.params.map;
+        let c = self.params.cell_size;
         let mut boxes = Vec::new();
         for j in 0..m.height {
             for i in 0..m.width {
@@ -351,35 +388,44 @@ impl Env for WarehouseRobotics {
 }
 
 /// The static description of a variant.
-fn make_spec(cfg: &VariantConfig) -> EnvSpec {
-    let rw = cfg.rewards;
-    let n_sub = (Station::ALL.len() - 1) as f64;
-    let steps = cfg.max_steps as f64;
-    let lo = rw.step.min(0.0) * steps
-        + n_sub * rw.subgoal.min(0.0)
-        + rw.completion.min(0.0)
-        + rw.failure.min(0.0);
-    let hi = rw.step.max(0.0) * steps
-        + n_sub * rw.subgoal.max(0.0)
-        + rw.completion.max(rw.failure).max(0.0);
-    let m = &cfg.map;
+fn make_spec(params: &Params) -> EnvSpec {
+    // Four subgoal stages (the fifth is the delivery). Delivery and battery
+    // failure exclude each other; the lower bound has always counted them
+    // independently (looser), the upper one as one outcome.
+    let return_bounds = params.rewards.return_bounds(
+        params.max_steps,
+        Station::ALL.len() - 1,
+        Ending::CompletionAndFailure,
+        Ending::CompletionOrFailure,
+    );
+    let m = &params.map;
     EnvSpec {
-        name: cfg.name.clone(),
-        variant: cfg.variant,
+        name: params.name.clone(),
+        variant: params.variant,
         actions: ACTIONS.iter().map(|s| s.to_string()).collect(),
         labels: LABELS.iter().map(|s| s.to_string()).collect(),
-        obs: obs_dims(m, cfg.cell_size, &cfg.physics),
-        n_states: cfg.discretizer.n_states(),
-        max_steps: cfg.max_steps,
-        random_start: cfg.start_jitter > 0.0,
-        return_bounds: (lo, hi),
+        obs: obs_dims(m, params.cell_size, &params.physics),
+        n_states: params.discretizer.n_states(),
+        max_steps: params.max_steps,
+        random_start: params.start_jitter > 0.0,
+        return_bounds,
         size: format!(
             "{}x{} floor ({}x{} cells of {} m), rapier2d",
             m.height - 2,
             m.width - 2,
             m.height,
             m.width,
-            cfg.cell_size
+            params.cell_size
         ),
+    }
+}
+
+impl BuildEnv for Params {
+    fn labels(&self) -> Vec<String> {
+        LABELS.iter().map(|s| s.to_string()).collect()
+    }
+
+    fn build(&self) -> Box<dyn Env> {
+        Box::new(WarehouseRobotics::new(self.clone()))
     }
 }
