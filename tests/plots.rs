@@ -290,15 +290,18 @@ fn degenerate_series_still_draw() {
                     color: RGBColor(1, 2, 3),
                     points: vec![(0.0, 5.0, 0.0), (1.0, 5.0, 0.0)],
                     dashed: false,
+                    markers: false,
                 },
                 Series {
                     label: "one".into(),
                     color: RGBColor(4, 5, 6),
                     points: vec![(0.5, 5.0, 0.0)],
                     dashed: true,
+                    markers: false,
                 },
             ],
             hlines: Vec::new(),
+            log_x: false,
         }],
         columns: 1,
     };

@@ -228,8 +228,10 @@ fn gate_summary(manifests: &[&RunManifest]) -> Option<GateSummary> {
     };
     let bins = (0..first.trust_by_td_error.len())
         .map(|b| {
-            let of_seed: Vec<&crate::learn::telemetry::TrustBin> =
-                gates.iter().filter_map(|g| g.trust_by_td_error.get(b)).collect();
+            let of_seed: Vec<&crate::learn::telemetry::TrustBin> = gates
+                .iter()
+                .filter_map(|g| g.trust_by_td_error.get(b))
+                .collect();
             let means: Vec<f64> = of_seed.iter().filter_map(|t| t.mean_trust).collect();
             TrustBinSummary {
                 td_error_low: first.trust_by_td_error[b].td_error_low,

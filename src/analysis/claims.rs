@@ -139,8 +139,10 @@ struct ClaimSpec {
     source: &'static str,
     metric: Metric,
     claimed: Option<(f64, f64)>,
-    /// Which methods the claim compares the proposed method against.
+    /// Which methods the claim compares the subject against.
     against: fn(&MethodInfo) -> bool,
+    /// About CADENT's own ablations: checked for the proposed method only.
+    ablation: bool,
 }
 
 /// The claims checked in every environment (the paper's abstract and §5).
@@ -151,6 +153,7 @@ const CLAIMS: [ClaimSpec; 4] = [
         metric: Metric::FewerSamples,
         claimed: Some((0.4, 0.6)),
         against: MethodInfo::is_comparison_baseline,
+        ablation: false,
     },
     ClaimSpec {
         claim: "20–40% fewer steps per episode than No Transfer",
@@ -158,6 +161,7 @@ const CLAIMS: [ClaimSpec; 4] = [
         metric: Metric::StepsReduction,
         claimed: Some((0.2, 0.4)),
         against: |m| m.role == Role::Reference,
+        ablation: false,
     },
     ClaimSpec {
         claim: "superior asymptotic performance",
@@ -165,6 +169,7 @@ const CLAIMS: [ClaimSpec; 4] = [
         metric: Metric::AsymptoticGain,
         claimed: None,
         against: MethodInfo::is_comparison_baseline,
+        ablation: false,
     },
     ClaimSpec {
         claim: "AD Only and PD Only learn slower than full CADENT",
@@ -177,6 +182,7 @@ const CLAIMS: [ClaimSpec; 4] = [
                 Role::Ablation(Ablates::AutomatonTerm | Ablates::PolicyTerm)
             )
         },
+        ablation: true,
     },
 ];
 
@@ -187,30 +193,41 @@ const FIXED_TRUST_CLAIM: ClaimSpec = ClaimSpec {
     metric: Metric::AsymptoticGain,
     claimed: None,
     against: |m| m.role == Role::Ablation(Ablates::Gate),
+    ablation: true,
 };
 
-/// Every claim against every method of the environment it applies to, in
-/// claim order then method-table order; empty without the proposed method.
+/// Every claim against every method of the environment it applies to, for
+/// each method the claims are about (the proposed method and its extensions,
+/// side by side): in claim order, then method-table order of the baseline,
+/// then of the subject. Ablation claims are about the proposed method only.
 pub(super) fn check_claims(
     methods: &[MethodSummary],
     comparisons: &[Comparison],
     threshold: &Threshold,
 ) -> Vec<ClaimCheck> {
-    let proposed = methods::role_name(Role::Proposed);
-    let Some(cadent) = methods.iter().find(|m| m.method == proposed) else {
-        return Vec::new();
-    };
+    let subjects: Vec<&MethodSummary> = METHODS
+        .iter()
+        .filter(|m| m.is_claim_subject())
+        .filter_map(|m| methods.iter().find(|s| s.method == m.name))
+        .collect();
     let mut out = Vec::new();
     for spec in CLAIMS.iter().chain(std::iter::once(&FIXED_TRUST_CLAIM)) {
         for base in METHODS.iter().filter(|m| (spec.against)(m)).map(|m| m.name) {
             let Some(bm) = methods.iter().find(|m| m.method == base) else {
                 continue;
             };
-            let cmp = comparisons
-                .iter()
-                .find(|c| c.method == proposed && c.baseline == base)
-                .expect("cadent is compared with every method");
-            out.push(check(spec, cadent, bm, cmp, threshold));
+            for &subject in &subjects {
+                let proposed =
+                    methods::info(&subject.method).is_some_and(|m| m.role == Role::Proposed);
+                if spec.ablation && !proposed {
+                    continue;
+                }
+                let cmp = comparisons
+                    .iter()
+                    .find(|c| c.method == subject.method && c.baseline == base)
+                    .expect("a claim subject is compared with every method");
+                out.push(check(spec, subject, bm, cmp, threshold));
+            }
         }
     }
     out
@@ -227,7 +244,7 @@ fn check(
     let mut notes = Vec::new();
     let (metric, measured) = match spec.metric {
         Metric::FewerSamples => {
-            fewer_samples_notes(bm, cmp, threshold, &mut notes);
+            fewer_samples_notes(cadent, bm, cmp, threshold, &mut notes);
             (
                 "fewer samples to threshold: 1 − steps_to_threshold(cadent)/steps_to_threshold(baseline)",
                 cmp.fewer_samples,
@@ -237,7 +254,8 @@ fn check(
             let (sc, sb) = (cadent.final_success.mean, bm.final_success.mean);
             if (sc - sb).abs() > 0.1 {
                 notes.push(format!(
-                    "final success differs (CADENT {:.0}%, {} {:.0}%): episodes that end in failure or at the step limit also change the step count",
+                    "final success differs ({} {:.0}%, {} {:.0}%): episodes that end in failure or at the step limit also change the step count",
+                    cadent.display,
                     sc * 100.0,
                     bm.display,
                     sb * 100.0
@@ -274,6 +292,7 @@ fn check(
 
 /// Why a steps-to-threshold ratio is undefined or only a bound.
 fn fewer_samples_notes(
+    subject: &MethodSummary,
     bm: &MethodSummary,
     cmp: &Comparison,
     threshold: &Threshold,
@@ -284,10 +303,10 @@ fn fewer_samples_notes(
     } else if cmp.method_censored && cmp.baseline_censored {
         notes.push("neither method reached the threshold".to_string());
     } else if cmp.method_censored {
-        notes.push(
-            "CADENT never reached the threshold: the value is a bound (CADENT's total steps)"
-                .to_string(),
-        );
+        notes.push(format!(
+            "{0} never reached the threshold: the value is a bound ({0}'s total steps)",
+            subject.display
+        ));
     } else if cmp.baseline_censored {
         notes.push(format!(
             "{} never reached the threshold: the value is a bound (its total steps)",
@@ -297,7 +316,8 @@ fn fewer_samples_notes(
     let n = cmp.resamples;
     if cmp.resamples_method_censored + cmp.resamples_baseline_censored > 0 {
         notes.push(format!(
-            "censored resamples of {n}: CADENT {}, baseline {}, both {} (excluded)",
+            "censored resamples of {n}: {} {}, baseline {}, both {} (excluded)",
+            subject.display,
             cmp.resamples_method_censored,
             cmp.resamples_baseline_censored,
             cmp.resamples_both_censored

@@ -62,22 +62,22 @@ fn mean_of(xs: &[f64], idx: &[usize]) -> f64 {
 /// A statistic of index resamples of two methods' seeds.
 type PairStatistic<'a> = &'a dyn Fn(&[usize], &[usize]) -> Option<f64>;
 
-/// The pairs compared, in order: the proposed method against every other
-/// method, then every other method against the reference.
+/// The pairs compared, in order: each method the claims are about (the
+/// proposed method, then its extensions) against every other method, then
+/// every other method against the reference.
 pub(super) fn pairs(prepared: &[Prepared]) -> Vec<(&Prepared, &Prepared)> {
-    let proposed = methods::role_name(Role::Proposed);
     let reference = methods::role_name(Role::Reference);
-    let find = |n: &str| prepared.iter().find(|p| p.name == n);
+    let subject = |p: &Prepared| methods::info(&p.name).is_some_and(|m| m.is_claim_subject());
     let mut pairs = Vec::new();
-    if let Some(c) = find(proposed) {
-        for p in prepared.iter().filter(|p| p.name != proposed) {
+    for c in prepared.iter().filter(|p| subject(p)) {
+        for p in prepared.iter().filter(|p| p.name != c.name) {
             pairs.push((c, p));
         }
     }
-    if let Some(nt) = find(reference) {
+    if let Some(nt) = prepared.iter().find(|p| p.name == reference) {
         for p in prepared
             .iter()
-            .filter(|p| p.name != reference && p.name != proposed)
+            .filter(|p| p.name != reference && !subject(p))
         {
             pairs.push((p, nt));
         }

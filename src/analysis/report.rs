@@ -74,12 +74,13 @@ fn crossing(c: &Option<Crossing>) -> String {
     }
 }
 
-const FIGURES: [(&str, &str); 5] = [
+const FIGURES: [(&str, &str); 6] = [
     ("reward_per_episode", "Reward per episode"),
     ("steps_per_episode", "Steps per episode"),
     ("reward_per_cumulative_steps", "Reward per cumulative steps"),
     ("ablation", "Ablation"),
     ("trust_per_episode", "Mean trust per episode"),
+    ("trust_by_td_error", "Trust against TD error"),
 ];
 
 /// The text of `summary.md`; `dfa` has one entry per summary (`None`
@@ -131,9 +132,9 @@ fn claims_section(s: &mut String, summaries: &[EnvSummary]) {
     );
     let _ = writeln!(
         s,
-        "| Environment | Claim | CADENT vs | Claimed | Measured [95% CI] | Verdict | Notes |"
+        "| Environment | Claim | Method | vs | Claimed | Measured [95% CI] | Verdict | Notes |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
     for e in summaries {
         for c in &e.claims {
             let f: fn(f64) -> String = match c.unit {
@@ -146,10 +147,11 @@ fn claims_section(s: &mut String, summaries: &[EnvSummary]) {
             };
             let _ = writeln!(
                 s,
-                "| {} | \"{}\" ({}) | {} | {} | {} | **{}** | {} |",
+                "| {} | \"{}\" ({}) | {} | {} | {} | {} | **{}** | {} |",
                 e.env,
                 c.claim,
                 c.source,
+                methods::display_name(&c.method),
                 methods::display_name(&c.baseline),
                 claimed,
                 interval(&c.measured, f),
@@ -217,6 +219,7 @@ fn env_section(s: &mut String, e: &EnvSummary, dfa: Option<&DfaStatus>, figures:
         let _ = writeln!(s);
     }
     methods_table(s, e);
+    gate_table(s, e);
     comparisons_table(s, e);
     if figures {
         figure_links(s, e, dfa);
@@ -325,6 +328,55 @@ fn methods_table(s: &mut String, e: &EnvSummary) {
     let _ = writeln!(s);
 }
 
+/// The Q-table and trust-gate diagnostics per method (docs/METHODS.md §8).
+fn gate_table(s: &mut String, e: &EnvSummary) {
+    let _ = writeln!(
+        s,
+        "| Method | Mean return, all episodes | Largest \\|Q\\| | Q range the rewards allow | Updates with ω < 0.5 | Blocked TD share | ω at reward updates (updates per seed) |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+    let opt = |x: Option<&MeanSe>| {
+        x.map_or("—".to_string(), |m| {
+            format!("{:.3} ± {:.3}", m.mean, m.se)
+        })
+    };
+    for m in &e.methods {
+        let gate = m.gate.as_ref();
+        let reward_trust = match gate {
+            Some(g) => match &g.reward_update_trust {
+                Some(t) => format!(
+                    "{} ({})",
+                    if t.mean < 1e-3 {
+                        format!("{:.1e} ± {:.1e}", t.mean, t.se)
+                    } else {
+                        format!("{:.3} ± {:.3}", t.mean, t.se)
+                    },
+                    num(g.reward_updates.mean)
+                ),
+                None => "no reward updates".to_string(),
+            },
+            None => "—".to_string(),
+        };
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} |",
+            m.display,
+            mean_se(&m.mean_return),
+            m.q_max_abs.map_or("unknown".to_string(), num),
+            m.q_allowed
+                .map_or("unknown".to_string(), |(lo, hi)| format!(
+                    "[{}, {}]",
+                    num(lo),
+                    num(hi)
+                )),
+            opt(m.teacher_dominated_share.as_ref()),
+            opt(gate.map(|g| &g.blocked_td_share)),
+            reward_trust,
+        );
+    }
+    let _ = writeln!(s);
+}
+
 /// The table of comparisons (none without a reference or proposed method).
 fn comparisons_table(s: &mut String, e: &EnvSummary) {
     if e.comparisons.is_empty() {
@@ -380,6 +432,7 @@ fn figure_links(s: &mut String, e: &EnvSummary, dfa: Option<&DfaStatus>) {
                 .methods
                 .iter()
                 .any(|m| m.curves.trust_smoothed_mean.is_some()),
+            "trust_by_td_error" => e.methods.iter().any(|m| m.gate.is_some()),
             _ => true,
         };
         if exists {

@@ -107,6 +107,12 @@ impl MethodInfo {
         matches!(self.role, Role::Ablation(_))
     }
 
+    /// A method the paper's claims are checked for: the proposed method and
+    /// the extensions beside it.
+    pub fn is_claim_subject(&self) -> bool {
+        matches!(self.role, Role::Proposed | Role::Extension)
+    }
+
     /// Compared with CADENT in the paper's main claims (the reference and the baselines).
     pub fn is_comparison_baseline(&self) -> bool {
         matches!(self.role, Role::Reference | Role::Baseline)

@@ -99,14 +99,7 @@ pub fn sweep(
     let mut counts = Vec::new();
     for (c, &v) in cfgs.iter().zip(&plan.values) {
         let l = Layout::new(value_dir(layout, base.name(), &plan.key, v));
-        let planned = runner::plan(
-            c,
-            &l,
-            Some(teacher),
-            &plan.methods,
-            &plan.seeds,
-            req.force,
-        )?;
+        let planned = runner::plan(c, &l, Some(teacher), &plan.methods, &plan.seeds, req.force)?;
         counts.push(planned.len());
         jobs.extend(planned);
         layouts.push(l);
@@ -257,6 +250,7 @@ pub fn write_outputs(r: &SweepReport, layout: &Layout) -> Result<Vec<std::path::
                 .map(|p| (p.value, p.mean, p.standard_error))
                 .collect(),
             dashed: false,
+            markers: false,
         })
         .collect();
     let fig = Figure::stacked(
@@ -272,6 +266,7 @@ pub fn write_outputs(r: &SweepReport, layout: &Layout) -> Result<Vec<std::path::
             y_label: "transfer gain (return)".into(),
             series,
             hlines: vec![],
+            log_x: false,
         }],
     );
     let fig_dir = dir.join("figures");

@@ -25,6 +25,9 @@ pub struct Series {
     pub points: Vec<(f64, f64, f64)>,
     /// Drawn dashed (used for methods whose Q-table is flagged out of range).
     pub dashed: bool,
+    /// Drawn as separate points with ±1 SE error bars (no line, no band),
+    /// e.g. one point per tuning trial.
+    pub markers: bool,
 }
 
 /// A horizontal reference line (e.g. the threshold).
@@ -44,6 +47,8 @@ pub struct Panel {
     pub y_label: String,
     pub series: Vec<Series>,
     pub hlines: Vec<HLine>,
+    /// The x values are base-10 logarithms; ticks show the values themselves.
+    pub log_x: bool,
 }
 
 /// A titled figure of panels in a grid, filled row by row.
@@ -199,11 +204,23 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panel: &Panel) 
     }
     let mut chart = builder.build_cartesian_2d(x0..x1, y0..y1)?;
     let fmt = |v: &f64| tick_label(*v);
+    let fmt_x = |v: &f64| {
+        if panel.log_x {
+            let x = 10f64.powf(*v);
+            if x < 0.01 {
+                format!("{x:.0e}")
+            } else {
+                tick_label(x)
+            }
+        } else {
+            tick_label(*v)
+        }
+    };
     chart
         .configure_mesh()
         .x_desc(panel.x_label.as_str())
         .y_desc(panel.y_label.as_str())
-        .x_label_formatter(&fmt)
+        .x_label_formatter(&fmt_x)
         .y_label_formatter(&fmt)
         .x_labels(8)
         .y_labels(8)
@@ -216,7 +233,7 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panel: &Panel) 
 
     // Bands first, so that every line stays visible above every band.
     for s in &panel.series {
-        if s.points.len() < 2 || s.points.iter().all(|p| p.2 == 0.0) {
+        if s.markers || s.points.len() < 2 || s.points.iter().all(|p| p.2 == 0.0) {
             continue;
         }
         let mut poly: Vec<(f64, f64)> = s.points.iter().map(|&(x, m, se)| (x, m + se)).collect();
@@ -236,7 +253,17 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panel: &Panel) 
     }
     for s in &panel.series {
         let pts: Vec<(f64, f64)> = s.points.iter().map(|&(x, m, _)| (x, m)).collect();
-        if pts.len() == 1 {
+        if s.markers {
+            for &(x, m, se) in &s.points {
+                if se > 0.0 {
+                    chart.draw_series(std::iter::once(PathElement::new(
+                        vec![(x, m - se), (x, m + se)],
+                        s.color.mix(0.6).stroke_width(1),
+                    )))?;
+                }
+            }
+            chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, s.color.filled())))?;
+        } else if pts.len() == 1 {
             chart.draw_series(std::iter::once(Circle::new(pts[0], 3, s.color.filled())))?;
         } else if s.dashed {
             chart.draw_series(DashedLineSeries::new(pts, 10, 5, s.color.stroke_width(2)))?;

@@ -8,6 +8,7 @@
 //! | `reward_per_cumulative_steps` | smoothed return against cumulative environment steps, same methods, with the threshold |
 //! | `ablation` | CADENT and its three ablations: the three panels above, stacked |
 //! | `trust_per_episode` | smoothed mean trust ω per episode, methods that log it |
+//! | `trust_by_td_error` | mean trust ω (± SE over seeds) in half-decade bins of the TD error `\|δ\|`, gated methods: where the gate locks (docs/METHODS.md §8) |
 //!
 //! With two or more environments, [`suite_figures`] also gives the paper's
 //! layout (Figures 5–7): `DIR/figures/{reward_per_episode, steps_per_episode,
@@ -98,6 +99,7 @@ fn series(m: &MethodSummary, q: Quantity, grid: &[u64]) -> Option<Series> {
         color: method_color(&m.method),
         points,
         dashed: !m.q_out_of_range_seeds.is_empty(),
+        markers: false,
     })
 }
 
@@ -125,6 +127,7 @@ fn panel(summary: &EnvSummary, methods: &[&MethodSummary], q: Quantity, title: &
             .filter_map(|m| series(m, q, &summary.grid))
             .collect(),
         hlines,
+        log_x: false,
     }
 }
 
@@ -217,7 +220,74 @@ pub fn env_figures(summary: &EnvSummary) -> Vec<(String, Figure)> {
         &gated,
         Quantity::TrustPerEpisode,
     ));
+    out.extend(trust_by_td_error(summary));
     out
+}
+
+/// Mean ω against `|δ|` (log scale), one line per gated method: a locked
+/// gate shows as ω falling to 0 at the largest TD errors, the ones that
+/// carry the task reward.
+fn trust_by_td_error(summary: &EnvSummary) -> Option<(String, Figure)> {
+    // Bin centres in log10: geometric means; the open-ended end bins sit a
+    // quarter decade beyond their finite edge.
+    let centre = |lo: f64, hi: Option<f64>| match (lo > 0.0, hi) {
+        (true, Some(h)) => 0.5 * (lo.log10() + h.log10()),
+        (false, Some(h)) => h.log10() - 0.25,
+        (_, None) => lo.log10() + 0.25,
+    };
+    let series: Vec<Series> = summary
+        .methods
+        .iter()
+        .filter_map(|m| {
+            let g = m.gate.as_ref()?;
+            let points: Vec<(f64, f64, f64)> = g
+                .trust_by_td_error
+                .iter()
+                .filter_map(|b| {
+                    let t = b.mean_trust?;
+                    Some((centre(b.td_error_low, b.td_error_high), t.mean, t.se))
+                })
+                .collect();
+            (!points.is_empty()).then(|| Series {
+                label: m.legend_label(),
+                color: method_color(&m.method),
+                points,
+                dashed: !m.q_out_of_range_seeds.is_empty(),
+                markers: false,
+            })
+        })
+        .collect();
+    if series.is_empty() {
+        return None;
+    }
+    let seeds = summary
+        .methods
+        .iter()
+        .filter_map(|m| m.gate.as_ref().map(|g| g.seeds))
+        .max()
+        .unwrap_or(0);
+    Some((
+        "trust_by_td_error".to_string(),
+        Figure::stacked(
+            format!("Trust against TD error — {}", summary.env),
+            format!(
+                "{} · mean ω of the updates in each half-decade bin of |δ|, per seed, then mean ± 1 SE over up to {seeds} seeds",
+                summary.env
+            ),
+            vec![Panel {
+                title: String::new(),
+                x_label: "|TD error δ| (log scale)".into(),
+                y_label: "Mean trust ω".into(),
+                series,
+                hlines: vec![HLine {
+                    label: "ω = 0.5".into(),
+                    y: 0.5,
+                    color: THRESHOLD_COLOR,
+                }],
+                log_x: true,
+            }],
+        ),
+    ))
 }
 
 /// The paper's Figures 5–7 over several environments: one panel per
