@@ -5,6 +5,7 @@ use anyhow::Result;
 use cadent::config::EnvConfig;
 use cadent::method::{table, Method};
 use cadent::orchestrate::runner::TeacherRequest;
+use cadent::orchestrate::tune::TUNE_SEED_BASE;
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::Args;
 use std::path::PathBuf;
@@ -41,7 +42,7 @@ impl EnvArgs {
 #[derive(Args, Debug, Clone)]
 pub struct RunOpts {
     /// Number of seeds per method: seeds 0..N.
-    #[arg(long, default_value_t = 5, value_parser = positive::<u64>)]
+    #[arg(long, default_value_t = 5, value_parser = seed_count)]
     pub seeds: u64,
     /// Student episodes per run [default: the file's learning.episodes].
     #[arg(long, value_parser = episodes)]
@@ -114,6 +115,18 @@ where
         Ok(n) => Ok(n),
         Err(e) => Err(e.to_string()),
     }
+}
+
+/// `--seeds`: 1 to 10000, so the evaluation seeds `0..N` never reach the
+/// tuning seeds `10000..` of `cadent tune`.
+fn seed_count(s: &str) -> std::result::Result<u64, String> {
+    let n = positive::<u64>(s)?;
+    if n > TUNE_SEED_BASE {
+        return Err(format!(
+            "at most {TUNE_SEED_BASE}: evaluation seeds 0..N must stay below the tuning seeds {TUNE_SEED_BASE}.."
+        ));
+    }
+    Ok(n)
 }
 
 /// `--episodes`: a count that sets `learning.episodes`.

@@ -4,17 +4,17 @@ use super::input_error;
 use super::options::{method_parser, positive, EnvArgs, RunOpts};
 use anyhow::Result;
 use cadent::method::Method;
-use cadent::orchestrate::runner::{self, TeacherRequest};
+use cadent::orchestrate::runner::{self, RunRequest, TeacherRequest};
 use cadent::orchestrate::tune::{self, TuneOptions};
-use cadent::store::{atomic_write, Layout};
+use cadent::store::Layout;
 use clap::Args;
 
 #[derive(Args, Debug)]
 #[command(mut_arg("seeds", |a| a
     .default_value("3")
     .help("Tuning seeds per trial: seeds 10000..10000+N, disjoint from the evaluation seeds 0..N of run and experiment")))]
-#[command(mut_arg("out", |a| a.help("Results directory (the teacher, and DIR/<env>/tune.json)")))]
-#[command(mut_arg("force", |a| a.help("Recompute every trial (tune does not yet keep finished trials, so it always does)")))]
+#[command(mut_arg("out", |a| a.help("Results directory: the teacher, every trial's runs in DIR/<env>/tune/, DIR/<env>/tune.json and the sensitivity figures")))]
+#[command(mut_arg("force", |a| a.help("Recompute trials whose runs are already finished")))]
 pub struct TuneArgs {
     #[command(flatten)]
     pub env: EnvArgs,
@@ -22,7 +22,7 @@ pub struct TuneArgs {
     #[arg(long = "method", value_name = "METHOD[,METHOD…]", value_delimiter = ',', value_parser = method_parser())]
     pub methods: Vec<Method>,
     /// Trials per method (trial 0 is the file's current values): the same budget for every method.
-    #[arg(long, default_value_t = 16, value_parser = positive::<usize>)]
+    #[arg(long, default_value_t = 24, value_parser = positive::<usize>)]
     pub trials: usize,
     /// Seed of the random search.
     #[arg(long, default_value_t = 0)]
@@ -48,22 +48,20 @@ pub fn run(a: TuneArgs) -> Result<()> {
     let cfg = a.env.load(&a.run.episodes_override())?;
     let layout = Layout::new(&a.run.out);
     let (teacher, _) = runner::ensure_teacher(&cfg, &layout, TeacherRequest::default(), false)?;
-    let total = (1 + methods.len() * a.trials) as u64 * a.run.seeds;
-    let pb = runner::progress_bar(total, "tune");
-    pb.set_style(indicatif::ProgressStyle::with_template(
-        "{msg:>12} [{elapsed_precise}] {wide_bar} {pos}/{len} runs (eta {eta})",
-    )?);
-    let pool = a.run.pool()?;
     let opts = TuneOptions {
         methods,
         trials: a.trials,
         seeds: a.run.seeds,
         search_seed: a.search_seed,
     };
-    let report = pool.install(|| tune::tune(&cfg, &teacher.knowledge, &opts, || pb.inc(1)))?;
-    pb.finish_and_clear();
-    let path = layout.env_dir(cfg.name()).join("tune.json");
-    atomic_write(&path, serde_json::to_string_pretty(&report)?.as_bytes())?;
+    let req = RunRequest {
+        threads: a.run.threads,
+        force: a.run.force,
+        ..Default::default()
+    };
+    let report = tune::tune(&cfg, &teacher, &layout, &opts, &req)?;
+    let files = tune::write_outputs(&report, &layout)?;
+    let path = &files[0];
     println!(
         "{}: {} trials per method × {} seeds × {} episodes; score = mean return over all episodes",
         cfg.name(),
@@ -104,6 +102,9 @@ pub fn run(a: TuneArgs) -> Result<()> {
     let dq = report.trials.iter().filter(|t| t.disqualified).count();
     if dq > 0 {
         println!("{dq} trial(s) disqualified: a Q-table left the range the rewards allow");
+    }
+    for f in &files[1..] {
+        println!("wrote {}", f.display());
     }
     println!(
         "\nall trials in {}; paste into the environment file:\n\n{}",

@@ -1,36 +1,48 @@
-//! Hyperparameter search with an equal budget per method (`docs/METHODS.md`
+//! Hyperparameter search with an equal budget per method (docs/METHODS.md
 //! §6: the defaults of k, θ, η, λ_AD and λ_PD are chosen per environment by
 //! a documented search that gives every method the same budget).
 //!
 //! Protocol of [`tune`]:
-//! - every transfer method family (`ad`, `ad_blend`, `pd`, `cadent`) gets the
+//! - every tuned method (the method table's rows with a search space) gets the
 //!   same number of trials; trial 0 is the file's current values, the others
 //!   are drawn by seeded random search from [`space`] (log-uniform where the
-//!   scale is unknown);
+//!   scale is unknown), each method from its own generator (seeded by the
+//!   search seed and the method's name), so adding a method leaves the
+//!   others' trials unchanged;
 //! - each trial runs the method on the target variant for the file's episode
 //!   budget on tuning seeds `10000..10000+S`, disjoint from the evaluation
-//!   seeds `0..N` of `run` and `experiment`, so the search does not fit them;
+//!   seeds `0..N` of `run` and `experiment` (which refuse N > 10000), so the
+//!   search does not fit them; trials × seeds × episodes is the same for
+//!   every method;
+//! - every trial's runs are ordinary runs in `DIR/<env>/tune/<method>/trial-<k>/`
+//!   (`no_transfer`'s reference in `DIR/<env>/tune/no_transfer/`), written and
+//!   resumed like any other: an interrupted search continues where it stopped;
 //! - the score is the mean extrinsic return over all episodes (the area under
-//!   the reward-per-episode curve, which rewards sample efficiency), averaged
+//!   the reward-per-episode curve, which rewards sample efficiency), mean ± SE
 //!   over seeds; a trial whose Q-table left the range the rewards allow in any
 //!   seed is disqualified (shown, never selected);
-//! - the best trial per method is reported as a `[transfer.<method>]` table.
-//!   The CADENT ablations use `cadent`'s table, so they are not tuned separately.
+//! - the best trial per method is reported as a `[transfer.<method>]` table,
+//!   and [`sensitivity_figures`] draw every trial's score against each searched
+//!   value. The CADENT ablations use `cadent`'s table, so they are not tuned.
 
-use crate::analysis::stats::MeanSe;
+use super::runner::{self, RunReport, RunRequest};
+use crate::analysis::results::read_run_csv;
+use crate::analysis::stats::{self, fnv1a, MeanSe};
 use crate::config::{EnvConfig, TransferOverride};
-use crate::error::Result;
-use crate::learn::student::run_student;
-use crate::learn::TeacherKnowledge;
+use crate::error::{Error, Result};
+use crate::learn::episode::derive_seed;
+use crate::learn::TeacherArtifact;
 use crate::method::hyper::{self, Param};
 use crate::method::Method;
+use crate::plot::{Figure, HLine, Panel, Series};
+use crate::store::Layout;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
 use std::sync::Arc;
 
-/// First tuning seed (evaluation uses 0..N).
+/// First tuning seed (evaluation uses 0..N, N at most this).
 pub const TUNE_SEED_BASE: u64 = 10_000;
 
 /// The hyperparameters searched for `m`, with their ranges, in draw order
@@ -85,29 +97,34 @@ pub struct TuneOptions {
     pub search_seed: u64,
 }
 
-/// (method, trial, searched values, override table) of one trial.
-type Candidate = (Method, usize, Vec<(String, f64)>, Option<TransferOverride>);
+/// One configuration to evaluate.
+#[derive(Clone, Debug)]
+pub struct Candidate {
+    pub method: Method,
+    pub trial: usize,
+    /// `(key, value)` of the searched hyperparameters.
+    pub values: Vec<(String, f64)>,
+    /// The method's `[transfer.<table>]` with the values set.
+    pub table: Option<TransferOverride>,
+}
 
-/// Runs the search (all runs in parallel on the current rayon pool).
-pub fn tune(
-    cfg: &EnvConfig,
-    teacher: &TeacherKnowledge,
-    opts: &TuneOptions,
-    progress: impl Fn() + Sync,
-) -> Result<TuneReport> {
-    let knowledge = Arc::new(teacher.clone());
-    let mut rng = ChaCha8Rng::seed_from_u64(opts.search_seed);
-    let mut configs: Vec<Candidate> = vec![(Method::NoTransfer, 0, vec![], None)];
+/// `no_transfer`'s reference, then every method's trials: trial 0 is the
+/// file's current values, the others are drawn from the method's own
+/// generator.
+pub fn candidates(cfg: &EnvConfig, opts: &TuneOptions) -> Vec<Candidate> {
+    let mut out = vec![Candidate {
+        method: Method::NoTransfer,
+        trial: 0,
+        values: vec![],
+        table: None,
+    }];
     for &m in &opts.methods {
+        let mut rng =
+            ChaCha8Rng::seed_from_u64(derive_seed(opts.search_seed, fnv1a(m.name()), 0));
         let dims = space(m);
+        let current = cfg.file.transfer.for_method(m);
         for trial in 0..opts.trials {
-            let mut o = cfg
-                .file
-                .transfer
-                .override_for(m)
-                .copied()
-                .unwrap_or_default();
-            let current = cfg.file.transfer.for_method(m);
+            let mut o = cfg.file.transfer.override_for(m).copied().unwrap_or_default();
             let mut values = Vec::new();
             for p in &dims {
                 let d = p.search.expect("searched hyperparameters have a range");
@@ -121,58 +138,114 @@ pub fn tune(
                 (p.set)(&mut o, v);
                 values.push((p.name.to_string(), v));
             }
-            configs.push((m, trial, values, Some(o)));
+            out.push(Candidate {
+                method: m,
+                trial,
+                values,
+                table: Some(o),
+            });
         }
     }
-    let seeds: Vec<u64> = (0..opts.seeds).map(|i| TUNE_SEED_BASE + i).collect();
-    let episodes = cfg.file.learning.episodes;
-    let jobs: Vec<(usize, u64)> = (0..configs.len())
-        .flat_map(|c| seeds.iter().map(move |&s| (c, s)))
-        .collect();
-    let results: Vec<Result<(f64, bool, f64)>> = jobs
-        .par_iter()
-        .map(|&(c, seed)| {
-            let (m, _, _, o) = &configs[c];
-            let mut trial_cfg = cfg.clone();
-            if let (Some(o), Some(table)) = (o, m.info().table) {
-                trial_cfg.file.transfer.set_table(table, *o);
-            }
-            let k = m.needs_teacher().then(|| knowledge.clone());
-            let out = run_student(&trial_cfg, *m, seed, episodes, k, None, |_| {})?;
-            progress();
-            let score = out.rows.iter().map(|r| r.ret).sum::<f64>() / out.rows.len() as f64;
-            Ok((
-                score,
-                out.diagnostics.q_out_of_range,
-                out.diagnostics.final_success_rate,
-            ))
-        })
-        .collect();
-    let mut per: Vec<Vec<(f64, bool, f64)>> = vec![Vec::new(); configs.len()];
-    for (&(c, _), r) in jobs.iter().zip(results) {
-        per[c].push(r?);
+    out
+}
+
+/// The results tree of one candidate's runs.
+pub fn trial_dir(layout: &Layout, env: &str, c: &Candidate) -> PathBuf {
+    let base = layout.env_dir(env).join("tune").join(c.method.name());
+    if c.table.is_some() {
+        base.join(format!("trial-{}", c.trial))
+    } else {
+        base
     }
-    let mut trials: Vec<Trial> = configs
+}
+
+/// Runs the search: plans every candidate's runs (reusing finished ones),
+/// runs them in one pool, and scores them from their files.
+pub fn tune(
+    cfg: &EnvConfig,
+    teacher: &TeacherArtifact,
+    layout: &Layout,
+    opts: &TuneOptions,
+    req: &RunRequest,
+) -> Result<TuneReport> {
+    if opts.trials == 0 || opts.seeds == 0 {
+        return Err(Error::Input("tune needs at least one trial and one seed".into()));
+    }
+    let seeds: Vec<u64> = (0..opts.seeds).map(|i| TUNE_SEED_BASE + i).collect();
+    let candidates = candidates(cfg, opts);
+    let mut jobs = Vec::new();
+    let mut trees = Vec::new();
+    for c in &candidates {
+        let mut trial_cfg = cfg.clone();
+        if let (Some(o), Some(table)) = (c.table, c.method.info().table) {
+            trial_cfg.file.transfer.set_table(table, o);
+        }
+        let tree = Layout::new(trial_dir(layout, cfg.name(), c));
+        let planned = runner::plan(
+            &Arc::new(trial_cfg),
+            &tree,
+            c.method.needs_teacher().then_some(teacher),
+            &[c.method],
+            &seeds,
+            req.force,
+        )?;
+        jobs.extend(planned);
+        trees.push(tree);
+    }
+    let reports = runner::execute(&jobs, req)?;
+    let mut trials = Vec::with_capacity(candidates.len());
+    for ((c, tree), rs) in candidates
         .iter()
-        .zip(&per)
-        .map(|((m, trial, values, _), rs)| {
-            let scores: Vec<f64> = rs.iter().map(|r| r.0).collect();
-            let score = MeanSe::of_by_variance(&scores);
-            Trial {
-                method: *m,
-                trial: *trial,
-                values: values.clone(),
-                scores,
-                mean: score.mean,
-                standard_error: score.se,
-                disqualified: rs.iter().any(|r| r.1),
-                final_success: rs.iter().map(|r| r.2).sum::<f64>() / rs.len() as f64,
-            }
-        })
-        .collect();
+        .zip(&trees)
+        .zip(reports.chunks(seeds.len()))
+    {
+        trials.push(score(cfg.name(), c, tree, rs)?);
+    }
     let no_transfer = trials.remove(0);
+    let best = select_best(&trials, &opts.methods);
+    Ok(TuneReport {
+        env: cfg.name().to_string(),
+        config_hash: cfg.hash(),
+        trials_per_method: opts.trials,
+        seeds,
+        episodes: cfg.file.learning.episodes,
+        search_seed: opts.search_seed,
+        no_transfer,
+        trials,
+        best,
+    })
+}
+
+/// A candidate's trial from its runs' CSVs (the score) and manifests.
+fn score(env: &str, c: &Candidate, tree: &Layout, reports: &[RunReport]) -> Result<Trial> {
+    let mut scores = Vec::with_capacity(reports.len());
+    for r in reports {
+        let run = read_run_csv(&tree.run_csv(env, r.method, r.seed), r.method.name(), r.seed)?;
+        scores.push(stats::mean(&run.returns));
+    }
+    let score = MeanSe::of(&scores);
+    fn d(r: &RunReport) -> &crate::learn::student::RunDiagnostics {
+        &r.manifest.diagnostics
+    }
+    Ok(Trial {
+        method: c.method,
+        trial: c.trial,
+        values: c.values.clone(),
+        scores,
+        mean: score.mean,
+        standard_error: score.se,
+        disqualified: reports.iter().any(|r| d(r).q_out_of_range),
+        final_success: reports.iter().map(|r| d(r).final_success_rate).sum::<f64>()
+            / reports.len() as f64,
+    })
+}
+
+/// The best trial per method (highest mean score; ties to the lower trial
+/// number); disqualified trials are never selected, and a method whose every
+/// trial is disqualified has none.
+pub fn select_best(trials: &[Trial], methods: &[Method]) -> Vec<(Method, usize)> {
     let mut best = Vec::new();
-    for &m in &opts.methods {
+    for &m in methods {
         let pick = trials
             .iter()
             .enumerate()
@@ -186,17 +259,100 @@ pub fn tune(
             best.push((m, i));
         }
     }
-    Ok(TuneReport {
-        env: cfg.name().to_string(),
-        config_hash: cfg.hash(),
-        trials_per_method: opts.trials,
-        seeds,
-        episodes,
-        search_seed: opts.search_seed,
-        no_transfer,
-        trials,
-        best,
-    })
+    best
+}
+
+/// One figure per tuned method: a panel per searched hyperparameter, each
+/// trial's score (mean ± SE over the tuning seeds) against its value, the
+/// disqualified ones apart, with the `no_transfer` reference and the chosen
+/// trial's score as lines. A method whose good trials sit in a narrow band of
+/// values is a needle in a haystack; a flat cloud is robust.
+pub fn sensitivity_figures(r: &TuneReport) -> Vec<(String, Figure)> {
+    let mut out = Vec::new();
+    for &(m, bi) in &r.best {
+        let ts: Vec<&Trial> = r.trials.iter().filter(|t| t.method == m).collect();
+        let best = &r.trials[bi];
+        let panels = space(m)
+            .iter()
+            .enumerate()
+            .map(|(k, p)| {
+                let log = p.search.is_some_and(|d| d.log);
+                let point = |t: &Trial| {
+                    let v = t.values[k].1;
+                    (if log { v.log10() } else { v }, t.mean, t.standard_error)
+                };
+                let group = |label: &str, color, dq: bool| Series {
+                    label: label.to_string(),
+                    color,
+                    points: ts
+                        .iter()
+                        .filter(|t| t.disqualified == dq)
+                        .map(|t| point(t))
+                        .collect(),
+                    dashed: false,
+                    markers: true,
+                };
+                let mut series = vec![group("trials", crate::plot::style::method_color(m.name()), false)];
+                let dq = group("disqualified (Q out of range)", crate::plot::style::SUBTLE, true);
+                if !dq.points.is_empty() {
+                    series.push(dq);
+                }
+                Panel {
+                    title: format!("{} ({})", p.name, if log { "log scale" } else { "linear" }),
+                    x_label: p.name.to_string(),
+                    y_label: "score: mean return over all episodes".into(),
+                    series,
+                    hlines: vec![
+                        HLine {
+                            label: format!("chosen: trial {}", best.trial),
+                            y: best.mean,
+                            color: crate::plot::style::method_color(m.name()),
+                        },
+                        HLine {
+                            label: "no_transfer".into(),
+                            y: r.no_transfer.mean,
+                            color: crate::plot::style::THRESHOLD_COLOR,
+                        },
+                    ],
+                    log_x: log,
+                }
+            })
+            .collect();
+        out.push((
+            format!("sensitivity-{}", m.name()),
+            Figure {
+                title: format!("Tuning sensitivity — {} on {}", m.info().display, r.env),
+                subtitle: format!(
+                    "{} trials × {} seeds × {} episodes; each point one trial, mean ± 1 SE over the tuning seeds",
+                    r.trials_per_method,
+                    r.seeds.len(),
+                    r.episodes
+                ),
+                panels,
+                columns: 2,
+            },
+        ));
+    }
+    out
+}
+
+/// Writes `DIR/<env>/tune.json` and the sensitivity figures
+/// (`DIR/<env>/figures/sensitivity-<method>.svg|png`); returns the files.
+pub fn write_outputs(r: &TuneReport, layout: &Layout) -> Result<Vec<PathBuf>> {
+    let dir = layout.env_dir(&r.env);
+    let json = dir.join("tune.json");
+    crate::store::atomic_write(
+        &json,
+        serde_json::to_string_pretty(r)
+            .expect("serializable")
+            .as_bytes(),
+    )?;
+    let mut files = vec![json];
+    files.extend(crate::plot::write_figures(
+        &dir.join("figures"),
+        sensitivity_figures(r),
+    )?);
+    Ok(files)
 }
 
 /// The best values as TOML tables to paste into the environment file.

@@ -186,7 +186,13 @@ fn ranges(panel: &Panel) -> ((f64, f64), (f64, f64)) {
             (lo - p, hi + p)
         }
     };
-    (pad(x0, x1, 0.0), pad(y0, y1, 0.05))
+    // Separate points get a margin so the outermost stay visible.
+    let x_pad = if panel.series.iter().any(|s| s.markers) {
+        0.03
+    } else {
+        0.0
+    };
+    (pad(x0, x1, x_pad), pad(y0, y1, 0.05))
 }
 
 fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panel: &Panel) -> DrawResult<DB> {
