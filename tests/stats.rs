@@ -373,6 +373,66 @@ fn a_curve_that_never_crosses_is_censored_at_its_end() {
     );
 }
 
+/// When a claim's subject never reaches the threshold, the fewer-samples
+/// value is a bound (its total steps) and the note says so; claims are
+/// checked for `cadent` and `cadent_additive` side by side, ablation claims
+/// for `cadent` only.
+#[test]
+fn a_subject_that_never_reaches_the_threshold_gives_a_bound() {
+    let up: Vec<f64> = (0..10).map(|e| if e < 3 { 0.0 } else { 100.0 }).collect();
+    let flat = vec![0.0; 10];
+    let env = env_of(vec![
+        run("cadent", 0, &flat, &[30; 10]),
+        run("cadent", 1, &flat, &[30; 10]),
+        run("cadent_additive", 0, &up, &[10; 10]),
+        run("cadent_additive", 1, &up, &[10; 10]),
+        run("no_transfer", 0, &up, &[20; 10]),
+        run("no_transfer", 1, &up, &[20; 10]),
+        run("cadent_ad_only", 0, &up, &[20; 10]),
+        run("cadent_ad_only", 1, &up, &[20; 10]),
+    ]);
+    let s = summarize_env(&env, &cfg()).unwrap();
+    let c = s.comparison("cadent", "no_transfer").unwrap();
+    assert!(c.method_censored && !c.baseline_censored);
+    // cadent is censored at its 300 steps; no_transfer reaches at 80: ≥ 300/80.
+    assert!(close(c.sample_efficiency_ratio.unwrap().estimate, 300.0 / 80.0));
+    let fewer = |m: &str, b: &str| {
+        s.claims
+            .iter()
+            .find(|c| c.claim.contains("fewer samples") && c.method == m && c.baseline == b)
+            .unwrap_or_else(|| panic!("{m} vs {b}"))
+    };
+    let claim = fewer("cadent", "no_transfer");
+    assert!(
+        claim
+            .notes
+            .iter()
+            .any(|n| n.contains("CADENT never reached the threshold: the value is a bound")),
+        "{:?}",
+        claim.notes
+    );
+    assert_eq!(claim.verdict, cadent::analysis::claims::Verdict::Contradicted);
+    // cadent_additive reaches it at 40 steps: half of no_transfer's 80.
+    let add = fewer("cadent_additive", "no_transfer");
+    assert!(close(add.measured.unwrap().estimate, 0.5));
+    assert!(add.notes.iter().all(|n| !n.contains("never reached")));
+    // Side by side, in claim order: cadent's row right before cadent_additive's.
+    let rows: Vec<&str> = s
+        .claims
+        .iter()
+        .filter(|c| c.baseline == "no_transfer" && c.claim.contains("fewer samples"))
+        .map(|c| c.method.as_str())
+        .collect();
+    assert_eq!(rows, ["cadent", "cadent_additive"]);
+    // The ablation claim is about cadent's own ablations only.
+    assert!(s
+        .claims
+        .iter()
+        .filter(|c| c.baseline == "cadent_ad_only")
+        .all(|c| c.method == "cadent"));
+    assert!(s.comparison("cadent_additive", "cadent").is_some());
+}
+
 #[test]
 fn flat_results_have_no_threshold_and_no_ratio() {
     let flat = vec![1.0; 10];
