@@ -212,9 +212,15 @@ fn context<'a>(file: &'a EnvFile, origin: &'a Origin) -> EnvContext<'a> {
 
 /// SHA-256 hex digest of a value's JSON form.
 pub fn hash_json<T: Serialize>(v: &T) -> String {
-    let json = serde_json::to_vec(v).expect("serializable");
-    let d = Sha256::digest(&json);
-    d.iter().map(|b| format!("{b:02x}")).collect()
+    sha256_hex(&serde_json::to_vec(v).expect("serializable"))
+}
+
+/// SHA-256 hex digest of bytes.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
 }
 
 /// Reads a built-in file by name, or a file from a path.

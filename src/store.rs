@@ -20,23 +20,23 @@ use crate::learn::student::RunDiagnostics;
 use crate::learn::teacher::TeacherArtifact;
 use crate::learn::{Method, QTable};
 use serde::{Deserialize, Serialize};
-use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
 
 /// A temporary sibling of `path` that keeps its extension (plotters picks
-/// the image format from it): `dir/.name.tmp-<pid>.ext`.
+/// the image format from it): `dir/.name.tmp-<pid>-<n>.ext`, `n` counting
+/// the temporaries of this process, so two threads writing one path never
+/// share a temporary.
 pub fn temp_path_for(path: &Path) -> PathBuf {
+    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let stem = path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
+    let id = format!("{}-{n}", std::process::id());
     let name = match path.extension() {
-        Some(ext) => format!(
-            ".{stem}.tmp-{}.{}",
-            std::process::id(),
-            ext.to_string_lossy()
-        ),
-        None => format!(".{stem}.tmp-{}", std::process::id()),
+        Some(ext) => format!(".{stem}.tmp-{id}.{}", ext.to_string_lossy()),
+        None => format!(".{stem}.tmp-{id}"),
     };
     path.with_file_name(name)
 }
@@ -61,13 +61,7 @@ pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<()> {
     })
 }
 
-/// SHA-256 hex digest of bytes.
-pub fn sha256_hex(bytes: &[u8]) -> String {
-    Sha256::digest(bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect()
-}
+pub use crate::config::sha256_hex;
 
 /// Paths of one results directory.
 #[derive(Clone, Debug)]
@@ -218,56 +212,7 @@ pub fn run_state(layout: &Layout, env: &str, method: Method, seed: u64, hash: &s
     }
 }
 
-/// Binary Q-table file: magic `CADENTQ1`, then `n_states, n_q, n_actions` as
-/// u64 LE, then the values as f64 LE in table order.
-pub struct QTableFile;
-
-impl QTableFile {
-    pub fn encode(q: &QTable) -> Vec<u8> {
-        let mut out = Vec::with_capacity(32 + q.values().len() * 8);
-        out.extend_from_slice(b"CADENTQ1");
-        for n in [q.n_states(), q.n_q(), q.n_actions()] {
-            out.extend_from_slice(&(n as u64).to_le_bytes());
-        }
-        for v in q.values() {
-            out.extend_from_slice(&v.to_le_bytes());
-        }
-        out
-    }
-
-    pub fn decode(bytes: &[u8]) -> std::result::Result<QTable, String> {
-        if bytes.len() < 32 || &bytes[..8] != b"CADENTQ1" {
-            return Err("not a cadent Q-table file".into());
-        }
-        let rd = |i: usize| {
-            u64::from_le_bytes(bytes[8 + 8 * i..16 + 8 * i].try_into().unwrap()) as usize
-        };
-        let (ns, nq, na) = (rd(0), rd(1), rd(2));
-        let n = ns
-            .checked_mul(nq)
-            .and_then(|x| x.checked_mul(na))
-            .ok_or("bad dimensions")?;
-        if na == 0 || na > crate::learn::qtable::MAX_ACTIONS || bytes.len() != 32 + 8 * n {
-            return Err("truncated or inconsistent Q-table file".into());
-        }
-        let mut q = QTable::new(ns, nq, na, 0.0);
-        for s in 0..ns {
-            for qq in 0..nq {
-                for a in 0..na {
-                    let i = (s * nq + qq) * na + a;
-                    let o = 32 + 8 * i;
-                    q.set(
-                        s,
-                        qq,
-                        a,
-                        f64::from_le_bytes(bytes[o..o + 8].try_into().unwrap()),
-                    );
-                }
-            }
-        }
-        Ok(q)
-    }
-}
+pub use crate::learn::qtable::QTableFile;
 
 /// Reads a teacher artifact, if present and readable.
 pub fn read_teacher(path: &Path) -> Result<Option<TeacherArtifact>> {
@@ -284,11 +229,31 @@ pub fn read_teacher(path: &Path) -> Result<Option<TeacherArtifact>> {
     })
 }
 
-/// Saves a teacher artifact and its Q-table atomically.
+/// Saves a teacher artifact and its Q-table atomically, the Q-table first.
+/// The two files cannot be renamed at once: an interrupted save can leave the
+/// old `teacher.json` beside the new `teacher-q.bin`. The artifact records
+/// the SHA-256 of its Q-table, so [`read_teacher_pair`] recognises such a
+/// pair and treats it as no teacher (it is then retrained, deterministically),
+/// and a failed write leaves the old pair intact.
 pub fn write_teacher(layout: &Layout, a: &TeacherArtifact, q: &QTable) -> Result<()> {
-    atomic_write(&layout.teacher_q(&a.env), &QTableFile::encode(q))?;
+    let bytes = QTableFile::encode(q);
+    debug_assert_eq!(a.q_sha256, sha256_hex(&bytes));
+    atomic_write(&layout.teacher_q(&a.env), &bytes)?;
     let json = serde_json::to_string_pretty(a).expect("serializable");
     atomic_write(&layout.teacher(&a.env), json.as_bytes())
+}
+
+/// The teacher of `env` in `layout` if its artifact and Q-table belong
+/// together (the table's SHA-256 is the one the artifact records); `None`
+/// when there is no artifact, or when the pair is torn (an interrupted save).
+pub fn read_teacher_pair(layout: &Layout, env: &str) -> Result<Option<TeacherArtifact>> {
+    let Some(a) = read_teacher(&layout.teacher(env))? else {
+        return Ok(None);
+    };
+    match std::fs::read(layout.teacher_q(env)) {
+        Ok(q) if sha256_hex(&q) == a.q_sha256 => Ok(Some(a)),
+        _ => Ok(None),
+    }
 }
 
 #[cfg(test)]

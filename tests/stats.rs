@@ -395,7 +395,10 @@ fn a_subject_that_never_reaches_the_threshold_gives_a_bound() {
     let c = s.comparison("cadent", "no_transfer").unwrap();
     assert!(c.method_censored && !c.baseline_censored);
     // cadent is censored at its 300 steps; no_transfer reaches at 80: ≥ 300/80.
-    assert!(close(c.sample_efficiency_ratio.unwrap().estimate, 300.0 / 80.0));
+    assert!(close(
+        c.sample_efficiency_ratio.unwrap().estimate,
+        300.0 / 80.0
+    ));
     let fewer = |m: &str, b: &str| {
         s.claims
             .iter()
@@ -411,7 +414,10 @@ fn a_subject_that_never_reaches_the_threshold_gives_a_bound() {
         "{:?}",
         claim.notes
     );
-    assert_eq!(claim.verdict, cadent::analysis::claims::Verdict::Contradicted);
+    assert_eq!(
+        claim.verdict,
+        cadent::analysis::claims::Verdict::Contradicted
+    );
     // cadent_additive reaches it at 40 steps: half of no_transfer's 80.
     let add = fewer("cadent_additive", "no_transfer");
     assert!(close(add.measured.unwrap().estimate, 0.5));

@@ -124,27 +124,41 @@ fn a_finished_write_replaces_the_whole_file() {
 fn temporary_names_are_hidden_siblings_that_keep_the_extension() {
     let pid = std::process::id();
     let cases = [
-        ("r/dq/ad/seed-0.csv", format!(".seed-0.tmp-{pid}.csv")),
-        ("r/dq/ad/seed-0.json", format!(".seed-0.tmp-{pid}.json")),
-        ("r/fig.svg", format!(".fig.tmp-{pid}.svg")),
-        ("r/a.tar.gz", format!(".a.tar.tmp-{pid}.gz")),
-        ("r/README", format!(".README.tmp-{pid}")),
+        ("r/dq/ad/seed-0.csv", ".seed-0.tmp-", ".csv"),
+        ("r/dq/ad/seed-0.json", ".seed-0.tmp-", ".json"),
+        ("r/fig.svg", ".fig.tmp-", ".svg"),
+        ("r/a.tar.gz", ".a.tar.tmp-", ".gz"),
+        ("r/README", ".README.tmp-", ""),
     ];
     let mut seen = vec![];
-    for (p, want) in &cases {
+    for (p, prefix, ext) in &cases {
         let p = Path::new(p);
         let t = temp_path_for(p);
         assert_eq!(t.parent(), p.parent(), "{}", t.display());
-        assert_eq!(t.file_name().unwrap().to_str().unwrap(), want);
+        let name = t.file_name().unwrap().to_str().unwrap();
+        // `.name.tmp-<pid>-<n>.ext`: this process, then a per-temporary counter.
+        let rest = name
+            .strip_prefix(prefix)
+            .and_then(|r| r.strip_suffix(ext))
+            .unwrap_or_else(|| panic!("{name}"));
+        let (id, n) = rest.split_once('-').unwrap_or_else(|| panic!("{name}"));
+        assert_eq!(id, pid.to_string(), "{name}");
+        assert!(n.parse::<u64>().is_ok(), "{name}");
         if p.extension().is_some() {
             assert_eq!(t.extension(), p.extension(), "{}", t.display());
         }
         assert_ne!(t, p);
         seen.push(t);
     }
+    // Two temporaries of one path are distinct (threads writing one file).
+    seen.push(temp_path_for(Path::new("r/fig.svg")));
     seen.sort();
     seen.dedup();
-    assert_eq!(seen.len(), cases.len(), "two files share a temporary name");
+    assert_eq!(
+        seen.len(),
+        cases.len() + 1,
+        "two writes share a temporary name"
+    );
 }
 
 #[test]
@@ -259,12 +273,12 @@ fn sigkill_during_atomic_writes_leaves_a_complete_old_or_new_file() {
         assert!(g >= 1, "kill {kills}: the child's first write is lost");
         last_g = last_g.max(g);
         // Besides the file, at most the killed child's own temporary.
-        let tmp = format!(".state.tmp-{pid}.bin");
+        let tmp = format!(".state.tmp-{pid}-");
         let mut others = names(d.path());
         others.retain(|n| n != "state.bin");
         match others.as_slice() {
             [] => {}
-            [t] if *t == tmp => {
+            [t] if t.starts_with(&tmp) && t.ends_with(".bin") => {
                 inside += 1;
                 std::fs::remove_file(d.path().join(t)).unwrap();
             }
@@ -285,7 +299,6 @@ fn sigkill_during_atomic_writes_leaves_a_complete_old_or_new_file() {
 /// Two threads of one process writing the same path: each call succeeds
 /// and the file ends as one complete version.
 #[test]
-#[ignore = "bug: store::temp_path_for names the temporary by process id only, so two threads of one process atomic_write-ing the same path share one temporary file; the second rename fails with ENOENT (\"writing …/shared.bin: No such file or directory\") or renames the other thread's bytes"]
 fn concurrent_writers_of_one_path_leave_one_complete_version() {
     let d = tempfile::tempdir().unwrap();
     let p = d.path().join("shared.bin");
@@ -461,7 +474,6 @@ fn a_killed_run_resumes_to_the_bytes_of_an_uninterrupted_one() {
 /// JSON describes). A killed `cadent teacher` must not leave the JSON of
 /// one teacher beside the Q-table of another.
 #[test]
-#[ignore = "bug: store::write_teacher renames teacher-q.bin and then teacher.json in two steps; SIGKILL between them (the JSON's write + fsync, ~8 ms here) leaves the old teacher.json with the new teacher-q.bin, and nothing detects the mismatch"]
 fn a_killed_teacher_write_never_pairs_two_teachers() {
     let teacher = |seed: &str| -> Vec<&str> {
         let s: &'static str = if seed == "0" { "0" } else { "1" };
@@ -490,10 +502,18 @@ fn a_killed_teacher_write_never_pairs_two_teachers() {
     let full = timed(d.path(), &teacher("0"));
     let env_dir = d.path().join("D/dungeon_quest");
     let mut rng = ChaCha8Rng::seed_from_u64(11);
+    // A kill between the two renames can leave the old teacher.json beside
+    // the new teacher-q.bin; the artifact's Q-table hash makes that pair
+    // recognisable: read_teacher_pair must never return a mismatched pair.
+    let layout = cadent::store::Layout::new(d.path().join("D"));
+    let seed_of = |_: &Path| -> Option<u64> {
+        cadent::store::read_teacher_pair(&layout, "dungeon_quest")
+            .unwrap()
+            .map(|a| a.seed)
+    };
+    let mut missing = 0;
     for k in 0..60 {
-        let json: serde_json::Value =
-            serde_json::from_slice(&std::fs::read(env_dir.join("teacher.json")).unwrap()).unwrap();
-        let other = if json["seed"].as_u64() == Some(0) {
+        let other = if seed_of(&env_dir) == Some(0) {
             "1"
         } else {
             "0"
@@ -502,9 +522,10 @@ fn a_killed_teacher_write_never_pairs_two_teachers() {
         std::thread::sleep(Duration::from_micros(rng.random_range(0..full + 1)));
         let _ = c.kill();
         c.wait().unwrap();
-        let json: serde_json::Value =
-            serde_json::from_slice(&std::fs::read(env_dir.join("teacher.json")).unwrap()).unwrap();
-        let seed = json["seed"].as_u64().unwrap();
+        let Some(seed) = seed_of(&env_dir) else {
+            missing += 1;
+            continue;
+        };
         let q = std::fs::read(env_dir.join("teacher-q.bin")).unwrap();
         let q_of = refs.iter().find(|(_, r)| *r == q).map(|(s, _)| *s);
         assert_eq!(
@@ -513,6 +534,10 @@ fn a_killed_teacher_write_never_pairs_two_teachers() {
             "kill {k}: teacher.json of seed {seed} beside the Q-table of seed {q_of:?}"
         );
     }
+    assert!(missing < 60, "no kill left a complete teacher");
+    // A torn pair is retrained to a complete one.
+    timed(d.path(), &teacher("0"));
+    assert_eq!(seed_of(&env_dir), Some(0));
 }
 
 /// The state a kill between saving the teacher and writing dfa.dot leaves

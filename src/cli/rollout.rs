@@ -129,6 +129,13 @@ fn actor(
                     let qp = layout.teacher_q(cfg.name());
                     let bytes =
                         std::fs::read(&qp).with_context(|| format!("reading {}", qp.display()))?;
+                    if cadent::store::sha256_hex(&bytes) != t.q_sha256 {
+                        return Err(input_error(format!(
+                            "{} does not belong to {} (an interrupted save?); train the teacher again with `cadent teacher`",
+                            qp.display(),
+                            path.display()
+                        )));
+                    }
                     let q = QTableFile::decode(&bytes)
                         .map_err(|e| input_error(format!("{}: {e}", qp.display())))?;
                     Actor::Greedy(q, rng)

@@ -163,6 +163,57 @@ pub fn softmax(row: &[f64], tau: f64, out: &mut [f64]) {
     }
 }
 
+/// Binary Q-table file: magic `CADENTQ1`, then `n_states, n_q, n_actions` as
+/// u64 LE, then the values as f64 LE in table order.
+pub struct QTableFile;
+
+impl QTableFile {
+    pub fn encode(q: &QTable) -> Vec<u8> {
+        let mut out = Vec::with_capacity(32 + q.values().len() * 8);
+        out.extend_from_slice(b"CADENTQ1");
+        for n in [q.n_states(), q.n_q(), q.n_actions()] {
+            out.extend_from_slice(&(n as u64).to_le_bytes());
+        }
+        for v in q.values() {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+        out
+    }
+
+    pub fn decode(bytes: &[u8]) -> std::result::Result<QTable, String> {
+        if bytes.len() < 32 || &bytes[..8] != b"CADENTQ1" {
+            return Err("not a cadent Q-table file".into());
+        }
+        let rd = |i: usize| {
+            u64::from_le_bytes(bytes[8 + 8 * i..16 + 8 * i].try_into().unwrap()) as usize
+        };
+        let (ns, nq, na) = (rd(0), rd(1), rd(2));
+        let n = ns
+            .checked_mul(nq)
+            .and_then(|x| x.checked_mul(na))
+            .ok_or("bad dimensions")?;
+        if na == 0 || na > MAX_ACTIONS || bytes.len() != 32 + 8 * n {
+            return Err("truncated or inconsistent Q-table file".into());
+        }
+        let mut q = QTable::new(ns, nq, na, 0.0);
+        for s in 0..ns {
+            for qq in 0..nq {
+                for a in 0..na {
+                    let i = (s * nq + qq) * na + a;
+                    let o = 32 + 8 * i;
+                    q.set(
+                        s,
+                        qq,
+                        a,
+                        f64::from_le_bytes(bytes[o..o + 8].try_into().unwrap()),
+                    );
+                }
+            }
+        }
+        Ok(q)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -7,7 +7,7 @@ use crate::env::{Env, EnvKind, Variant};
 use crate::error::{Error, Result};
 use crate::learn::episode::{derive_seed, greedy_episode, learn_episode, streams, Epsilon};
 use crate::learn::knowledge::TeacherKnowledge;
-use crate::learn::qtable::QTable;
+use crate::learn::qtable::{QTable, QTableFile};
 use crate::learn::update::{Hyper, Learner};
 use crate::method::Method;
 use rand::SeedableRng;
@@ -68,6 +68,10 @@ pub struct TeacherArtifact {
     pub actions: Vec<String>,
     pub evaluations: Vec<Evaluation>,
     pub knowledge: TeacherKnowledge,
+    /// SHA-256 of `teacher-q.bin` as written ([`QTableFile::encode`]), so a
+    /// torn pair from an interrupted save is recognised.
+    #[serde(default)]
+    pub q_sha256: String,
     pub curve: Vec<CurvePoint>,
     pub wall_time_s: f64,
 }
@@ -197,6 +201,7 @@ pub fn train_teacher(
         actions: spec.actions.clone(),
         evaluations,
         knowledge,
+        q_sha256: crate::config::sha256_hex(&QTableFile::encode(&learner.q)),
         curve,
         wall_time_s: start.elapsed().as_secs_f64(),
     };

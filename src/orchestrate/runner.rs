@@ -92,7 +92,8 @@ pub fn obtain_teacher(
     let seed = req.seed.unwrap_or(cfg.file.teacher.seed);
     let budget = req.episodes.unwrap_or(cfg.file.teacher.episodes);
     if !req.retrain {
-        if let Some(old) = store::read_teacher(&path)? {
+        // A torn pair (an interrupted save) counts as no teacher.
+        if let Some(old) = store::read_teacher_pair(layout, cfg.name())? {
             let same_cfg = old.teacher_hash == cfg.teacher_hash();
             if same_cfg && old.seed == seed && old.budget == budget {
                 if old.format == TEACHER_FORMAT {

@@ -119,12 +119,16 @@ pub fn candidates(cfg: &EnvConfig, opts: &TuneOptions) -> Vec<Candidate> {
         table: None,
     }];
     for &m in &opts.methods {
-        let mut rng =
-            ChaCha8Rng::seed_from_u64(derive_seed(opts.search_seed, fnv1a(m.name()), 0));
+        let mut rng = ChaCha8Rng::seed_from_u64(derive_seed(opts.search_seed, fnv1a(m.name()), 0));
         let dims = space(m);
         let current = cfg.file.transfer.for_method(m);
         for trial in 0..opts.trials {
-            let mut o = cfg.file.transfer.override_for(m).copied().unwrap_or_default();
+            let mut o = cfg
+                .file
+                .transfer
+                .override_for(m)
+                .copied()
+                .unwrap_or_default();
             let mut values = Vec::new();
             for p in &dims {
                 let d = p.search.expect("searched hyperparameters have a range");
@@ -169,7 +173,9 @@ pub fn tune(
     req: &RunRequest,
 ) -> Result<TuneReport> {
     if opts.trials == 0 || opts.seeds == 0 {
-        return Err(Error::Input("tune needs at least one trial and one seed".into()));
+        return Err(Error::Input(
+            "tune needs at least one trial and one seed".into(),
+        ));
     }
     let seeds: Vec<u64> = (0..opts.seeds).map(|i| TUNE_SEED_BASE + i).collect();
     let candidates = candidates(cfg, opts);
@@ -220,7 +226,11 @@ pub fn tune(
 fn score(env: &str, c: &Candidate, tree: &Layout, reports: &[RunReport]) -> Result<Trial> {
     let mut scores = Vec::with_capacity(reports.len());
     for r in reports {
-        let run = read_run_csv(&tree.run_csv(env, r.method, r.seed), r.method.name(), r.seed)?;
+        let run = read_run_csv(
+            &tree.run_csv(env, r.method, r.seed),
+            r.method.name(),
+            r.seed,
+        )?;
         scores.push(stats::mean(&run.returns));
     }
     let score = MeanSe::of(&scores);
@@ -292,8 +302,16 @@ pub fn sensitivity_figures(r: &TuneReport) -> Vec<(String, Figure)> {
                     dashed: false,
                     markers: true,
                 };
-                let mut series = vec![group("trials", crate::plot::style::method_color(m.name()), false)];
-                let dq = group("disqualified (Q out of range)", crate::plot::style::SUBTLE, true);
+                let mut series = vec![group(
+                    "trials",
+                    crate::plot::style::method_color(m.name()),
+                    false,
+                )];
+                let dq = group(
+                    "disqualified (Q out of range)",
+                    crate::plot::style::SUBTLE,
+                    true,
+                );
                 if !dq.points.is_empty() {
                     series.push(dq);
                 }
