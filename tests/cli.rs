@@ -589,3 +589,52 @@ fn render_draws_the_rollout_path_of_a_grid_world() {
 fn render_draws_the_rollout_path_of_a_physics_world() {
     render_draws_the_rollout_of("warehouse_robotics", "5");
 }
+
+/// `--out` naming a file, or `--trace` naming a directory, is an input error
+/// that names the path and says what is wrong, before anything is written.
+#[test]
+fn unusable_output_paths_are_input_errors() {
+    let d = tempfile::tempdir().unwrap();
+    std::fs::write(d.path().join("afile"), "x").unwrap();
+    std::fs::create_dir(d.path().join("adir")).unwrap();
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &["run", "dungeon_quest", "--out", "afile"],
+            "--out afile: is a file",
+        ),
+        (&["experiment", "--out", "afile"], "--out afile: is a file"),
+        (
+            &["tune", "dungeon_quest", "--out", "afile/x"],
+            "afile is a file",
+        ),
+        (
+            &["teacher", "dungeon_quest", "--out", "afile"],
+            "--out afile: is a file",
+        ),
+        (
+            &["run", "dungeon_quest", "--trace", "adir"],
+            "--trace adir: is a directory",
+        ),
+        (
+            &["rollout", "dungeon_quest", "--out", "adir"],
+            "--out adir: is a directory",
+        ),
+        (
+            &["merge", "--out", "afile", "adir"],
+            "--out afile: is a file",
+        ),
+    ];
+    for (args, needle) in cases {
+        let o = cadent(d.path()).args(*args).output().unwrap();
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(e.contains(needle), "{args:?}: {e}");
+    }
+    let mut names: Vec<String> = std::fs::read_dir(d.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["adir", "afile"], "nothing else was written");
+    assert_eq!(std::fs::read_dir(d.path().join("adir")).unwrap().count(), 0);
+}

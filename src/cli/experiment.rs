@@ -54,6 +54,20 @@ pub struct AblationArgs {
 }
 
 #[derive(Args, Debug)]
+pub struct MergeArgs {
+    /// The merged results directory (created if missing; what it already
+    /// holds is kept and must agree with the shards).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// The shards' results directories (`--out` of each `--shard I/N` part).
+    #[arg(value_name = "SHARD_DIR", required = true, num_args = 1..)]
+    pub shards: Vec<PathBuf>,
+    /// Write summaries only, no figures.
+    #[arg(long)]
+    pub no_figures: bool,
+}
+
+#[derive(Args, Debug)]
 pub struct PlotArgs {
     /// Results directory (as written by run, experiment or ablation).
     #[arg(value_name = "DIR", default_value = "results")]
@@ -132,6 +146,7 @@ fn teachers(
 }
 
 pub fn experiment(a: ExperimentArgs) -> Result<()> {
+    a.run.check_out()?;
     let start = std::time::Instant::now();
     let names: Vec<String> = if a.envs.is_empty() {
         PAPER_ENVS.iter().map(|s| s.to_string()).collect()
@@ -182,11 +197,7 @@ pub fn experiment(a: ExperimentArgs) -> Result<()> {
     for (c, t) in cfgs.iter().zip(&ts) {
         t.save(c, &layout)?;
     }
-    let req = RunRequest {
-        threads: a.run.threads,
-        ..Default::default()
-    };
-    let reports = runner::execute(&jobs, &req)?;
+    let reports = runner::execute(&jobs, &a.run.request())?;
     let computed = reports.iter().filter(|r| r.computed).count();
     println!(
         "{} runs ({} computed, {} already finished)",
@@ -194,6 +205,10 @@ pub fn experiment(a: ExperimentArgs) -> Result<()> {
         computed,
         reports.len() - computed
     );
+    if let Some(note) = a.run.shard_note() {
+        println!("{note}");
+        return Ok(());
+    }
     if !a.no_figures {
         for c in &cfgs {
             write_layouts(c, &layout)?;
@@ -208,18 +223,20 @@ pub fn experiment(a: ExperimentArgs) -> Result<()> {
 }
 
 pub fn ablation(a: AblationArgs) -> Result<()> {
+    a.run.check_out()?;
     let cfg = a.env.load(&a.run.episodes_override())?;
     let layout = Layout::new(&a.run.out);
     let t = runner::obtain_teacher(&cfg, &layout, TeacherRequest::default(), false)?;
     let req = RunRequest {
         methods: Method::ablation_set(),
-        seeds: a.run.seed_list(),
-        force: a.run.force,
-        threads: a.run.threads,
-        ..Default::default()
+        ..a.run.request()
     };
     let reports = runner::run_methods(&cfg, &layout, Some(&t), &req)?;
     println!("{} ablation runs on {}", reports.len(), cfg.name());
+    if let Some(note) = a.run.shard_note() {
+        println!("{note}");
+        return Ok(());
+    }
     if !a.no_figures {
         write_layouts(&cfg, &layout)?;
     }
@@ -234,4 +251,18 @@ pub fn plot(a: PlotArgs) -> Result<()> {
         )));
     }
     report(&a.dir, !a.no_figures)
+}
+
+pub fn merge(a: MergeArgs) -> Result<()> {
+    super::options::check_out_dir("--out", &a.out)?;
+    let m = cadent::orchestrate::merge::merge(&a.out, &a.shards, !a.no_figures)?;
+    println!(
+        "merged {} shard(s) into {}: {} files copied, {} found in several shards (identical); {} report files written",
+        a.shards.len(),
+        a.out.display(),
+        m.copied,
+        m.duplicates,
+        m.written.len()
+    );
+    Ok(())
 }

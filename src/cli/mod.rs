@@ -47,6 +47,8 @@ pub enum Command {
     Ablation(experiment::AblationArgs),
     /// Rebuild summary.json, summary.md and every figure from the CSVs of a results directory.
     Plot(experiment::PlotArgs),
+    /// Join the results directories of `--shard I/N` parts into one, with its report.
+    Merge(experiment::MergeArgs),
     /// Search transfer hyperparameters with the same budget for every method.
     Tune(tune::TuneArgs),
     /// Domain-shift study: transfer gain against one target parameter.
@@ -98,5 +100,6 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Experiment(a) => experiment::experiment(a),
         Command::Ablation(a) => experiment::ablation(a),
         Command::Plot(a) => experiment::plot(a),
+        Command::Merge(a) => experiment::merge(a),
     }
 }

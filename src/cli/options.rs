@@ -4,11 +4,14 @@
 use anyhow::Result;
 use cadent::config::EnvConfig;
 use cadent::method::{table, Method};
-use cadent::orchestrate::runner::TeacherRequest;
+use cadent::orchestrate::runner::{RunRequest, TeacherRequest};
+use cadent::orchestrate::shard::Shard;
 use cadent::orchestrate::tune::TUNE_SEED_BASE;
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::Args;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+
+use super::input_error;
 
 /// The environment a command loads, and its overrides.
 #[derive(Args, Debug, Clone)]
@@ -56,6 +59,11 @@ pub struct RunOpts {
     /// Recompute and overwrite finished runs (also runs with another configuration).
     #[arg(long)]
     pub force: bool,
+    /// Run only part I of N of the planned runs (e.g. a Slurm array task:
+    /// `--shard $((SLURM_ARRAY_TASK_ID+1))/$SLURM_ARRAY_TASK_COUNT`); join
+    /// the parts' directories with `cadent merge`.
+    #[arg(long, value_name = "I/N", value_parser = shard)]
+    pub shard: Option<Shard>,
 }
 
 impl RunOpts {
@@ -70,6 +78,32 @@ impl RunOpts {
     /// Seeds `0..N`.
     pub fn seed_list(&self) -> Vec<u64> {
         (0..self.seeds).collect()
+    }
+
+    /// `--out` must be (or become) a writable directory.
+    pub fn check_out(&self) -> Result<()> {
+        check_out_dir("--out", &self.out)
+    }
+
+    /// The run request of these options.
+    pub fn request(&self) -> RunRequest {
+        RunRequest {
+            seeds: self.seed_list(),
+            force: self.force,
+            threads: self.threads,
+            shard: self.shard,
+            ..Default::default()
+        }
+    }
+
+    /// With `--shard`: the line that tells what was run and how to join it.
+    pub fn shard_note(&self) -> Option<String> {
+        self.shard.map(|s| {
+            format!(
+                "shard {s}: this part's runs are in {}; once every part has finished, join their directories with `cadent merge --out DIR PART_DIR...` (parts that share one --out need only `cadent plot DIR`)",
+                self.out.display()
+            )
+        })
     }
 
     /// A thread pool of `--threads` workers (all cores by default).
@@ -104,6 +138,69 @@ impl TeacherOpts {
     }
 }
 
+/// Checks that `dir` (named by `flag` in messages) is, or can become, a
+/// writable directory, without creating anything: a path that is a file, or
+/// a directory nobody can write into, is an input error naming the path.
+pub fn check_out_dir(flag: &str, dir: &Path) -> Result<()> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(input_error(format!(
+            "{flag} {}: is a file, not a directory",
+            dir.display()
+        )));
+    }
+    check_writable(flag, dir, dir)
+}
+
+/// Checks that the file `path` (named by `flag`) can be written: not a
+/// directory, and its directory is or can become writable.
+pub fn check_out_file(flag: &str, path: &Path) -> Result<()> {
+    if path.is_dir() {
+        return Err(input_error(format!(
+            "{flag} {}: is a directory, not a file",
+            path.display()
+        )));
+    }
+    let parent = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    check_writable(flag, path, parent)
+}
+
+/// The nearest existing ancestor of `dir` must be a directory we can create
+/// a file in (probed with a temporary file that is removed again).
+fn check_writable(flag: &str, named: &Path, dir: &Path) -> Result<()> {
+    let mut d = dir.to_path_buf();
+    while !d.exists() {
+        match d.parent() {
+            Some(p) if !p.as_os_str().is_empty() => d = p.to_path_buf(),
+            _ => {
+                d = PathBuf::from(".");
+                break;
+            }
+        }
+    }
+    if !d.is_dir() {
+        return Err(input_error(format!(
+            "{flag} {}: {} is a file, so the directory cannot be created",
+            named.display(),
+            d.display()
+        )));
+    }
+    let probe = d.join(format!(".cadent-write-probe-{}", std::process::id()));
+    match std::fs::File::create(&probe) {
+        Ok(_) => {
+            let _ = std::fs::remove_file(&probe);
+            Ok(())
+        }
+        Err(e) => Err(input_error(format!(
+            "{flag} {}: cannot write into {}: {e}",
+            named.display(),
+            d.display()
+        ))),
+    }
+}
+
 /// A count of at least 1 (seeds, episodes, threads, trials).
 pub fn positive<T>(s: &str) -> std::result::Result<T, String>
 where
@@ -127,6 +224,10 @@ fn seed_count(s: &str) -> std::result::Result<u64, String> {
         ));
     }
     Ok(n)
+}
+
+fn shard(s: &str) -> std::result::Result<Shard, String> {
+    Shard::parse(s).map_err(|e| e.to_string())
 }
 
 /// `--episodes`: a count that sets `learning.episodes`.

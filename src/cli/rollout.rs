@@ -202,6 +202,9 @@ fn variant_of(v: VariantArg) -> Variant {
 }
 
 pub fn rollout(a: RolloutArgs) -> Result<()> {
+    if let Some(p) = &a.out {
+        super::options::check_out_file("--out", p)?;
+    }
     let cfg = a.env.load(&[])?;
     let variant = variant_of(a.variant);
     let mut env = cfg.build(variant)?;
@@ -265,6 +268,7 @@ pub struct RenderArgs {
 }
 
 pub fn render(a: RenderArgs) -> Result<()> {
+    super::options::check_out_file("--out", &a.out)?;
     cadent::plot::render::ImageFormat::from_path(&a.out)?;
     let cfg = a.env.load(&[])?;
     let variant = variant_of(a.variant);

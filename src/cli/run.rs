@@ -44,6 +44,7 @@ pub struct RunArgs {
 }
 
 pub fn teacher(a: TeacherArgs) -> Result<()> {
+    super::options::check_out_dir("--out", &a.out)?;
     let cfg = a.env.load(&[])?;
     let layout = Layout::new(&a.out);
     let (t, _) = runner::ensure_teacher(
@@ -81,6 +82,10 @@ pub fn print_teacher(t: &TeacherArtifact, layout: &Layout) {
 }
 
 pub fn run(a: RunArgs) -> Result<()> {
+    a.run.check_out()?;
+    if let Some(t) = &a.trace {
+        super::options::check_out_file("--trace", t)?;
+    }
     let cfg = a.env.load(&a.run.episodes_override())?;
     let methods = if a.methods.is_empty() {
         Method::ALL.to_vec()
@@ -106,11 +111,8 @@ pub fn run(a: RunArgs) -> Result<()> {
     };
     let req = RunRequest {
         methods,
-        seeds: a.run.seed_list(),
-        force: a.run.force,
-        threads: a.run.threads,
         trace: a.trace.clone(),
-        quiet: false,
+        ..a.run.request()
     };
     let start = std::time::Instant::now();
     let reports = runner::run_methods(&cfg, &layout, teacher.as_ref(), &req)?;
@@ -129,6 +131,9 @@ pub fn run(a: RunArgs) -> Result<()> {
     );
     if let Some(t) = &a.trace {
         println!("trace written to {}", t.display());
+    }
+    if let Some(note) = a.run.shard_note() {
+        println!("{note}");
     }
     Ok(())
 }

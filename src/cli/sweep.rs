@@ -4,7 +4,7 @@ use super::input_error;
 use super::options::{dedup, method_parser, EnvArgs, RunOpts};
 use anyhow::Result;
 use cadent::method::Method;
-use cadent::orchestrate::runner::{self, RunRequest, TeacherRequest};
+use cadent::orchestrate::runner::{self, TeacherRequest};
 use cadent::store::Layout;
 use clap::Args;
 
@@ -30,6 +30,7 @@ pub struct SweepArgs {
 }
 
 pub fn run(a: SweepArgs) -> Result<()> {
+    a.run.check_out()?;
     let overrides = a.env.overrides(&a.run.episodes_override());
     let cfg = cadent::EnvConfig::load(&a.env.env, &overrides)?;
     let mut methods = if a.methods.is_empty() {
@@ -45,19 +46,19 @@ pub fn run(a: SweepArgs) -> Result<()> {
     }
     let layout = Layout::new(&a.run.out);
     let (teacher, _) = runner::ensure_teacher(&cfg, &layout, TeacherRequest::default(), false)?;
-    let req = RunRequest {
-        threads: a.run.threads,
-        force: a.run.force,
-        ..Default::default()
-    };
+    let req = a.run.request();
     let plan = cadent::orchestrate::sweep::SweepPlan {
         key: a.param.clone(),
         values: a.values.clone(),
         methods,
         seeds: a.run.seed_list(),
     };
-    let report =
-        cadent::orchestrate::sweep::sweep(&cfg, &overrides, &plan, &layout, &teacher, &req)?;
+    let Some(report) =
+        cadent::orchestrate::sweep::sweep(&cfg, &overrides, &plan, &layout, &teacher, &req)?
+    else {
+        println!("{}", a.run.shard_note().expect("sharded"));
+        return Ok(());
+    };
     let files = cadent::orchestrate::sweep::write_outputs(&report, &layout)?;
     print!("{}", cadent::orchestrate::sweep::table(&report));
     for f in files {

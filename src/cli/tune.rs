@@ -4,7 +4,7 @@ use super::input_error;
 use super::options::{method_parser, positive, EnvArgs, RunOpts};
 use anyhow::Result;
 use cadent::method::Method;
-use cadent::orchestrate::runner::{self, RunRequest, TeacherRequest};
+use cadent::orchestrate::runner::{self, TeacherRequest};
 use cadent::orchestrate::tune::{self, TuneOptions};
 use cadent::store::Layout;
 use clap::Args;
@@ -32,6 +32,7 @@ pub struct TuneArgs {
 }
 
 pub fn run(a: TuneArgs) -> Result<()> {
+    a.run.check_out()?;
     let methods = if a.methods.is_empty() {
         Method::tuned()
     } else {
@@ -54,12 +55,10 @@ pub fn run(a: TuneArgs) -> Result<()> {
         seeds: a.run.seeds,
         search_seed: a.search_seed,
     };
-    let req = RunRequest {
-        threads: a.run.threads,
-        force: a.run.force,
-        ..Default::default()
+    let Some(report) = tune::tune(&cfg, &teacher, &layout, &opts, &a.run.request())? else {
+        println!("{}", a.run.shard_note().expect("sharded"));
+        return Ok(());
     };
-    let report = tune::tune(&cfg, &teacher, &layout, &opts, &req)?;
     let files = tune::write_outputs(&report, &layout)?;
     let path = &files[0];
     println!(

@@ -23,6 +23,9 @@ pub struct Environment {
     pub maps: &'static [(&'static str, &'static str)],
     /// Parses and validates both variants of a file of this kind.
     pub parse: Parse,
+    /// Rough cost of one learning step (environment step and update), in
+    /// nanoseconds: only used to start the longest runs first.
+    pub step_cost_ns: f64,
 }
 
 /// An environment's constructor: both variants of a file, validated, as a factory.
@@ -47,6 +50,7 @@ pub const ENVIRONMENTS: &[Environment] = &[
             map!("blind_craftsman_target.txt"),
         ],
         parse: |ctx| factory(super::blind_craftsman::parse(ctx)),
+        step_cost_ns: 60.0,
     },
     // Grid maze: key, chest/sword, shield, dragon (paper §5).
     Environment {
@@ -57,6 +61,7 @@ pub const ENVIRONMENTS: &[Environment] = &[
             map!("dungeon_quest_target.txt"),
         ],
         parse: |ctx| factory(super::dungeon_quest::parse(ctx)),
+        step_cost_ns: 60.0,
     },
     // rapier2d rover on hilly terrain collecting parts (paper §5).
     Environment {
@@ -64,6 +69,7 @@ pub const ENVIRONMENTS: &[Environment] = &[
         file: include_str!("../../envs/mountain_car_collection.toml"),
         maps: &[],
         parse: |ctx| factory(super::mountain_car_collection::parse(ctx)),
+        step_cost_ns: 13000.0,
     },
     // rapier2d top-down robot in a warehouse (paper §5).
     Environment {
@@ -71,6 +77,7 @@ pub const ENVIRONMENTS: &[Environment] = &[
         file: include_str!("../../envs/warehouse_robotics.toml"),
         maps: &[map!("warehouse_source.txt"), map!("warehouse_target.txt")],
         parse: |ctx| factory(super::warehouse_robotics::parse(ctx)),
+        step_cost_ns: 20000.0,
     },
     // Gymnasium MountainCar-v0, exactly.
     Environment {
@@ -78,6 +85,7 @@ pub const ENVIRONMENTS: &[Environment] = &[
         file: include_str!("../../envs/mountain_car.toml"),
         maps: &[],
         parse: |ctx| factory(super::mountain_car::parse(ctx)),
+        step_cost_ns: 90.0,
     },
 ];
 

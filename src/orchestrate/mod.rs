@@ -3,7 +3,9 @@
 //! equal-budget hyperparameter search ([`tune`]), and writing the report of a
 //! results directory ([`report`]: summaries, figures, `summary.md`).
 
+pub mod merge;
 pub mod report;
 pub mod runner;
+pub mod shard;
 pub mod sweep;
 pub mod tune;

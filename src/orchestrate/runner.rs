@@ -14,11 +14,11 @@ use crate::learn::student::{csv_text, run_student};
 use crate::learn::teacher::{train_teacher, TeacherArtifact, TeacherOptions, TEACHER_FORMAT};
 use crate::learn::QTable;
 use crate::method::{AutomatonTerm, Method};
+use crate::orchestrate::shard::Shard;
 use crate::store::{
     self, atomic_write, run_hash, sha256_hex, Layout, RunManifest, RunState, TeacherRef,
 };
 use indicatif::{ProgressBar, ProgressStyle};
-use rayon::prelude::*;
 use std::io::Write;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -171,6 +171,26 @@ pub struct RunRequest {
     /// Write one JSON line per Q update of every run to this file.
     pub trace: Option<PathBuf>,
     pub quiet: bool,
+    /// Run only this part of the planned runs (`--shard I/N`).
+    pub shard: Option<Shard>,
+}
+
+impl Job {
+    /// Estimated cost for scheduling: episodes × step limit × the
+    /// environment's step cost (0 for a finished run that is only reused).
+    fn cost(&self, req: &RunRequest) -> f64 {
+        if self.reuse.is_some() && req.trace.is_none() {
+            return 0.0;
+        }
+        let f = &self.cfg.file;
+        f.learning.episodes as f64 * self.max_steps as f64 * f.env.kind.environment().step_cost_ns
+    }
+
+    /// Where the run's manifest lies.
+    pub fn manifest_path(&self) -> PathBuf {
+        self.layout
+            .run_manifest(self.cfg.name(), self.method, self.seed)
+    }
 }
 
 /// What happened to one run.
@@ -189,6 +209,8 @@ pub struct RunReport {
 pub struct Job {
     cfg: Arc<EnvConfig>,
     layout: Layout,
+    /// The target variant's step limit (for the cost estimate).
+    max_steps: usize,
     knowledge: Option<Arc<TeacherKnowledge>>,
     teacher: Option<TeacherRef>,
     method: Method,
@@ -263,6 +285,7 @@ pub fn plan(
             jobs.push(Job {
                 cfg: cfg.clone(),
                 layout: layout.clone(),
+                max_steps: spec.max_steps,
                 knowledge: if method.needs_teacher() {
                     knowledge.clone()
                 } else {
@@ -302,7 +325,12 @@ pub fn run_methods(
 /// recomputed for the trace only and checked against the files). The first
 /// error is returned after the other runs finish.
 pub fn execute(jobs: &[Job], req: &RunRequest) -> Result<Vec<RunReport>> {
-    let todo: Vec<&Job> = jobs
+    let all: Vec<&Job> = jobs.iter().collect();
+    let jobs: Vec<&Job> = match req.shard {
+        Some(shard) => shard.select(all),
+        None => all,
+    };
+    let todo: Vec<&&Job> = jobs
         .iter()
         .filter(|j| j.reuse.is_none() || req.trace.is_some())
         .collect();
@@ -325,19 +353,42 @@ pub fn execute(jobs: &[Job], req: &RunRequest) -> Result<Vec<RunReport>> {
             p.with_file_name(format!(".{name}.part-{i}-{}", std::process::id()))
         })
     };
-    let results: Vec<Result<RunReport>> = pool.install(|| {
-        jobs.par_iter()
-            .enumerate()
-            .map(|(i, job)| -> Result<RunReport> {
+    // Longest runs first (a work queue over the jobs sorted by estimated
+    // cost), so no thread is left with one long run at the end; the results
+    // keep the plan's order.
+    let mut order: Vec<usize> = (0..jobs.len()).collect();
+    order.sort_by(|&a, &b| {
+        jobs[b]
+            .cost(req)
+            .total_cmp(&jobs[a].cost(req))
+            .then(a.cmp(&b))
+    });
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let slots: Vec<std::sync::Mutex<Option<Result<RunReport>>>> =
+        jobs.iter().map(|_| std::sync::Mutex::new(None)).collect();
+    pool.scope(|scope| {
+        for _ in 0..pool.current_num_threads() {
+            scope.spawn(|_| loop {
+                let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                let Some(&i) = order.get(k) else { break };
+                let job = &jobs[i];
                 let r = run_job(job, trace_part(i), &pb);
                 if job.reuse.is_none() || req.trace.is_some() {
                     let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
                     pb.set_message(format!("{d}/{n_todo} runs"));
                 }
-                r
-            })
-            .collect()
+                *slots[i].lock().expect("no poisoned slot") = Some(r);
+            });
+        }
     });
+    let results: Vec<Result<RunReport>> = slots
+        .into_iter()
+        .map(|s| {
+            s.into_inner()
+                .expect("no poisoned slot")
+                .expect("every job ran")
+        })
+        .collect();
     pb.finish_and_clear();
     let mut reports = Vec::with_capacity(results.len());
     let mut first_err = None;

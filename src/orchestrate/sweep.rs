@@ -11,16 +11,16 @@
 //! seed, between its mean extrinsic return over all episodes (the area under
 //! its reward-per-episode curve divided by the episode count) and that of
 //! `no_transfer` with the same seed; the point is the mean over seeds, with
-//! its standard error ([`MeanSe::of_by_variance`]). The returns are read back
+//! its standard error. The returns are read back
 //! from the run CSVs with the analysis reader ([`read_run_csv`]), so a
 //! corrupted CSV is an error naming its file and line.
 
-use crate::analysis::results::read_run_csv;
+use crate::analysis::results::{read_manifest, read_run_csv};
 use crate::analysis::stats::{self, MeanSe};
 use crate::config::EnvConfig;
 use crate::error::{Error, Result};
 use crate::learn::{Method, TeacherArtifact};
-use crate::orchestrate::runner::{self, RunReport, RunRequest};
+use crate::orchestrate::runner::{self, RunRequest};
 use crate::plot::{Figure, Panel, Series};
 use crate::store::{atomic_write, Layout};
 use serde::{Deserialize, Serialize};
@@ -81,9 +81,32 @@ pub struct SweepPlan {
     pub seeds: Vec<u64>,
 }
 
+/// A sweep as planned, saved as `DIR/<env>/sweep/plan-<key>.json` before any
+/// run, so its report can be rebuilt from the files alone (after `--shard`
+/// parts are joined by `cadent merge`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SweepPlanFile {
+    pub env: String,
+    pub key: String,
+    /// The parameter's value in the unmodified file.
+    pub default_value: Option<f64>,
+    pub values: Vec<f64>,
+    pub methods: Vec<Method>,
+    pub seeds: Vec<u64>,
+}
+
+/// The plan file of `key` in `layout`.
+pub fn plan_path(layout: &Layout, env: &str, key: &str) -> std::path::PathBuf {
+    layout
+        .env_dir(env)
+        .join("sweep")
+        .join(format!("plan-{key}.json"))
+}
+
 /// Validates every value (each a full configuration load with
-/// `base_overrides` plus `key=value`), then runs every (value, method, seed)
-/// and computes the gains.
+/// `base_overrides` plus `key=value`), saves the plan, runs every (value,
+/// method, seed) — this shard's part with `req.shard` — and, unless sharded,
+/// computes the gains from the files.
 pub fn sweep(
     base: &EnvConfig,
     base_overrides: &[String],
@@ -91,37 +114,57 @@ pub fn sweep(
     layout: &Layout,
     teacher: &TeacherArtifact,
     req: &RunRequest,
-) -> Result<SweepReport> {
+) -> Result<Option<SweepReport>> {
     check_plan(plan)?;
     let cfgs = value_configs(base, base_overrides, plan)?;
     let mut jobs = Vec::new();
-    let mut layouts = Vec::new();
-    let mut counts = Vec::new();
     for (c, &v) in cfgs.iter().zip(&plan.values) {
         let l = Layout::new(value_dir(layout, base.name(), &plan.key, v));
-        let planned = runner::plan(c, &l, Some(teacher), &plan.methods, &plan.seeds, req.force)?;
-        counts.push(planned.len());
-        jobs.extend(planned);
-        layouts.push(l);
+        jobs.extend(runner::plan(
+            c,
+            &l,
+            Some(teacher),
+            &plan.methods,
+            &plan.seeds,
+            req.force,
+        )?);
     }
-    // Every value's runs in one pool (each job writes into its value's tree).
-    let mut all = runner::execute(&jobs, req)?.into_iter();
-    let mut reports: Vec<Vec<RunReport>> = Vec::new();
-    for (n, l) in counts.into_iter().zip(&layouts) {
-        reports.push(all.by_ref().take(n).collect());
-        crate::store::atomic_write(
+    let file = SweepPlanFile {
+        env: base.name().to_string(),
+        key: plan.key.clone(),
+        default_value: current_value(base, &plan.key),
+        values: plan.values.clone(),
+        methods: plan.methods.clone(),
+        seeds: plan.seeds.clone(),
+    };
+    let json = serde_json::to_string_pretty(&file).expect("serializable");
+    atomic_write(&plan_path(layout, base.name(), &plan.key), json.as_bytes())?;
+    for &v in &plan.values {
+        let l = Layout::new(value_dir(layout, base.name(), &plan.key, v));
+        atomic_write(
             &l.dfa_dot(base.name()),
             base.dfa.to_dot(base.name()).as_bytes(),
         )?;
     }
+    // Every value's runs in one pool (each job writes into its value's tree).
+    runner::execute(&jobs, req)?;
+    if req.shard.is_some() {
+        return Ok(None);
+    }
+    report_from_disk(layout, &file).map(Some)
+}
+
+/// The sweep's report from its plan and the runs on disk.
+pub fn report_from_disk(layout: &Layout, plan: &SweepPlanFile) -> Result<SweepReport> {
     let mut points = Vec::new();
-    for ((&v, rs), l) in plan.values.iter().zip(&reports).zip(&layouts) {
-        points.extend(gain_points(base.name(), plan, v, rs, l)?);
+    for &v in &plan.values {
+        let l = Layout::new(value_dir(layout, &plan.env, &plan.key, v));
+        points.extend(gain_points(&plan.env, plan, v, &l)?);
     }
     Ok(SweepReport {
-        env: base.name().to_string(),
+        env: plan.env.clone(),
         key: plan.key.clone(),
-        default_value: current_value(base, &plan.key),
+        default_value: plan.default_value,
         values: plan.values.clone(),
         seeds: plan.seeds.clone(),
         points,
@@ -183,22 +226,18 @@ fn value_configs(
 /// The gain of every method at one value, from the runs in `layout`.
 fn gain_points(
     env: &str,
-    plan: &SweepPlan,
+    plan: &SweepPlanFile,
     value: f64,
-    reports: &[RunReport],
     layout: &Layout,
 ) -> Result<Vec<GainPoint>> {
     // Mean return over all episodes (read back from the CSV), and the final
     // success rate of the manifest.
     let ret = |m: Method, s: u64| -> Result<(f64, f64)> {
-        let r = reports
-            .iter()
-            .find(|r| r.method == m && r.seed == s)
-            .expect("planned run");
         let run = read_run_csv(&layout.run_csv(env, m, s), m.name(), s)?;
+        let manifest = read_manifest(&layout.run_manifest(env, m, s))?;
         Ok((
             stats::mean(&run.returns),
-            r.manifest.diagnostics.final_success_rate,
+            manifest.diagnostics.final_success_rate,
         ))
     };
     let seeds = &plan.seeds;
@@ -212,7 +251,7 @@ fn gain_points(
             per_seed.push(a - b);
             succ += sr / seeds.len() as f64;
         }
-        let gain = MeanSe::of_by_variance(&per_seed);
+        let gain = MeanSe::of(&per_seed);
         points.push(GainPoint {
             value,
             method: m,

@@ -25,8 +25,8 @@
 //!   and [`sensitivity_figures`] draw every trial's score against each searched
 //!   value. The CADENT ablations use `cadent`'s table, so they are not tuned.
 
-use super::runner::{self, RunReport, RunRequest};
-use crate::analysis::results::read_run_csv;
+use super::runner::{self, RunRequest};
+use crate::analysis::results::{read_manifest, read_run_csv};
 use crate::analysis::stats::{self, fnv1a, MeanSe};
 use crate::config::{EnvConfig, TransferOverride};
 use crate::error::{Error, Result};
@@ -156,22 +156,44 @@ pub fn candidates(cfg: &EnvConfig, opts: &TuneOptions) -> Vec<Candidate> {
 /// The results tree of one candidate's runs.
 pub fn trial_dir(layout: &Layout, env: &str, c: &Candidate) -> PathBuf {
     let base = layout.env_dir(env).join("tune").join(c.method.name());
-    if c.table.is_some() {
-        base.join(format!("trial-{}", c.trial))
-    } else {
+    if c.method == Method::NoTransfer {
         base
+    } else {
+        base.join(format!("trial-{}", c.trial))
     }
 }
 
+/// A search as planned, saved as `DIR/<env>/tune/plan.json` before any run,
+/// so its report can be rebuilt from the files alone (after `--shard` parts
+/// are joined by `cadent merge`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TunePlanFile {
+    pub env: String,
+    pub config_hash: String,
+    pub trials_per_method: usize,
+    pub seeds: Vec<u64>,
+    pub episodes: u64,
+    pub search_seed: u64,
+    pub methods: Vec<Method>,
+    /// `(method, trial, searched values)`, `no_transfer`'s reference first.
+    pub candidates: Vec<(Method, usize, Vec<(String, f64)>)>,
+}
+
+/// The plan file of `env`'s search in `layout`.
+pub fn plan_path(layout: &Layout, env: &str) -> PathBuf {
+    layout.env_dir(env).join("tune").join("plan.json")
+}
+
 /// Runs the search: plans every candidate's runs (reusing finished ones),
-/// runs them in one pool, and scores them from their files.
+/// saves the plan, runs them in one pool (this shard's part with
+/// `req.shard`) and, unless sharded, scores them from their files.
 pub fn tune(
     cfg: &EnvConfig,
     teacher: &TeacherArtifact,
     layout: &Layout,
     opts: &TuneOptions,
     req: &RunRequest,
-) -> Result<TuneReport> {
+) -> Result<Option<TuneReport>> {
     if opts.trials == 0 || opts.seeds == 0 {
         return Err(Error::Input(
             "tune needs at least one trial and one seed".into(),
@@ -180,42 +202,69 @@ pub fn tune(
     let seeds: Vec<u64> = (0..opts.seeds).map(|i| TUNE_SEED_BASE + i).collect();
     let candidates = candidates(cfg, opts);
     let mut jobs = Vec::new();
-    let mut trees = Vec::new();
     for c in &candidates {
         let mut trial_cfg = cfg.clone();
         if let (Some(o), Some(table)) = (c.table, c.method.info().table) {
             trial_cfg.file.transfer.set_table(table, o);
         }
         let tree = Layout::new(trial_dir(layout, cfg.name(), c));
-        let planned = runner::plan(
+        jobs.extend(runner::plan(
             &Arc::new(trial_cfg),
             &tree,
             c.method.needs_teacher().then_some(teacher),
             &[c.method],
             &seeds,
             req.force,
-        )?;
-        jobs.extend(planned);
-        trees.push(tree);
+        )?);
     }
-    let reports = runner::execute(&jobs, req)?;
-    let mut trials = Vec::with_capacity(candidates.len());
-    for ((c, tree), rs) in candidates
-        .iter()
-        .zip(&trees)
-        .zip(reports.chunks(seeds.len()))
-    {
-        trials.push(score(cfg.name(), c, tree, rs)?);
-    }
-    let no_transfer = trials.remove(0);
-    let best = select_best(&trials, &opts.methods);
-    Ok(TuneReport {
+    let plan = TunePlanFile {
         env: cfg.name().to_string(),
         config_hash: cfg.hash(),
         trials_per_method: opts.trials,
         seeds,
         episodes: cfg.file.learning.episodes,
         search_seed: opts.search_seed,
+        methods: opts.methods.clone(),
+        candidates: candidates
+            .iter()
+            .map(|c| (c.method, c.trial, c.values.clone()))
+            .collect(),
+    };
+    crate::store::atomic_write(
+        &plan_path(layout, cfg.name()),
+        serde_json::to_string_pretty(&plan)
+            .expect("serializable")
+            .as_bytes(),
+    )?;
+    runner::execute(&jobs, req)?;
+    if req.shard.is_some() {
+        return Ok(None);
+    }
+    report_from_disk(layout, &plan).map(Some)
+}
+
+/// The search's report from its plan and the runs on disk.
+pub fn report_from_disk(layout: &Layout, plan: &TunePlanFile) -> Result<TuneReport> {
+    let mut trials = Vec::with_capacity(plan.candidates.len());
+    for (method, trial, values) in &plan.candidates {
+        let c = Candidate {
+            method: *method,
+            trial: *trial,
+            values: values.clone(),
+            table: None,
+        };
+        let tree = Layout::new(trial_dir(layout, &plan.env, &c));
+        trials.push(score(&plan.env, &c, &tree, &plan.seeds)?);
+    }
+    let no_transfer = trials.remove(0);
+    let best = select_best(&trials, &plan.methods);
+    Ok(TuneReport {
+        env: plan.env.clone(),
+        config_hash: plan.config_hash.clone(),
+        trials_per_method: plan.trials_per_method,
+        seeds: plan.seeds.clone(),
+        episodes: plan.episodes,
+        search_seed: plan.search_seed,
         no_transfer,
         trials,
         best,
@@ -223,20 +272,18 @@ pub fn tune(
 }
 
 /// A candidate's trial from its runs' CSVs (the score) and manifests.
-fn score(env: &str, c: &Candidate, tree: &Layout, reports: &[RunReport]) -> Result<Trial> {
-    let mut scores = Vec::with_capacity(reports.len());
-    for r in reports {
-        let run = read_run_csv(
-            &tree.run_csv(env, r.method, r.seed),
-            r.method.name(),
-            r.seed,
-        )?;
+fn score(env: &str, c: &Candidate, tree: &Layout, seeds: &[u64]) -> Result<Trial> {
+    let mut scores = Vec::with_capacity(seeds.len());
+    let (mut disqualified, mut final_success) = (false, 0.0);
+    for &seed in seeds {
+        let m = c.method;
+        let run = read_run_csv(&tree.run_csv(env, m, seed), m.name(), seed)?;
         scores.push(stats::mean(&run.returns));
+        let d = read_manifest(&tree.run_manifest(env, m, seed))?.diagnostics;
+        disqualified |= d.q_out_of_range;
+        final_success += d.final_success_rate;
     }
     let score = MeanSe::of(&scores);
-    fn d(r: &RunReport) -> &crate::learn::student::RunDiagnostics {
-        &r.manifest.diagnostics
-    }
     Ok(Trial {
         method: c.method,
         trial: c.trial,
@@ -244,9 +291,8 @@ fn score(env: &str, c: &Candidate, tree: &Layout, reports: &[RunReport]) -> Resu
         scores,
         mean: score.mean,
         standard_error: score.se,
-        disqualified: reports.iter().any(|r| d(r).q_out_of_range),
-        final_success: reports.iter().map(|r| d(r).final_success_rate).sum::<f64>()
-            / reports.len() as f64,
+        disqualified,
+        final_success: final_success / seeds.len() as f64,
     })
 }
 

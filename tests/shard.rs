@@ -1,0 +1,217 @@
+//! `--shard I/N` and `cadent merge`: three shards joined give the bytes one
+//! machine writes (CSVs, manifests apart from wall time, summary.md,
+//! summary.json, tune.json, sweep JSON), and conflicting shards are refused
+//! naming both files.
+
+use assert_cmd::Command;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+fn cadent(dir: &Path, args: &[&str]) -> std::process::Output {
+    Command::cargo_bin("cadent")
+        .unwrap()
+        .current_dir(dir)
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn ok(dir: &Path, args: &[&str]) -> String {
+    let o = cadent(dir, args);
+    assert!(
+        o.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// Files that must be identical, with their content (manifests and teacher
+/// artifacts without wall time; figures and layout pictures left out).
+fn compared(dir: &Path) -> BTreeMap<String, String> {
+    fn walk(root: &Path, d: &Path, out: &mut BTreeMap<String, String>) {
+        for e in std::fs::read_dir(d).unwrap().flatten() {
+            let p = e.path();
+            let name = p.file_name().unwrap().to_str().unwrap().to_string();
+            if p.is_dir() {
+                if name != "figures" {
+                    walk(root, &p, out);
+                }
+                continue;
+            }
+            let keep = name.ends_with(".csv") || name.ends_with(".json") || name.ends_with(".md");
+            if !keep {
+                continue;
+            }
+            let text = std::fs::read_to_string(&p).unwrap();
+            let text: Vec<&str> = text
+                .lines()
+                .filter(|l| !l.contains("\"wall_time_s\""))
+                .collect();
+            out.insert(
+                p.strip_prefix(root).unwrap().display().to_string(),
+                text.join("\n"),
+            );
+        }
+    }
+    let mut out = BTreeMap::new();
+    walk(dir, dir, &mut out);
+    out
+}
+
+fn assert_same(a: &Path, b: &Path) {
+    let (x, y) = (compared(a), compared(b));
+    let kx: Vec<&String> = x.keys().collect();
+    let ky: Vec<&String> = y.keys().collect();
+    assert_eq!(kx, ky, "the same files");
+    for (k, v) in &x {
+        assert!(v == &y[k], "{k} differs");
+    }
+}
+
+fn sharded(dir: &Path, args: &[&str], name: &str) -> Vec<String> {
+    (1..=3)
+        .map(|i| {
+            let out = format!("{name}-{i}");
+            let shard = format!("{i}/3");
+            let mut a: Vec<&str> = args.to_vec();
+            a.extend(["--shard", &shard, "--out", &out]);
+            let stdout = ok(dir, &a);
+            assert!(stdout.contains("cadent merge"), "{stdout}");
+            out
+        })
+        .collect()
+}
+
+#[test]
+fn three_merged_shards_equal_one_experiment() {
+    let d = tempfile::tempdir().unwrap();
+    let args = [
+        "experiment",
+        "dungeon_quest",
+        "blind_craftsman",
+        "--seeds",
+        "2",
+        "--episodes",
+        "20",
+    ];
+    let mut one = args.to_vec();
+    one.extend(["--out", "one"]);
+    ok(d.path(), &one);
+    let parts = sharded(d.path(), &args, "part");
+    // Every part ran a third of the runs, none twice.
+    let runs = |dir: &str| {
+        compared(&d.path().join(dir))
+            .keys()
+            .filter(|k| k.ends_with(".csv"))
+            .count()
+    };
+    assert_eq!(
+        parts.iter().map(|p| runs(p)).sum::<usize>(),
+        runs("one"),
+        "the parts partition the runs"
+    );
+    assert!(
+        !d.path().join("part-1/summary.md").exists(),
+        "a part writes no report"
+    );
+    let mut merge = vec!["merge", "--out", "merged"];
+    merge.extend(parts.iter().map(String::as_str));
+    ok(d.path(), &merge);
+    assert_same(&d.path().join("one"), &d.path().join("merged"));
+    // Merging again (into the merged tree itself) changes nothing.
+    ok(d.path(), &merge);
+    assert_same(&d.path().join("one"), &d.path().join("merged"));
+}
+
+#[test]
+fn merged_shards_of_a_search_and_a_sweep_equal_one_machine() {
+    let d = tempfile::tempdir().unwrap();
+    let tune = [
+        "tune",
+        "dungeon_quest",
+        "--trials",
+        "3",
+        "--seeds",
+        "2",
+        "--episodes",
+        "15",
+    ];
+    let sweep = [
+        "sweep",
+        "dungeon_quest",
+        "--param",
+        "target.slip",
+        "--values",
+        "0,0.1",
+        "--method",
+        "ad",
+        "--seeds",
+        "2",
+        "--episodes",
+        "15",
+    ];
+    for (args, name) in [(&tune[..], "t"), (&sweep[..], "s")] {
+        let one = format!("{name}-one");
+        let mut a = args.to_vec();
+        a.extend(["--out", &one]);
+        ok(d.path(), &a);
+        let parts = sharded(d.path(), args, name);
+        let merged = format!("{name}-merged");
+        let mut m = vec!["merge", "--out", merged.as_str()];
+        m.extend(parts.iter().map(String::as_str));
+        ok(d.path(), &m);
+        assert_same(&d.path().join(&one), &d.path().join(&merged));
+    }
+}
+
+#[test]
+fn conflicting_shards_are_refused_naming_both_files() {
+    let d = tempfile::tempdir().unwrap();
+    let run = |out: &str, extra: &[&str]| {
+        let mut a = vec![
+            "run",
+            "dungeon_quest",
+            "--method",
+            "no_transfer",
+            "--seeds",
+            "1",
+            "--episodes",
+            "10",
+            "--out",
+            out,
+        ];
+        a.extend(extra);
+        ok(d.path(), &a);
+    };
+    run("a", &[]);
+    run("b", &["--set", "learning.alpha=0.3"]);
+    let o = cadent(d.path(), &["merge", "--out", "m", "a", "b"]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    let f = "dungeon_quest/no_transfer/seed-0.json";
+    assert!(
+        e.contains(&format!("a/{f}")) && e.contains(&format!("b/{f}")),
+        "{e}"
+    );
+    assert!(!d.path().join("m").exists(), "nothing written");
+    // A tampered CSV of the same run is refused too.
+    run("c", &[]);
+    let csv = d.path().join("c/dungeon_quest/no_transfer/seed-0.csv");
+    let text = std::fs::read_to_string(&csv)
+        .unwrap()
+        .replacen(",0,", ",1,", 1);
+    std::fs::write(&csv, text).unwrap();
+    let o = cadent(d.path(), &["merge", "--out", "m", "a", "c"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("different results"));
+    // Bad --shard values are input errors.
+    for bad in ["0/3", "4/3", "x"] {
+        let o = cadent(
+            d.path(),
+            &["run", "dungeon_quest", "--shard", bad, "--out", "z"],
+        );
+        assert_eq!(o.status.code(), Some(2), "{bad}");
+        assert!(String::from_utf8_lossy(&o.stderr).contains("--shard"));
+    }
+}
