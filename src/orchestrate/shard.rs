@@ -67,7 +67,7 @@ mod tests {
     #[test]
     fn shards_partition_the_plan() {
         let n = 3;
-        let mut seen = vec![0; 10];
+        let mut seen = [0; 10];
         for i in 1..=n {
             let s = Shard::parse(&format!("{i}/{n}")).unwrap();
             for k in s.select((0..10).collect()) {

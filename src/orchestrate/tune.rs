@@ -176,8 +176,11 @@ pub struct TunePlanFile {
     pub search_seed: u64,
     pub methods: Vec<Method>,
     /// `(method, trial, searched values)`, `no_transfer`'s reference first.
-    pub candidates: Vec<(Method, usize, Vec<(String, f64)>)>,
+    pub candidates: Vec<PlannedTrial>,
 }
+
+/// `(method, trial, (key, value) of the searched hyperparameters)`.
+pub type PlannedTrial = (Method, usize, Vec<(String, f64)>);
 
 /// The plan file of `env`'s search in `layout`.
 pub fn plan_path(layout: &Layout, env: &str) -> PathBuf {
