@@ -60,6 +60,11 @@ pub enum EnvError {
     NonFinite { what: String, value: f64 },
     #[error("observation component `{component}` = {value} is not a state of this environment")]
     InvalidObservation { component: String, value: f64 },
+    /// A continuous action of the wrong length or with a non-finite
+    /// component, or given to an environment without continuous actions
+    /// ([`crate::env::Env::step_continuous`]).
+    #[error("invalid continuous action: {0}")]
+    InvalidContinuousAction(String),
 }
 
 /// The crate's error type.

@@ -1,6 +1,8 @@
 //! The environment interface (Gymnasium-style), the checker, and one module per environment.
 //!
-//! An [`Env`] is reset with a seed, stepped with a discrete action, and reports
+//! An [`Env`] is reset with a seed, stepped with a discrete action (the
+//! physics worlds also take a continuous one, [`Env::step_continuous`], whose
+//! points include the discrete actions), and reports
 //! after every step the set of atomic propositions (labels) that hold, which
 //! drive the task automaton ([`crate::dfa::Dfa`]). Terminated (task over) and
 //! truncated (step limit) are distinct. Every environment also maps its
@@ -157,4 +159,51 @@ pub trait Env: Send {
 
     /// A picture of the world for `cadent render`.
     fn scene(&self) -> Scene;
+
+    /// Length of the continuous action [`Env::step_continuous`] takes; 0
+    /// (the default) when the environment has discrete actions only.
+    fn continuous_dim(&self) -> usize {
+        0
+    }
+
+    /// The continuous action that discrete `action` stands for: stepping
+    /// `action` and stepping this point are the same transition, bit for
+    /// bit. `None` without continuous actions (or for an out-of-range action).
+    fn action_point(&self, action: usize) -> Option<Vec<f64>> {
+        let _ = action;
+        None
+    }
+
+    /// Applies a continuous action of [`Env::continuous_dim`] components,
+    /// each nominally in `[-1, 1]` (see the environment's Action Space for
+    /// how values outside are treated). Validates the action before anything
+    /// else: a wrong length or a non-finite component is
+    /// [`EnvError::InvalidContinuousAction`], as is any call on an
+    /// environment without continuous actions (the default).
+    fn step_continuous(&mut self, action: &[f64]) -> Result<Step, EnvError> {
+        let _ = action;
+        Err(EnvError::InvalidContinuousAction(format!(
+            "{} has discrete actions only ({})",
+            self.spec().name,
+            self.spec().actions.join(", ")
+        )))
+    }
+}
+
+/// Checks a continuous action: `dim` components, all finite. Environments
+/// call this first in [`Env::step_continuous`].
+pub fn check_continuous(action: &[f64], dim: usize) -> Result<(), EnvError> {
+    if action.len() != dim {
+        return Err(EnvError::InvalidContinuousAction(format!(
+            "expected {dim} component{}, got {}",
+            if dim == 1 { "" } else { "s" },
+            action.len()
+        )));
+    }
+    if let Some((i, v)) = action.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        return Err(EnvError::InvalidContinuousAction(format!(
+            "component {i} is {v}, not a finite number"
+        )));
+    }
+    Ok(())
 }

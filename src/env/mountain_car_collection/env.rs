@@ -5,7 +5,7 @@ use super::config::{OnEmpty, Params};
 use super::world::{self, build_world, Terrain, World, N_ITEMS};
 use crate::env::context::Ending;
 use crate::env::variants::BuildEnv;
-use crate::env::{Env, EnvSpec, Labels, Obs, ObsDim, Scene, Step};
+use crate::env::{check_continuous, Env, EnvSpec, Labels, Obs, ObsDim, Scene, Step};
 use crate::error::EnvError;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -23,6 +23,9 @@ pub const LABELS: [&str; 5] = [
 pub const BATTERY_EMPTY: usize = 4;
 /// Action names, in action order.
 pub const ACTIONS: [&str; 3] = ["push_left", "none", "push_right"];
+/// The push (fraction of `engine_force`, the continuous action) each
+/// discrete action stands for: `push_left` −1, `none` 0, `push_right` +1.
+pub const PUSH: [f32; 3] = [-1.0, 0.0, 1.0];
 /// Observation component names, in index order.
 pub const OBS_NAMES: [&str; 9] = [
     "x",
@@ -234,13 +237,72 @@ impl Env for MountainCarCollection {
 
     fn step(&mut self, action: usize) -> Result<Step, EnvError> {
         self.spec.check_action(action)?;
-        match self.done {
-            None => return Err(EnvError::NotReset),
-            Some(true) => return Err(EnvError::EpisodeOver),
-            Some(false) => {}
+        self.check_running()?;
+        self.advance(PUSH[action])
+    }
+
+    fn continuous_dim(&self) -> usize {
+        1
+    }
+
+    fn action_point(&self, action: usize) -> Option<Vec<f64>> {
+        PUSH.get(action).map(|&p| vec![p as f64])
+    }
+
+    /// `action[0]` is the push as a fraction of `engine_force`, clamped to
+    /// `[-1, 1]` (see the Action Space of [`super`]).
+    fn step_continuous(&mut self, action: &[f64]) -> Result<Step, EnvError> {
+        check_continuous(action, 1)?;
+        self.check_running()?;
+        // `+ 0.0` turns −0 into +0 (no push, like `none`).
+        self.advance(action[0].clamp(-1.0, 1.0) as f32 + 0.0)
+    }
+
+    fn state_index(&self, obs: &Obs) -> Result<usize, EnvError> {
+        self.params.discretizer.index(obs)
+    }
+
+    fn scene(&self) -> Scene {
+        let t = &self.terrain;
+        let top = self.world.wall_top;
+        let mut line = vec![(t.x_min, top)];
+        line.extend(t.surface.iter().copied());
+        line.push((t.x_max, top));
+        let mut markers: Vec<(f64, f64, String)> = self
+            .world
+            .item_centres
+            .iter()
+            .zip(LABELS)
+            .map(|(&(x, y), n)| (x, y, n.to_string()))
+            .collect();
+        let r = self.params.physics.rover_radius;
+        let (lo, hi) = self.params.start_x;
+        let sx = 0.5 * (lo + hi);
+        markers.push((sx, t.rest_y(sx, r), "start".to_string()));
+        Scene {
+            bounds: (t.x_min, t.y_min - r, t.x_max, top),
+            boxes: Vec::new(),
+            polylines: vec![line],
+            markers,
+            position_dims: (0, 1),
         }
+    }
+}
+
+impl MountainCarCollection {
+    /// The error for a step outside a running episode.
+    fn check_running(&self) -> Result<(), EnvError> {
+        match self.done {
+            None => Err(EnvError::NotReset),
+            Some(true) => Err(EnvError::EpisodeOver),
+            Some(false) => Ok(()),
+        }
+    }
+
+    /// One control step with the engine pushing `push · engine_force`
+    /// (`push` in `[-1, 1]`; any non-zero push uses one battery unit).
+    fn advance(&mut self, push: f32) -> Result<Step, EnvError> {
         let had_charge = self.battery > 0;
-        let push = action as f32 - 1.0;
         {
             let b = &mut self.world.physics.bodies[self.world.rover];
             b.reset_forces(false);
@@ -300,36 +362,6 @@ impl Env for MountainCarCollection {
             truncated,
             labels,
         })
-    }
-
-    fn state_index(&self, obs: &Obs) -> Result<usize, EnvError> {
-        self.params.discretizer.index(obs)
-    }
-
-    fn scene(&self) -> Scene {
-        let t = &self.terrain;
-        let top = self.world.wall_top;
-        let mut line = vec![(t.x_min, top)];
-        line.extend(t.surface.iter().copied());
-        line.push((t.x_max, top));
-        let mut markers: Vec<(f64, f64, String)> = self
-            .world
-            .item_centres
-            .iter()
-            .zip(LABELS)
-            .map(|(&(x, y), n)| (x, y, n.to_string()))
-            .collect();
-        let r = self.params.physics.rover_radius;
-        let (lo, hi) = self.params.start_x;
-        let sx = 0.5 * (lo + hi);
-        markers.push((sx, t.rest_y(sx, r), "start".to_string()));
-        Scene {
-            bounds: (t.x_min, t.y_min - r, t.x_max, top),
-            boxes: Vec::new(),
-            polylines: vec![line],
-            markers,
-            position_dims: (0, 1),
-        }
     }
 }
 

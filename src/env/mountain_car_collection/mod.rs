@@ -24,6 +24,18 @@
 //!
 //! With an empty battery a push has no effect.
 //!
+//! **Continuous actions** ([`Env::step_continuous`](crate::env::Env::step_continuous),
+//! one component): the push `u` as a fraction of `engine_force`, a
+//! horizontal force `u · engine_force` held for the control step. `u` is
+//! clamped to `[-1, 1]` (as Gymnasium's `MountainCarContinuous` clips its
+//! force); a wrong length or a non-finite `u` is
+//! [`EnvError::InvalidContinuousAction`](crate::error::EnvError::InvalidContinuousAction).
+//! The push is applied in f32, as the physics runs: `u` is rounded to f32
+//! first. Any `u ≠ 0` uses one battery unit, as a discrete push does. The
+//! discrete actions are exactly the points `u = −1, 0, +1` ([`PUSH`]): both
+//! modes step one world, and a discrete action and its point give
+//! bit-identical transitions.
+//!
 //! ## Observation Space
 //!
 //! 9 components (paper §5):
@@ -133,5 +145,5 @@ pub mod env;
 pub mod world;
 
 pub use config::{parse, OnEmpty, Params, VariantFile};
-pub use env::{obs_dims, MountainCarCollection, ACTIONS, BATTERY_EMPTY, LABELS, OBS_NAMES};
+pub use env::{obs_dims, MountainCarCollection, ACTIONS, BATTERY_EMPTY, LABELS, OBS_NAMES, PUSH};
 pub use world::{Terrain, World};

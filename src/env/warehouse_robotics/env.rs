@@ -6,7 +6,7 @@ use super::map::{Map, Station};
 use super::world::{cell_centre, World};
 use crate::env::context::Ending;
 use crate::env::variants::BuildEnv;
-use crate::env::{Env, EnvSpec, Labels, Obs, ObsDim, Scene, Step};
+use crate::env::{check_continuous, Env, EnvSpec, Labels, Obs, ObsDim, Scene, Step};
 use crate::error::EnvError;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -46,10 +46,11 @@ pub fn obs_dims(map: &Map, cell: f64, p: &Physics) -> Vec<ObsDim> {
 /// `has_item`, `done`).
 pub const STAGE_DONE: u8 = 5;
 
-/// Unit push direction of each action (`north`, `east`, `south`, `west`, `noop`).
-const DIRECTIONS: [(f32, f32); 5] = [(0.0, 1.0), (1.0, 0.0), (0.0, -1.0), (-1.0, 0.0), (0.0, 0.0)];
-/// Index of the `noop` action.
-const NOOP: usize = 4;
+/// The push `(east, north)` (fraction of `push_force`, the continuous
+/// action) each discrete action stands for: the unit directions of `north`,
+/// `east`, `south`, `west`, and zero for `noop`.
+pub const DIRECTIONS: [(f32, f32); 5] =
+    [(0.0, 1.0), (1.0, 0.0), (0.0, -1.0), (-1.0, 0.0), (0.0, 0.0)];
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Status {
@@ -263,18 +264,92 @@ impl Env for WarehouseRobotics {
 
     fn step(&mut self, action: usize) -> Result<Step, EnvError> {
         self.spec.check_action(action)?;
-        match self.status {
-            Status::NotReset => return Err(EnvError::NotReset),
-            Status::Over => return Err(EnvError::EpisodeOver),
-            Status::Running => {}
+        self.check_running()?;
+        self.advance(DIRECTIONS[action])
+    }
+
+    fn continuous_dim(&self) -> usize {
+        2
+    }
+
+    fn action_point(&self, action: usize) -> Option<Vec<f64>> {
+        DIRECTIONS
+            .get(action)
+            .map(|&(dx, dy)| vec![dx as f64, dy as f64])
+    }
+
+    /// `action` is the push `(east, north)` as a fraction of `push_force`,
+    /// scaled onto the unit circle when longer than 1 (see the Action Space
+    /// of [`super`]).
+    fn step_continuous(&mut self, action: &[f64]) -> Result<Step, EnvError> {
+        check_continuous(action, 2)?;
+        self.check_running()?;
+        let (mut ux, mut uy) = (action[0], action[1]);
+        let n2 = ux * ux + uy * uy;
+        if n2 > 1.0 {
+            let n = n2.sqrt();
+            (ux, uy) = (ux / n, uy / n);
         }
+        // `+ 0.0` turns −0 into +0 (no push along that axis).
+        self.advance((ux as f32 + 0.0, uy as f32 + 0.0))
+    }
+
+    fn state_index(&self, obs: &Obs) -> Result<usize, EnvError> {
+        self.params.discretizer.index(obs)
+    }
+
+    fn scene(&self) -> Scene {
+        let m = &self.params.map;
+        let c = self.params.cell_size;
+        let mut boxes = Vec::new();
+        for j in 0..m.height {
+            for i in 0..m.width {
+                let kind = match m.cell(i, j) {
+                    super::map::Cell::Wall => "wall",
+                    super::map::Cell::Shelf => "shelf",
+                    _ => continue,
+                };
+                let (x0, y0) = (i as f64 * c, j as f64 * c);
+                boxes.push((x0, y0, x0 + c, y0 + c, kind.to_string()));
+            }
+        }
+        let mut markers: Vec<(f64, f64, String)> = Station::ALL
+            .iter()
+            .map(|&s| {
+                let (x, y) = self.station_pos[s as usize];
+                (x, y, LABELS[s as usize].to_string())
+            })
+            .collect();
+        markers.push((self.start_pos.0, self.start_pos.1, "start".to_string()));
+        Scene {
+            bounds: (0.0, 0.0, m.width as f64 * c, m.height as f64 * c),
+            boxes,
+            polylines: Vec::new(),
+            markers,
+            position_dims: (0, 1),
+        }
+    }
+}
+
+impl WarehouseRobotics {
+    /// The error for a step outside a running episode.
+    fn check_running(&self) -> Result<(), EnvError> {
+        match self.status {
+            Status::NotReset => Err(EnvError::NotReset),
+            Status::Over => Err(EnvError::EpisodeOver),
+            Status::Running => Ok(()),
+        }
+    }
+
+    /// One control step pushing `(dx, dy) · push_force` during the first
+    /// `push_steps` physics steps (no force at all when both are zero).
+    fn advance(&mut self, (dx, dy): (f32, f32)) -> Result<Step, EnvError> {
         let p = &self.params.physics;
         let force = {
-            let (dx, dy) = DIRECTIONS[action];
             let f = p.push_force as f32;
             Vector::new(dx * f, dy * f)
         };
-        let push = action != NOOP;
+        let push = dx != 0.0 || dy != 0.0;
         {
             let body = self.world.robot_mut();
             body.reset_forces(false);
@@ -348,42 +423,6 @@ impl Env for WarehouseRobotics {
             truncated,
             labels,
         })
-    }
-
-    fn state_index(&self, obs: &Obs) -> Result<usize, EnvError> {
-        self.params.discretizer.index(obs)
-    }
-
-    fn scene(&self) -> Scene {
-        let m = &self.params.map;
-        let c = self.params.cell_size;
-        let mut boxes = Vec::new();
-        for j in 0..m.height {
-            for i in 0..m.width {
-                let kind = match m.cell(i, j) {
-                    super::map::Cell::Wall => "wall",
-                    super::map::Cell::Shelf => "shelf",
-                    _ => continue,
-                };
-                let (x0, y0) = (i as f64 * c, j as f64 * c);
-                boxes.push((x0, y0, x0 + c, y0 + c, kind.to_string()));
-            }
-        }
-        let mut markers: Vec<(f64, f64, String)> = Station::ALL
-            .iter()
-            .map(|&s| {
-                let (x, y) = self.station_pos[s as usize];
-                (x, y, LABELS[s as usize].to_string())
-            })
-            .collect();
-        markers.push((self.start_pos.0, self.start_pos.1, "start".to_string()));
-        Scene {
-            bounds: (0.0, 0.0, m.width as f64 * c, m.height as f64 * c),
-            boxes,
-            polylines: Vec::new(),
-            markers,
-            position_dims: (0, 1),
-        }
     }
 }
 

@@ -27,6 +27,20 @@
 //! `push_steps` physics steps of the control step; the robot then coasts and
 //! the damping slows it down. `noop` applies no force.
 //!
+//! **Continuous actions** ([`Env::step_continuous`](crate::env::Env::step_continuous),
+//! two components): the push `(u_east, u_north)` as a fraction of
+//! `push_force`, applied as the force `u · push_force` during the same first
+//! `push_steps` physics steps. A `u` longer than 1 is scaled onto the unit
+//! circle (the motor pushes with at most `push_force` in any direction, so
+//! the velocity bound `v_max` below holds in both modes); a wrong length or a
+//! non-finite component is
+//! [`EnvError::InvalidContinuousAction`](crate::error::EnvError::InvalidContinuousAction).
+//! The force is computed in f32, as the physics runs. `u = (0, 0)` applies no
+//! force. The discrete actions are exactly the points `(0, 1)`, `(1, 0)`,
+//! `(0, −1)`, `(−1, 0)` and `(0, 0)` ([`DIRECTIONS`]): both modes step one
+//! world, and a discrete action and its point give bit-identical
+//! transitions.
+//!
 //! ## Observation Space
 //!
 //! 12 components (`f64`):
@@ -187,6 +201,6 @@ pub mod map;
 pub mod world;
 
 pub use config::{parse, Battery, Params, Physics, VariantFile};
-pub use env::{obs_dims, WarehouseRobotics, ACTIONS, LABELS, N_OBS, STAGE_DONE};
+pub use env::{obs_dims, WarehouseRobotics, ACTIONS, DIRECTIONS, LABELS, N_OBS, STAGE_DONE};
 pub use map::{Map, Station};
 pub use world::World;
