@@ -1,0 +1,187 @@
+"""``num_envs`` cadent environments as one :class:`gymnasium.vector.VectorEnv`,
+stepped in Rust in one call with the GIL released."""
+
+from __future__ import annotations
+
+import os
+from typing import Any, Optional, Sequence, Union
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.vector.utils import batch_space
+
+from . import _cadent
+from .env import (
+    VARIANTS,
+    CadentEnv,
+    Overrides,
+    Spaces,
+    _check_choice,
+    _check_seed,
+    _entropy,
+    format_overrides,
+    kind_of,
+)
+
+try:  # Gymnasium >= 1.1
+    from gymnasium.vector import AutoresetMode
+
+    _NEXT_STEP: Any = AutoresetMode.NEXT_STEP
+except ImportError:  # pragma: no cover - Gymnasium 1.0
+    _NEXT_STEP = "NextStep"
+
+
+class VectorEnv(gym.vector.VectorEnv):
+    """``num_envs`` copies of one cadent environment, stepped in Rust.
+
+    Takes the arguments of :class:`cadent.env.CadentEnv` plus ``num_envs``
+    and ``threads`` (worker threads stepping the sub-environments; the
+    results do not depend on it). Observations are ``(num_envs, D)`` float64
+    (``observation="vector"``) or ``(num_envs,)`` int64 state indices
+    (``"tabular"``); rewards float64; terminations and truncations bool.
+
+    Autoreset is Gymnasium 1.x's next-step mode: after a sub-environment's
+    episode ends, its next ``step`` resets it (that action is ignored) and
+    returns the new episode's first observation with reward 0, not
+    terminated, not truncated. ``reset(seed=k)`` seeds sub-environment ``i``
+    with ``k + i`` (a list gives one seed each); every later reset of a
+    sub-environment follows the same rule as a single environment's
+    unseeded reset, so the vector equals ``num_envs`` single environments
+    stepped alike.
+
+    ``infos`` holds, per Gymnasium's vector convention (each key with a
+    ``_key`` mask): ``labels`` (object array of lists of str),
+    ``dfa_state`` and ``tabular_index`` (int64), and ``success`` (bool,
+    masked to the sub-environments whose episode ended on this step).
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "autoreset_mode": _NEXT_STEP}
+
+    def __init__(
+        self,
+        name: str,
+        num_envs: int,
+        variant: str = "target",
+        overrides: Overrides = None,
+        env_file: Optional[Union[str, os.PathLike]] = None,
+        action: str = "discrete",
+        observation: str = "vector",
+        render_mode: Optional[str] = None,
+        render_width: int = 600,
+        threads: int = 1,
+    ):
+        self.kind = kind_of(name)
+        _check_choice("variant", variant, VARIANTS)
+        if render_mode is not None:
+            _check_choice("render_mode", render_mode, self.metadata["render_modes"])
+        n = int(num_envs)
+        if n < 1:
+            raise ValueError(f"num_envs must be at least 1, not {num_envs!r}")
+        self._raw = _cadent.RawVecEnv(
+            self.kind,
+            n,
+            variant,
+            format_overrides(overrides),
+            None if env_file is None else os.fspath(env_file),
+            _entropy(),
+            int(threads),
+        )
+        sp = Spaces(self._raw.spec(), action, observation)
+        self.cadent_spec = sp.spec
+        self.variant = variant
+        self.action_mode = sp.action
+        self.observation_mode = sp.observation
+        self.num_envs = n
+        self.render_mode = render_mode
+        self.render_width = int(render_width)
+        self.single_observation_space = sp.observation_space
+        self.single_action_space = sp.action_space
+        self.observation_space = batch_space(sp.observation_space, n)
+        self.action_space = batch_space(sp.action_space, n)
+        self._accepting = np.array(sp.accepting, dtype=bool)
+        self._obs_len = len(sp.spec["obs"])
+        self._dim = sp.spec["continuous_dim"]
+        self._last_obs: Optional[np.ndarray] = None
+
+    labels = CadentEnv.labels
+    dfa_states = CadentEnv.dfa_states
+    action_names = CadentEnv.action_names
+    obs_names = CadentEnv.obs_names
+
+    def _batch(self, out, autoreset: bool):
+        obs_b, rew_b, term_b, trunc_b, s_b, q_b, reset_b, labels = out
+        n = self.num_envs
+        obs = np.frombuffer(obs_b, dtype=np.float64).reshape(n, self._obs_len)
+        self._last_obs = obs
+        s = np.frombuffer(s_b, dtype=np.int64)
+        q = np.frombuffer(q_b, dtype=np.int64)
+        terminated = np.frombuffer(term_b, dtype=np.bool_)
+        truncated = np.frombuffer(trunc_b, dtype=np.bool_)
+        lab = np.empty(n, dtype=object)
+        lab[:] = labels
+        ones = np.ones(n, dtype=bool)
+        infos: dict = {
+            "labels": lab,
+            "_labels": ones,
+            "dfa_state": q,
+            "_dfa_state": ones,
+            "tabular_index": s,
+            "_tabular_index": ones,
+        }
+        ended = terminated | truncated
+        if autoreset and ended.any():
+            infos["success"] = self._accepting[q] & ended
+            infos["_success"] = ended
+        o = obs if self.observation_mode == "vector" else s
+        return o, np.frombuffer(rew_b, dtype=np.float64), terminated, truncated, infos
+
+    def reset(
+        self,
+        *,
+        seed: Union[None, int, Sequence[Optional[int]]] = None,
+        options: Optional[dict] = None,
+    ):
+        """Resets every sub-environment (``seed``: an int ``k`` seeds
+        sub-environment ``i`` with ``k + i``; a list gives one seed each)."""
+        if seed is None:
+            seeds = None
+        elif isinstance(seed, (int, np.integer)):
+            super().reset(seed=int(seed))
+            seeds = [_check_seed(int(seed) + i) for i in range(self.num_envs)]
+        else:
+            seeds = [_check_seed(s) for s in seed]
+            if len(seeds) != self.num_envs:
+                raise ValueError(f"reset: {len(seeds)} seeds for {self.num_envs} sub-environments")
+        obs, _, _, _, infos = self._batch(self._raw.reset(seeds), autoreset=False)
+        return obs, infos
+
+    def step(self, actions):
+        n = self.num_envs
+        if self.action_mode == "continuous":
+            a = np.asarray(actions, dtype=np.float64)
+            if a.size != n * self._dim:
+                raise ValueError(
+                    f"step: expected actions of shape ({n}, {self._dim}), got {np.shape(actions)}"
+                )
+            raw = self._raw.step(np.ascontiguousarray(a.reshape(n, self._dim)).tobytes(), True)
+        else:
+            a = np.asarray(actions)
+            if a.shape != (n,):
+                raise ValueError(f"step: expected actions of shape ({n},), got {a.shape}")
+            if not (np.issubdtype(a.dtype, np.integer) or a.dtype == np.bool_):
+                if not (np.issubdtype(a.dtype, np.floating) and np.all(np.mod(a, 1) == 0)):
+                    raise ValueError(f"step: discrete actions must be integers, got {a.dtype}")
+            raw = self._raw.step(np.ascontiguousarray(a, dtype=np.int64).tobytes(), False)
+        return self._batch(raw, autoreset=True)
+
+    def render(self):
+        """One ``(H, W, 3)`` uint8 frame per sub-environment (``render_mode="rgb_array"``)."""
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; use render_mode='rgb_array'")
+            return None
+        frames = []
+        for i in range(self.num_envs):
+            obs = [] if self._last_obs is None else self._last_obs[i].tolist()
+            buf, h, w = self._raw.render_rgb(i, obs, self.render_width)
+            frames.append(np.frombuffer(buf, dtype=np.uint8).reshape(h, w, 3).copy())
+        return tuple(frames)
