@@ -5,7 +5,7 @@ The environment is Gymnasium's MountainCar-v0 dynamics stepped in Rust;
 (20 x 20 bins of position and velocity), so the agent is a Q-table. The
 hyperparameters are the ones of ``envs/mountain_car.toml`` ([learning]).
 
-    python examples/q_learning_mountain_car.py               # 4000 episodes, ~90 % success
+    python examples/q_learning_mountain_car.py               # 4000 episodes
     python examples/q_learning_mountain_car.py --episodes 300
 """
 
@@ -15,6 +15,12 @@ import gymnasium as gym
 import numpy as np
 
 import cadent  # noqa: F401  (registers the cadent/ ids)
+
+
+def greedy(q, s, rng):
+    """argmax_a Q(s, a), ties broken at random (unvisited states are all ties)."""
+    best = np.flatnonzero(q[s] == q[s].max())
+    return int(best[0]) if len(best) == 1 else int(rng.choice(best))
 
 
 def train(episodes: int, seed: int, alpha=0.1, gamma=0.99, eps_start=1.0, eps_end=0.01, decay=2000):
@@ -27,11 +33,7 @@ def train(episodes: int, seed: int, alpha=0.1, gamma=0.99, eps_start=1.0, eps_en
         # The first reset seeds the episode sequence; the later ones follow it.
         s, _ = env.reset(seed=seed if ep == 0 else None)
         while True:
-            if rng.random() < eps:
-                a = int(rng.integers(env.action_space.n))
-            else:  # greedy, ties broken at random
-                best = np.flatnonzero(q[s] == q[s].max())
-                a = int(rng.choice(best))
+            a = int(rng.integers(env.action_space.n)) if rng.random() < eps else greedy(q, s, rng)
             s2, r, terminated, truncated, info = env.step(a)
             target = r if terminated else r + gamma * q[s2].max()
             q[s, a] += alpha * (target - q[s, a])
@@ -45,22 +47,10 @@ def train(episodes: int, seed: int, alpha=0.1, gamma=0.99, eps_start=1.0, eps_en
     return q, env
 
 
-def evaluate(q, env, episodes=20, seed=10_000):
-    wins = 0
-    for k in range(episodes):
-        s, _ = env.reset(seed=seed + k)
-        while True:
-            s, _, terminated, truncated, info = env.step(int(np.argmax(q[s])))
-            if terminated or truncated:
-                wins += info["success"]
-                break
-    return wins / episodes
-
-
 if __name__ == "__main__":
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--episodes", type=int, default=4000)
     p.add_argument("--seed", type=int, default=0)
     a = p.parse_args()
     q, env = train(a.episodes, a.seed)
-    print(f"greedy success over 20 new starts: {evaluate(q, env):.0%}")
+    print(f"states visited: {np.count_nonzero(q.any(axis=1))} of {q.shape[0]}")

@@ -322,7 +322,7 @@ impl Static {
 // ---------------------------------------------------------------- one environment
 
 /// One environment (see the module documentation).
-#[pyclass(module = "cadent._cadent")]
+#[pyclass(module = "cadent._cadent", frozen)]
 struct RawEnv {
     st: Static,
     core: Mutex<Core>,
@@ -466,7 +466,7 @@ struct Slot {
 }
 
 /// `n` environments stepped in one call (see the module documentation).
-#[pyclass(module = "cadent._cadent")]
+#[pyclass(module = "cadent._cadent", frozen)]
 struct RawVecEnv {
     st: Static,
     slots: Mutex<Vec<Slot>>,

@@ -132,7 +132,7 @@ class VectorEnv(gym.vector.VectorEnv):
         if autoreset and ended.any():
             infos["success"] = self._accepting[q] & ended
             infos["_success"] = ended
-        o = obs if self.observation_mode == "vector" else s
+        o = obs if self.observation_mode == "vector" else s.copy()
         return o, np.frombuffer(rew_b, dtype=np.float64), terminated, truncated, infos
 
     def reset(
