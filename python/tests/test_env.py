@@ -86,6 +86,8 @@ def test_errors_are_python_exceptions_with_messages():
         env.step(3)
     with pytest.raises(ValueError, match="invalid action -1"):
         env.step(-1)
+    with pytest.raises(ValueError, match="invalid action 9223372036854775807"):
+        env.step(2**70)
     with pytest.raises(ValueError, match="expected an integer"):
         env.step(0.5)
     env.step(np.int64(2))

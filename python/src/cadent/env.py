@@ -280,8 +280,9 @@ def _discrete(action) -> int:
             raise ValueError(f"invalid action {action!r}: expected one integer")
         action = action.reshape(()).item()
     try:
-        return operator.index(action)
+        a = operator.index(action)
     except TypeError:
-        if isinstance(action, (float, np.floating)) and float(action).is_integer():
-            return int(action)
-        raise ValueError(f"invalid action {action!r}: expected an integer") from None
+        if not (isinstance(action, (float, np.floating)) and float(action).is_integer()):
+            raise ValueError(f"invalid action {action!r}: expected an integer") from None
+        a = int(action)
+    return max(min(a, 2**63 - 1), -(2**63))  # out of range either way, with the environment's message

@@ -53,6 +53,11 @@ class VectorEnv(gym.vector.VectorEnv):
     ``_key`` mask): ``labels`` (object array of lists of str),
     ``dfa_state`` and ``tabular_index`` (int64), and ``success`` (bool,
     masked to the sub-environments whose episode ended on this step).
+
+    Every action is checked before any sub-environment moves (a bad one
+    raises ``ValueError`` naming the sub-environment). A ``RuntimeError``
+    from ``step`` (a physics readout that is not finite) leaves the other
+    sub-environments stepped but unreported: call ``reset`` after it.
     """
 
     metadata = {"render_modes": ["rgb_array"], "autoreset_mode": _NEXT_STEP}
