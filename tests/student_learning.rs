@@ -1,0 +1,64 @@
+//! Students learn the target tasks of the grid worlds within the files'
+//! default budgets, with their tuned hyperparameters (fixed seeds): the
+//! reference (`no_transfer`), the unbiased automaton shaping
+//! (`ad_potential`) and the repaired gate (`cadent_additive`). A student
+//! that never gets there, or a Q-table outside the allowed range, fails.
+
+use cadent::learn::student::run_student;
+use cadent::learn::teacher::{train_teacher, TeacherOptions};
+use cadent::method::Method;
+use cadent::EnvConfig;
+use std::sync::Arc;
+
+/// The success rate over the last 10% of episodes that counts as having learnt the task.
+const SOLVED: f64 = 0.9;
+
+fn learns(env: &str) {
+    let cfg = EnvConfig::load(env, &[]).unwrap();
+    let teacher = train_teacher(
+        &cfg,
+        TeacherOptions {
+            seed: cfg.file.teacher.seed,
+            episodes: None,
+        },
+        |_| {},
+    )
+    .unwrap();
+    assert!(
+        teacher.artifact.solved,
+        "{env}: the teacher solves its source"
+    );
+    let knowledge = Arc::new(teacher.artifact.knowledge.clone());
+    let episodes = cfg.file.learning.episodes;
+    for m in [
+        Method::NoTransfer,
+        Method::AdPotential,
+        Method::CadentAdditive,
+    ] {
+        for seed in [0, 1] {
+            let k = m.needs_teacher().then(|| knowledge.clone());
+            let out = run_student(&cfg, m, seed, episodes, k, None, |_| {}).unwrap();
+            let d = &out.diagnostics;
+            assert!(
+                d.final_success_rate >= SOLVED,
+                "{env} / {m} / seed {seed}: final success {} < {SOLVED} after {episodes} episodes",
+                d.final_success_rate
+            );
+            assert!(
+                !d.q_out_of_range,
+                "{env} / {m} / seed {seed}: Q out of range"
+            );
+            assert!(d.first_success_episode.is_some());
+        }
+    }
+}
+
+#[test]
+fn blind_craftsman_students_learn_the_target() {
+    learns("blind_craftsman");
+}
+
+#[test]
+fn dungeon_quest_students_learn_the_target() {
+    learns("dungeon_quest");
+}
