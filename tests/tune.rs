@@ -90,7 +90,7 @@ fn every_tuned_method_gets_the_same_budget_on_disjoint_seeds() {
     let env = d.path().join("T/dungeon_quest/tune");
     let mut runs = 0;
     for (path, text) in run_files(&env) {
-        if !path.ends_with(".json") {
+        if !path.ends_with(".json") || path.ends_with("plan.json") {
             continue;
         }
         let m: serde_json::Value = serde_json::from_str(&text).unwrap();
