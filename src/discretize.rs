@@ -46,19 +46,36 @@ pub struct DiscretizerSpec {
     pub dims: Vec<DimSpec>,
 }
 
+/// One validated dimension: the observation component it reads, its size
+/// (bins or categories) and how a value maps to `0..size`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-enum Dim {
+struct Dim {
+    obs: usize,
+    size: usize,
+    /// `(size − 1) as f64`: values at or above it clamp to the last bin.
+    top: f64,
+    kind: Kind,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Kind {
     Bins {
-        obs: usize,
-        bins: usize,
         low: f64,
         /// `bins / (high - low)`.
         scale: f64,
     },
-    Categorical {
-        obs: usize,
-        n: usize,
-    },
+    Categorical,
+}
+
+impl Dim {
+    fn new(obs: usize, size: usize, kind: Kind) -> Self {
+        Dim {
+            obs,
+            size,
+            top: (size - 1) as f64,
+            kind,
+        }
+    }
 }
 
 /// A validated discretizer.
@@ -156,12 +173,14 @@ impl Discretizer {
                             format!("{high} must be greater than low = {low}"),
                         ));
                     }
-                    Dim::Bins {
-                        obs: o,
-                        bins: b as usize,
-                        low,
-                        scale: b as f64 / (high - low),
-                    }
+                    Dim::new(
+                        o,
+                        b as usize,
+                        Kind::Bins {
+                            low,
+                            scale: b as f64 / (high - low),
+                        },
+                    )
                 }
                 (None, Some(c)) => {
                     if c == 0 || c > 100_000 {
@@ -173,13 +192,10 @@ impl Discretizer {
                     if d.low.is_some() || d.high.is_some() {
                         return Err(e("", "`low`/`high` apply only to `bins` dimensions".into()));
                     }
-                    Dim::Categorical {
-                        obs: o,
-                        n: c as usize,
-                    }
+                    Dim::new(o, c as usize, Kind::Categorical)
                 }
             };
-            n_states = n_states.saturating_mul(dim.size() as u64);
+            n_states = n_states.saturating_mul(dim.size as u64);
             dims.push(dim);
         }
         if n_states > MAX_STATES {
@@ -209,38 +225,44 @@ impl Discretizer {
     /// The mixed-radix index of `obs` (first dimension slowest).
     #[inline]
     pub fn index(&self, obs: &Obs) -> Result<usize, EnvError> {
+        self.index_of(obs.as_slice())
+    }
+
+    /// [`Discretizer::index`] of the observation with these components.
+    #[inline]
+    pub fn index_of(&self, obs: &[f64]) -> Result<usize, EnvError> {
         let mut idx = 0usize;
         for d in &self.dims {
-            let (o, size) = match *d {
-                Dim::Bins { obs, bins, .. } => (obs, bins),
-                Dim::Categorical { obs, n } => (obs, n),
-            };
-            let v = obs_value(obs, o)?;
-            let b = match *d {
-                Dim::Bins {
-                    bins, low, scale, ..
-                } => {
-                    let f = ((v - low) * scale).floor();
-                    if f <= 0.0 {
+            let v = obs_value(obs, d.obs)?;
+            let b = match d.kind {
+                Kind::Bins { low, scale } => {
+                    // The bin `floor(x)` clamped to `0..bins`, without
+                    // calling `floor` (a libm call on baseline x86-64):
+                    // `floor(x) <= 0` iff `x < 1`, `floor(x) >= bins − 1`
+                    // iff `x >= bins − 1` (an integer), and in between `x`
+                    // is positive, so truncation is `floor`. The same bin
+                    // for every `x` (±∞ and NaN included).
+                    let x = (v - low) * scale;
+                    if x < 1.0 {
                         0
-                    } else if f >= (bins - 1) as f64 {
-                        bins - 1
+                    } else if x >= d.top {
+                        d.size - 1
                     } else {
-                        f as usize
+                        x as usize
                     }
                 }
-                Dim::Categorical { n, .. } => {
+                Kind::Categorical => {
                     let r = v.round();
                     if r <= 0.0 {
                         0
-                    } else if r >= (n - 1) as f64 {
-                        n - 1
+                    } else if r >= d.top {
+                        d.size - 1
                     } else {
                         r as usize
                     }
                 }
             };
-            idx = idx * size + b;
+            idx = idx * d.size + b;
         }
         Ok(idx)
     }
@@ -250,31 +272,29 @@ impl Discretizer {
         let mut idx = self.index(obs)?;
         let mut out = vec![0; self.dims.len()];
         for (i, d) in self.dims.iter().enumerate().rev() {
-            out[i] = idx % d.size();
-            idx /= d.size();
+            out[i] = idx % d.size;
+            idx /= d.size;
         }
         Ok(out)
     }
 }
 
-fn obs_value(obs: &Obs, o: usize) -> Result<f64, EnvError> {
+#[inline(always)]
+fn obs_value(obs: &[f64], o: usize) -> Result<f64, EnvError> {
     let v = obs[o];
     if v.is_finite() {
         Ok(v)
     } else {
-        Err(EnvError::NonFinite {
-            what: format!("observation component {o}"),
-            value: v,
-        })
+        Err(non_finite(o, v))
     }
 }
 
-impl Dim {
-    fn size(&self) -> usize {
-        match *self {
-            Dim::Bins { bins, .. } => bins,
-            Dim::Categorical { n, .. } => n,
-        }
+#[cold]
+#[inline(never)]
+fn non_finite(o: usize, v: f64) -> EnvError {
+    EnvError::NonFinite {
+        what: format!("observation component {o}"),
+        value: v,
     }
 }
 
@@ -312,6 +332,43 @@ mod tests {
         assert_eq!(ix(1.0, 1.0), 7);
         assert_eq!(ix(55.0, 9.0), 7, "out of range clamps");
         assert_eq!(ix(-55.0, -3.0), 0, "out of range clamps");
+    }
+
+    /// The bin without `floor` is the bin of the floor-based formula: bin
+    /// edges, their neighbours, half-bins and values far outside.
+    #[test]
+    fn bins_equal_the_floor_formula() {
+        let floor_bin = |x: f64, bins: usize| {
+            let f = x.floor();
+            if f <= 0.0 {
+                0
+            } else if f >= (bins - 1) as f64 {
+                bins - 1
+            } else {
+                f as usize
+            }
+        };
+        let mut xs = vec![0.0, -0.0, 1e300, -1e300, f64::MIN_POSITIVE, f64::MAX];
+        for k in -3..25 {
+            let e = k as f64;
+            xs.extend([e, e.next_down(), e.next_up(), e + 0.5]);
+        }
+        for bins in [1usize, 2, 7, 20] {
+            let spec = DiscretizerSpec {
+                dims: vec![DimSpec {
+                    name: "x".into(),
+                    bins: Some(bins as u64),
+                    low: Some(0.0),
+                    high: Some(bins as f64),
+                    categorical: None,
+                }],
+            };
+            let d = Discretizer::new(&spec, &obs_dims(), "f", "k").unwrap();
+            for &x in &xs {
+                let got = d.index(&Obs::from_slice(&[x, 0.0, 0.0])).unwrap();
+                assert_eq!(got, floor_bin(x, bins), "{x}, {bins} bins");
+            }
+        }
     }
 
     #[test]

@@ -18,6 +18,7 @@ pub struct Obs {
 
 impl Obs {
     /// Copies `values` (at most [`MAX_OBS`] of them).
+    #[inline]
     pub fn from_slice(values: &[f64]) -> Self {
         assert!(values.len() <= MAX_OBS, "observation longer than MAX_OBS");
         let mut v = [0.0; MAX_OBS];
@@ -28,14 +29,17 @@ impl Obs {
         }
     }
 
+    #[inline]
     pub fn as_slice(&self) -> &[f64] {
         &self.values[..self.len as usize]
     }
 
+    #[inline]
     pub fn len(&self) -> usize {
         self.len as usize
     }
 
+    #[inline]
     pub fn is_empty(&self) -> bool {
         self.len == 0
     }
@@ -43,6 +47,7 @@ impl Obs {
 
 impl std::ops::Index<usize> for Obs {
     type Output = f64;
+    #[inline]
     fn index(&self, i: usize) -> &f64 {
         &self.as_slice()[i]
     }
@@ -58,6 +63,7 @@ pub struct Labels {
 }
 
 impl Labels {
+    #[inline]
     pub const fn new() -> Self {
         Labels {
             len: 0,
@@ -66,6 +72,7 @@ impl Labels {
     }
 
     /// Appends a label id. Panics if more than [`MAX_LABELS`] are pushed (a bug in an env).
+    #[inline]
     pub fn push(&mut self, id: usize) {
         assert!(
             (self.len as usize) < MAX_LABELS,
@@ -75,22 +82,27 @@ impl Labels {
         self.len += 1;
     }
 
+    #[inline]
     pub fn as_slice(&self) -> &[u8] {
         &self.ids[..self.len as usize]
     }
 
+    #[inline]
     pub fn iter(&self) -> impl Iterator<Item = usize> + '_ {
         self.as_slice().iter().map(|&i| i as usize)
     }
 
+    #[inline]
     pub fn is_empty(&self) -> bool {
         self.len == 0
     }
 
+    #[inline]
     pub fn len(&self) -> usize {
         self.len as usize
     }
 
+    #[inline]
     pub fn contains(&self, id: usize) -> bool {
         self.as_slice().iter().any(|&i| i as usize == id)
     }

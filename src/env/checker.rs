@@ -6,7 +6,8 @@
 //! same seed gives the same rollout (bit for bit); different seeds give
 //! different starts when the spec says the start is random; an invalid action
 //! is rejected; truncation happens exactly at the step limit; stepping after
-//! the end of an episode is an error.
+//! the end of an episode is an error; [`Env::reset_indexed`] and
+//! [`Env::step_indexed`] agree with `reset`/`step` and `state_index`.
 
 use crate::env::{Env, Obs, Step, MAX_OBS};
 use crate::error::EnvError;
@@ -136,6 +137,7 @@ pub fn check_env(env: &mut dyn Env, opts: CheckOptions) -> Result<CheckReport, S
                 "{name}: the same seed ({seed}) and actions gave different rollouts"
             ));
         }
+        indexed_rollout_agrees(env, seed, &actions, &first, &name)?;
         report.episodes += 1;
         let last = first.last().expect("at least one step");
         if last.terminated || last.truncated {
@@ -167,6 +169,49 @@ pub fn check_env(env: &mut dyn Env, opts: CheckOptions) -> Result<CheckReport, S
         ));
     }
     Ok(report)
+}
+
+/// The same episode through [`Env::reset_indexed`] and
+/// [`Env::step_indexed`] gives `state_index` of each observation of `steps`
+/// and the same rewards, ends and labels.
+fn indexed_rollout_agrees(
+    env: &mut dyn Env,
+    seed: u64,
+    actions: &[usize],
+    steps: &[Step],
+    name: &str,
+) -> Result<(), String> {
+    let start = env.reset(seed);
+    let want = env
+        .state_index(&start)
+        .map_err(|e| format!("{name}: state_index at reset: {e}"))?;
+    match env.reset_indexed(seed) {
+        Ok(got) if got == want => {}
+        other => {
+            return Err(format!(
+                "{name}: reset_indexed({seed}) gave {other:?}, reset and state_index {want}"
+            ))
+        }
+    }
+    for (t, (s, &a)) in steps.iter().zip(actions).enumerate() {
+        let want = env
+            .state_index(&s.obs)
+            .map_err(|e| format!("{name}: state_index at step {t}: {e}"))?;
+        let got = env
+            .step_indexed(a)
+            .map_err(|e| format!("{name}: step_indexed {t}: {e}"))?;
+        if got.state != want
+            || got.reward.to_bits() != s.reward.to_bits()
+            || got.terminated != s.terminated
+            || got.truncated != s.truncated
+            || got.labels != s.labels
+        {
+            return Err(format!(
+                "{name}: step_indexed at step {t} of seed {seed} gave {got:?}, step and state_index gave state {want}, {s:?}"
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn same_step(a: &Step, b: &Step) -> bool {

@@ -18,6 +18,7 @@
 
 pub mod checker;
 pub mod context;
+pub mod dispatch;
 pub mod grid;
 pub mod rapier;
 pub mod registry;
@@ -40,6 +41,21 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Step {
     pub obs: Obs,
+    /// The environment's own (extrinsic) reward.
+    pub reward: f64,
+    /// The task is over (success or failure): do not bootstrap.
+    pub terminated: bool,
+    /// The step limit was reached: bootstrap.
+    pub truncated: bool,
+    pub labels: Labels,
+}
+
+/// One step as a tabular learner sees it ([`Env::step_indexed`]): the
+/// tabular index of the next observation in place of the observation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IndexedStep {
+    /// `state_index` of the step's observation.
+    pub state: usize,
     /// The environment's own (extrinsic) reward.
     pub reward: f64,
     /// The task is over (success or failure): do not bootstrap.
@@ -112,15 +128,22 @@ impl EnvSpec {
     }
 
     /// The error for an out-of-range action; environments call this first in `step`.
+    #[inline]
     pub fn check_action(&self, action: usize) -> Result<(), EnvError> {
         if action < self.actions.len() {
             Ok(())
         } else {
-            Err(EnvError::InvalidAction {
-                action,
-                n_actions: self.actions.len(),
-                names: self.actions.join(", "),
-            })
+            Err(self.invalid_action(action))
+        }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn invalid_action(&self, action: usize) -> EnvError {
+        EnvError::InvalidAction {
+            action,
+            n_actions: self.actions.len(),
+            names: self.actions.join(", "),
         }
     }
 }
@@ -157,4 +180,41 @@ pub trait Env: Send {
 
     /// A picture of the world for `cadent render`.
     fn scene(&self) -> Scene;
+
+    /// [`Env::step`] followed by [`Env::state_index`] of its observation,
+    /// for learners that never read the observation itself. An environment
+    /// may override it to skip building and parsing the observation; the
+    /// result must be exactly that of the two calls (the checker compares
+    /// them).
+    #[inline]
+    fn step_indexed(&mut self, action: usize) -> Result<IndexedStep, EnvError> {
+        let r = self.step(action);
+        // Borrowed, not moved out of the `Result` (see `benches/grid_step.rs`).
+        let s = match r {
+            Ok(ref s) => s,
+            Err(e) => return Err(e),
+        };
+        Ok(IndexedStep {
+            state: self.state_index(&s.obs)?,
+            reward: s.reward,
+            terminated: s.terminated,
+            truncated: s.truncated,
+            labels: s.labels,
+        })
+    }
+
+    /// The environment as [`std::any::Any`], for loops compiled for its
+    /// concrete type ([`dispatch`]); `None` (the default) keeps it behind
+    /// `dyn Env`.
+    fn as_any_mut(&mut self) -> Option<&mut dyn std::any::Any> {
+        None
+    }
+
+    /// [`Env::reset`] followed by [`Env::state_index`] of the start (the
+    /// same contract as [`Env::step_indexed`]).
+    #[inline]
+    fn reset_indexed(&mut self, seed: u64) -> Result<usize, EnvError> {
+        let obs = self.reset(seed);
+        self.state_index(&obs)
+    }
 }

@@ -7,10 +7,12 @@
 //! accepting.
 
 use crate::dfa::Dfa;
-use crate::env::{Env, Obs, Step};
+use crate::env::dispatch::{self, EnvVisitor};
+use crate::env::{Env, IndexedStep, Obs, Step};
 use crate::error::{EnvError, Error, Result};
 use crate::learn::qtable::QTable;
 use crate::learn::update::{Learner, Transition, UpdateInfo};
+use crate::method::Method;
 use rand_chacha::ChaCha8Rng;
 
 /// Seed streams: the environment's starts are independent of the method, so
@@ -93,21 +95,28 @@ impl EpisodeStats {
     }
 }
 
-fn index(env: &dyn Env, obs: &Obs) -> Result<usize> {
+fn index<E: Env + ?Sized>(env: &E, obs: &Obs) -> Result<usize> {
     let s = env.state_index(obs)?;
     debug_assert!(s < env.spec().n_states);
     Ok(s)
 }
 
+#[inline(always)]
 fn check_reward(r: f64) -> Result<()> {
     if r.is_finite() {
         Ok(())
     } else {
-        Err(Error::Env(EnvError::NonFinite {
-            what: "reward".into(),
-            value: r,
-        }))
+        Err(non_finite_reward(r))
     }
+}
+
+#[cold]
+#[inline(never)]
+fn non_finite_reward(r: f64) -> Error {
+    Error::Env(EnvError::NonFinite {
+        what: "reward".into(),
+        value: r,
+    })
 }
 
 /// One product-MDP step: applies `a` in `(s, q)`, checks the reward, indexes
@@ -115,8 +124,8 @@ fn check_reward(r: f64) -> Result<()> {
 /// order the environment reports them). Returns the environment's step (its
 /// observation, labels, terminated and truncated) and the transition.
 #[inline]
-pub fn product_step(
-    env: &mut dyn Env,
+pub fn product_step<E: Env + ?Sized>(
+    env: &mut E,
     dfa: &Dfa,
     s: usize,
     q: usize,
@@ -139,33 +148,170 @@ pub fn product_step(
 /// Starts an episode: resets with `env_seed` and returns the start
 /// observation, its tabular index and the DFA's initial state.
 #[inline]
-pub fn product_reset(env: &mut dyn Env, dfa: &Dfa, env_seed: u64) -> Result<(Obs, usize, usize)> {
+pub fn product_reset<E: Env + ?Sized>(
+    env: &mut E,
+    dfa: &Dfa,
+    env_seed: u64,
+) -> Result<(Obs, usize, usize)> {
     let obs = env.reset(env_seed);
     let s = index(env, &obs)?;
     Ok((obs, s, dfa.initial()))
 }
 
+/// [`product_step`] without the observation ([`Env::step_indexed`]): the
+/// transition and whether the step was truncated.
+#[inline(always)]
+fn indexed_step<E: Env + ?Sized>(
+    env: &mut E,
+    dfa: &Dfa,
+    s: usize,
+    q: usize,
+    a: usize,
+) -> Result<(Transition, bool)> {
+    let IndexedStep {
+        state,
+        reward,
+        terminated,
+        truncated,
+        labels,
+    } = env.step_indexed(a)?;
+    check_reward(reward)?;
+    debug_assert!(state < env.spec().n_states);
+    // Most steps report no label.
+    let q_next = if labels.is_empty() {
+        q
+    } else {
+        dfa.advance(q, &labels)
+    };
+    let tr = Transition {
+        s,
+        q,
+        a,
+        r: reward,
+        s_next: state,
+        q_next,
+        terminated,
+    };
+    Ok((tr, truncated))
+}
+
+/// [`product_reset`] without the observation: the start's index and the
+/// DFA's initial state.
+#[inline(always)]
+fn indexed_reset<E: Env + ?Sized>(env: &mut E, dfa: &Dfa, env_seed: u64) -> Result<(usize, usize)> {
+    let s = env.reset_indexed(env_seed)?;
+    debug_assert!(s < env.spec().n_states);
+    Ok((s, dfa.initial()))
+}
+
 /// Runs one learning episode. `on_update(t, transition, info)` sees every update.
-pub fn learn_episode(
-    env: &mut dyn Env,
+///
+/// The loop is compiled once per method and, for the environments
+/// [`dispatch::visit`] lists, once per environment type: the update of the
+/// learner's method and the step are inlined into it, without a match on
+/// the method or a dynamic call per step.
+pub fn learn_episode<E: Env + ?Sized>(
+    env: &mut E,
+    dfa: &Dfa,
+    learner: &mut Learner,
+    epsilon: f64,
+    env_seed: u64,
+    rng: &mut ChaCha8Rng,
+    on_update: impl FnMut(u64, &Transition, &UpdateInfo),
+) -> Result<EpisodeStats> {
+    dispatch::visit(
+        env,
+        Episode {
+            dfa,
+            learner,
+            epsilon,
+            env_seed,
+            rng,
+            on_update,
+        },
+    )
+}
+
+/// The arguments of [`learn_episode`], run on the environment's type.
+struct Episode<'a, F> {
+    dfa: &'a Dfa,
+    learner: &'a mut Learner,
+    epsilon: f64,
+    env_seed: u64,
+    rng: &'a mut ChaCha8Rng,
+    on_update: F,
+}
+
+impl<F: FnMut(u64, &Transition, &UpdateInfo)> EnvVisitor for Episode<'_, F> {
+    type Output = Result<EpisodeStats>;
+
+    #[inline]
+    fn visit<E: Env + ?Sized, const N: usize>(self, env: &mut E) -> Result<EpisodeStats> {
+        // `N` is the spec's action count; the table's must be it too.
+        if N != 0 && self.learner.q.n_actions() != N {
+            return self.visit::<E, 0>(env);
+        }
+        let Episode {
+            dfa,
+            learner,
+            epsilon,
+            env_seed,
+            rng,
+            on_update,
+        } = self;
+        macro_rules! per_method {
+            ($($m:ident),* $(,)?) => {
+                match learner.method {
+                    $(Method::$m => learn_loop::<E, N>(
+                        env,
+                        dfa,
+                        learner,
+                        epsilon,
+                        env_seed,
+                        rng,
+                        on_update,
+                        |l, t| l.update_as::<N>(Method::$m, t),
+                    ),)*
+                }
+            };
+        }
+        per_method!(
+            NoTransfer,
+            Ad,
+            AdBlend,
+            Pd,
+            AdPotential,
+            Cadent,
+            CadentFixedTrust,
+            CadentAdOnly,
+            CadentPdOnly,
+            CadentAdditive,
+        )
+    }
+}
+
+/// The loop of [`learn_episode`] with the update `update`, for `N` actions
+/// (0: the table's count).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn learn_loop<E: Env + ?Sized, const N: usize>(
+    env: &mut E,
     dfa: &Dfa,
     learner: &mut Learner,
     epsilon: f64,
     env_seed: u64,
     rng: &mut ChaCha8Rng,
     mut on_update: impl FnMut(u64, &Transition, &UpdateInfo),
+    update: impl Fn(&mut Learner, &Transition) -> UpdateInfo,
 ) -> Result<EpisodeStats> {
-    let (_, mut s, mut q) = product_reset(env, dfa, env_seed)?;
+    let (mut s, mut q) = indexed_reset(env, dfa, env_seed)?;
     let mut st = EpisodeStats::default();
     loop {
-        let a = learner.q.epsilon_greedy(s, q, epsilon, rng);
-        let (step, tr) = product_step(env, dfa, s, q, a)?;
-        let info = learner.update(&tr);
+        let a = learner.q.epsilon_greedy_w::<N, _>(s, q, epsilon, rng);
+        let (tr, truncated) = indexed_step(env, dfa, s, q, a)?;
+        let info = update(learner, &tr);
         if !info.q_after.is_finite() {
-            return Err(Error::Other(format!(
-                "non-finite Q-value {} after update at s={s}, q={q}, a={a} ({}); check the hyperparameters",
-                info.q_after, learner.method
-            )));
+            return Err(non_finite_q(info.q_after, tr.s, tr.q, tr.a, learner.method));
         }
         on_update(st.steps, &tr, &info);
         st.intrinsic += info.intrinsic;
@@ -173,7 +319,7 @@ pub fn learn_episode(
         if info.trust < 0.5 {
             st.low_trust += 1;
         }
-        if st.record(&tr, step.terminated, step.truncated) {
+        if st.record(&tr, tr.terminated, truncated) {
             break;
         }
         (s, q) = (tr.s_next, tr.q_next);
@@ -182,23 +328,33 @@ pub fn learn_episode(
     Ok(st)
 }
 
+/// The error for a non-finite Q-value (by value: references would make the
+/// loop keep the transition and the update in memory).
+#[cold]
+#[inline(never)]
+fn non_finite_q(q_after: f64, s: usize, q: usize, a: usize, method: Method) -> Error {
+    Error::Other(format!(
+        "non-finite Q-value {q_after} after update at s={s}, q={q}, a={a} ({method}); check the hyperparameters"
+    ))
+}
+
 /// Runs one greedy episode (no learning). `visit(s, q)` sees every state
 /// before its action; `on_step(s, q, a, q')` every transition.
-pub fn greedy_episode(
-    env: &mut dyn Env,
+pub fn greedy_episode<E: Env + ?Sized>(
+    env: &mut E,
     dfa: &Dfa,
     table: &QTable,
     env_seed: u64,
     rng: &mut ChaCha8Rng,
     mut on_step: impl FnMut(usize, usize, usize, usize),
 ) -> Result<EpisodeStats> {
-    let (_, mut s, mut q) = product_reset(env, dfa, env_seed)?;
+    let (mut s, mut q) = indexed_reset(env, dfa, env_seed)?;
     let mut st = EpisodeStats::default();
     loop {
         let a = table.greedy(s, q, rng);
-        let (step, tr) = product_step(env, dfa, s, q, a)?;
+        let (tr, truncated) = indexed_step(env, dfa, s, q, a)?;
         on_step(s, q, a, tr.q_next);
-        if st.record(&tr, step.terminated, step.truncated) {
+        if st.record(&tr, tr.terminated, truncated) {
             break;
         }
         (s, q) = (tr.s_next, tr.q_next);

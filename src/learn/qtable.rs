@@ -58,6 +58,52 @@ impl QTable {
         &self.data[o..o + self.n_actions]
     }
 
+    /// [`QTable::offset`] with the action count `N` as a constant (0: the
+    /// table's own; the caller checked that `N` is it).
+    #[inline(always)]
+    pub(crate) fn offset_w<const N: usize>(&self, s: usize, q: usize) -> usize {
+        if N == 0 {
+            self.offset(s, q)
+        } else {
+            debug_assert!(N == self.n_actions && s < self.n_states && q < self.n_q);
+            (s * self.n_q + q) * N
+        }
+    }
+
+    /// [`QTable::row`] with the action count `N` as a constant (see
+    /// [`QTable::offset_w`]): scans over it are unrolled.
+    #[inline(always)]
+    pub(crate) fn row_w<const N: usize>(&self, s: usize, q: usize) -> &[f64] {
+        if N == 0 {
+            self.row(s, q)
+        } else {
+            let o = self.offset_w::<N>(s, q);
+            &self.data[o..o + N]
+        }
+    }
+
+    /// [`QTable::max`] over [`QTable::row_w`].
+    #[inline(always)]
+    pub(crate) fn max_w<const N: usize>(&self, s: usize, q: usize) -> f64 {
+        with_width(self.row_w::<N>(s, q), row_max)
+    }
+
+    /// [`QTable::epsilon_greedy`] over [`QTable::row_w`].
+    #[inline(always)]
+    pub(crate) fn epsilon_greedy_w<const N: usize, R: Rng>(
+        &self,
+        s: usize,
+        q: usize,
+        epsilon: f64,
+        rng: &mut R,
+    ) -> usize {
+        if epsilon > 0.0 && rng.random::<f64>() < epsilon {
+            rng.random_range(0..self.n_actions)
+        } else {
+            argmax_random_tie(self.row_w::<N>(s, q), rng)
+        }
+    }
+
     #[inline]
     pub fn get(&self, s: usize, q: usize, a: usize) -> f64 {
         self.data[self.offset(s, q) + a]
@@ -72,14 +118,11 @@ impl QTable {
     /// `max_a Q(s, q, a)`.
     #[inline]
     pub fn max(&self, s: usize, q: usize) -> f64 {
-        self.row(s, q)
-            .iter()
-            .copied()
-            .fold(f64::NEG_INFINITY, f64::max)
+        with_width(self.row(s, q), row_max)
     }
 
     /// `argmax_a Q(s, q, a)` with ties broken uniformly at random.
-    #[inline]
+    #[inline(always)]
     pub fn greedy<R: Rng>(&self, s: usize, q: usize, rng: &mut R) -> usize {
         argmax_random_tie(self.row(s, q), rng)
     }
@@ -87,11 +130,13 @@ impl QTable {
     /// ε-greedy action over `Q(s, q, ·)`.
     #[inline]
     pub fn epsilon_greedy<R: Rng>(&self, s: usize, q: usize, epsilon: f64, rng: &mut R) -> usize {
-        if epsilon > 0.0 && rng.random::<f64>() < epsilon {
-            rng.random_range(0..self.n_actions)
-        } else {
-            self.greedy(s, q, rng)
-        }
+        self.epsilon_greedy_w::<0, R>(s, q, epsilon, rng)
+    }
+
+    /// Sets the value at flat offset `off` ([`QTable::offset`] + action).
+    #[inline(always)]
+    pub(crate) fn set_at(&mut self, off: usize, v: f64) {
+        self.data[off] = v;
     }
 
     /// All values.
@@ -119,9 +164,29 @@ impl QTable {
     }
 }
 
-/// Index of the largest value, ties broken uniformly at random.
-#[inline]
-pub fn argmax_random_tie<R: Rng>(row: &[f64], rng: &mut R) -> usize {
+/// `f(row)` with the row's length a compile-time constant when it is an
+/// action count of the built-in environments (3, 5 or 6), so that the scans
+/// over a row are unrolled; other lengths are scanned as they are. The same
+/// operations in the same order either way.
+#[inline(always)]
+fn with_width<T>(row: &[f64], f: impl Fn(&[f64]) -> T) -> T {
+    match row.len() {
+        3 => f(<&[f64; 3]>::try_from(row).expect("length 3")),
+        5 => f(<&[f64; 5]>::try_from(row).expect("length 5")),
+        6 => f(<&[f64; 6]>::try_from(row).expect("length 6")),
+        _ => f(row),
+    }
+}
+
+/// The largest value (`-∞` for an empty row).
+#[inline(always)]
+fn row_max(row: &[f64]) -> f64 {
+    row.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// `(largest value, how many entries equal it, index of the first)`.
+#[inline(always)]
+fn scan_max(row: &[f64]) -> (f64, usize, usize) {
     let mut best = f64::NEG_INFINITY;
     let mut count = 0usize;
     let mut first = 0usize;
@@ -134,9 +199,22 @@ pub fn argmax_random_tie<R: Rng>(row: &[f64], rng: &mut R) -> usize {
             count += 1;
         }
     }
+    (best, count, first)
+}
+
+/// Index of the largest value, ties broken uniformly at random.
+#[inline(always)]
+pub fn argmax_random_tie<R: Rng>(row: &[f64], rng: &mut R) -> usize {
+    let (best, count, first) = with_width(row, scan_max);
     if count <= 1 {
         return first;
     }
+    pick_tie(row, best, count, first, rng)
+}
+
+/// The `k`-th (uniformly drawn) of the `count` entries equal to `best`.
+#[inline(never)]
+fn pick_tie<R: Rng>(row: &[f64], best: f64, count: usize, first: usize, rng: &mut R) -> usize {
     let mut k = rng.random_range(0..count);
     for (i, &v) in row.iter().enumerate() {
         if v == best {
@@ -163,6 +241,25 @@ pub fn softmax(row: &[f64], tau: f64, out: &mut [f64]) {
     }
 }
 
+/// `softmax(row / tau)[a]` alone: the same operations as [`softmax`] for
+/// that entry (so the same bits), without dividing the others.
+#[inline]
+pub fn softmax_at(row: &[f64], tau: f64, a: usize) -> f64 {
+    with_width(row, |row| {
+        let m = row_max(row);
+        let mut sum = 0.0;
+        let mut at = 0.0;
+        for (i, &v) in row.iter().enumerate() {
+            let e = ((v - m) / tau).exp();
+            if i == a {
+                at = e;
+            }
+            sum += e;
+        }
+        at / sum
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -180,6 +277,42 @@ mod tests {
         assert_eq!(counts[0] + counts[3], 0);
         for &c in &[counts[1], counts[2], counts[4]] {
             assert!((9_000..11_000).contains(&c), "{counts:?}");
+        }
+    }
+
+    /// `softmax_at` is `softmax` at one entry, bit for bit, for the widths
+    /// with an unrolled scan and the others.
+    #[test]
+    fn softmax_at_is_softmax_at_each_entry() {
+        let values = [0.3, -1.25, 7.5, 0.3, 2.0, -0.0, 11.0, 4.5];
+        for n in 1..=values.len() {
+            let row = &values[..n];
+            for tau in [1.0, 0.37, 5.0] {
+                let mut out = [0.0; 8];
+                softmax(row, tau, &mut out[..n]);
+                for (a, p) in out[..n].iter().enumerate() {
+                    assert_eq!(
+                        softmax_at(row, tau, a).to_bits(),
+                        p.to_bits(),
+                        "{n} {tau} {a}"
+                    );
+                }
+            }
+        }
+    }
+
+    /// The row scans give the same maximum and ties for every width.
+    #[test]
+    fn scans_agree_across_widths() {
+        let values = [0.5, 2.0, -3.0, 2.0, 1.0, 2.0, -0.0, 0.0];
+        for n in 1..=values.len() {
+            let row = &values[..n];
+            let (best, count, first) = with_width(row, scan_max);
+            let want = row.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            assert_eq!(best, want);
+            assert_eq!(with_width(row, row_max), want);
+            assert_eq!(count, row.iter().filter(|&&v| v == want).count());
+            assert_eq!(first, row.iter().position(|&v| v == want).unwrap());
         }
     }
 

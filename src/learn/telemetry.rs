@@ -40,10 +40,12 @@ pub struct TrustBin {
     pub mean_trust: Option<f64>,
 }
 
-/// The bin of `|δ|`.
+/// The bin of `|δ|`: how many edges it reaches. Counted without branches
+/// (the edges ascend, so this is the length of the prefix of edges it
+/// reaches; a `take_while` mispredicted its exit on about every update).
 #[inline]
 pub fn td_bin(abs_td: f64) -> usize {
-    TD_BIN_EDGES.iter().take_while(|&&e| abs_td >= e).count()
+    TD_BIN_EDGES.iter().map(|&e| usize::from(abs_td >= e)).sum()
 }
 
 /// The gate's summary over a run (gated methods only).
@@ -143,6 +145,16 @@ mod tests {
         assert_eq!(td_bin(5000.0), 13);
         for w in TD_BIN_EDGES.windows(2) {
             assert!((w[1] / w[0] - 10f64.sqrt()).abs() < 1e-12);
+        }
+        // The prefix of reached edges, for every edge, its neighbours and NaN.
+        let prefix = |a: f64| TD_BIN_EDGES.iter().take_while(|&&e| a >= e).count();
+        for &e in &TD_BIN_EDGES {
+            for a in [e, e.next_down(), e.next_up(), -e, 0.5 * e, 2.0 * e] {
+                assert_eq!(td_bin(a), prefix(a), "{a}");
+            }
+        }
+        for a in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -0.0, 0.0] {
+            assert_eq!(td_bin(a), prefix(a), "{a}");
         }
     }
 

@@ -24,7 +24,7 @@
 
 use crate::config::Learning;
 use crate::learn::knowledge::TeacherKnowledge;
-use crate::learn::qtable::{softmax, QTable, MAX_ACTIONS};
+use crate::learn::qtable::{softmax_at, QTable};
 use crate::method::{AutomatonTerm, Gate, Method, Transfer, Volatility};
 use serde::Serialize;
 use std::sync::Arc;
@@ -101,9 +101,69 @@ pub struct Learner {
     td_mean: Vec<f64>,
     /// Student counts of automaton transitions `n(q, q')` (`ad_blend`).
     counts: Vec<u64>,
-    teacher: Option<Arc<TeacherKnowledge>>,
+    /// The teacher's knowledge as the updates read it.
+    teacher: Option<Guidance>,
     lambda_ad: f64,
     lambda_pd: f64,
+}
+
+/// A teacher's [`TeacherKnowledge`] on flat arrays, one row per automaton
+/// state (the same values: copies, read with one index each).
+#[derive(Clone, Debug)]
+struct Guidance {
+    n_q: usize,
+    n_actions: usize,
+    /// `Q_AD(q, q')` at `q·|Q| + q'`.
+    q_ad: Vec<f64>,
+    /// `π_T(a | q)` at `q·|A| + a` (0 outside the domain).
+    policy: Vec<f64>,
+    /// Whether `q` is in the teacher policy's domain.
+    in_domain: Vec<bool>,
+    /// `Φ(q)` (0 outside the domain or when the artifact has none).
+    potential: Vec<f64>,
+}
+
+impl Guidance {
+    fn new(k: &TeacherKnowledge) -> Self {
+        let (n_q, n_a) = (k.n_q, k.n_actions);
+        let shape = |what: &str, ok: bool| {
+            assert!(
+                ok,
+                "teacher knowledge: {what} does not match {n_q} automaton states and {n_a} actions"
+            );
+        };
+        shape(
+            "Q_AD",
+            k.q_ad.len() == n_q && k.q_ad.iter().all(|r| r.len() == n_q),
+        );
+        shape(
+            "the policy",
+            k.policy.len() == n_q && k.policy.iter().flatten().all(|p| p.len() == n_a),
+        );
+        Guidance {
+            n_q,
+            n_actions: n_a,
+            q_ad: k.q_ad.iter().flatten().copied().collect(),
+            policy: k
+                .policy
+                .iter()
+                .flat_map(|p| p.clone().unwrap_or_else(|| vec![0.0; n_a]))
+                .collect(),
+            in_domain: k.policy.iter().map(Option::is_some).collect(),
+            potential: (0..n_q).map(|q| k.potential(q)).collect(),
+        }
+    }
+
+    #[inline(always)]
+    fn q_ad(&self, q: usize, q_next: usize) -> f64 {
+        self.q_ad[q * self.n_q + q_next]
+    }
+
+    /// `π_T(a | q)`, `None` outside the domain.
+    #[inline(always)]
+    fn policy(&self, q: usize, a: usize) -> Option<f64> {
+        self.in_domain[q].then(|| self.policy[q * self.n_actions + a])
+    }
 }
 
 impl Learner {
@@ -125,6 +185,7 @@ impl Learner {
             assert_eq!(t.n_actions, n_actions, "teacher action count differs");
         }
         let q = QTable::new(n_states, n_q, n_actions, 0.0);
+        let teacher = teacher.as_deref().map(Guidance::new);
         let volatility = if method.is_gated() {
             vec![hp.transfer.v_init; q.values().len()]
         } else {
@@ -194,9 +255,9 @@ impl Learner {
         let next = if t.terminated {
             0.0
         } else {
-            k.potential(t.q_next)
+            k.potential[t.q_next]
         };
-        self.lambda_ad * (gamma * next - k.potential(t.q))
+        self.lambda_ad * (gamma * next - k.potential[t.q])
     }
 
     /// `λ_AD·Q_AD(q, q')` when `q ≠ q'` (eq. 5), else 0.
@@ -214,7 +275,7 @@ impl Learner {
     /// `g_PD[a] = λ_PD (π_T(a|q) − π_S(a|s))` (eq. 6); 0 when `q` is outside
     /// the teacher policy's domain.
     #[inline]
-    fn g_pd(&self, s: usize, q: usize, a: usize, lambda_pd: f64) -> f64 {
+    fn g_pd<const N: usize>(&self, s: usize, q: usize, a: usize, lambda_pd: f64) -> f64 {
         if lambda_pd == 0.0 {
             return 0.0;
         }
@@ -222,30 +283,43 @@ impl Learner {
             Some(t) => t,
             None => return 0.0,
         };
-        let pi_t = match t.policy(q) {
-            Some(p) => p[a],
+        let pi_t = match t.policy(q, a) {
+            Some(p) => p,
             None => return 0.0,
         };
-        let row = self.q.row(s, q);
-        let mut pi_s = [0.0; MAX_ACTIONS];
-        softmax(row, self.hp.transfer.tau_s, &mut pi_s[..row.len()]);
-        lambda_pd * (pi_t - pi_s[a])
+        let pi_s = softmax_at(self.q.row_w::<N>(s, q), self.hp.transfer.tau_s, a);
+        lambda_pd * (pi_t - pi_s)
     }
 
     /// Applies the method's update for one transition and returns every term.
     #[inline]
     pub fn update(&mut self, t: &Transition) -> UpdateInfo {
+        self.update_as::<0>(self.method, t)
+    }
+
+    /// [`Learner::update`] with the learner's method passed in and the
+    /// action count `N` (0: the table's own; see [`QTable::row_w`]): called
+    /// with constants, the match on the method folds away and the row scans
+    /// unroll (the learning loop is compiled once per method, see
+    /// [`crate::learn::episode::learn_episode`]).
+    #[inline(always)]
+    pub(crate) fn update_as<const N: usize>(
+        &mut self,
+        method: Method,
+        t: &Transition,
+    ) -> UpdateInfo {
+        debug_assert_eq!(method, self.method);
         let Hyper {
             alpha,
             gamma,
             transfer,
         } = self.hp;
-        let off = self.q.offset(t.s, t.q) + t.a;
+        let off = self.q.offset_w::<N>(t.s, t.q) + t.a;
         let q_before = self.q.values()[off];
         let max_next_q = if t.terminated {
             0.0
         } else {
-            self.q.max(t.s_next, t.q_next)
+            self.q.max_w::<N>(t.s_next, t.q_next)
         };
         let bootstrap = gamma * max_next_q;
         let mut info = UpdateInfo {
@@ -254,7 +328,7 @@ impl Learner {
             q_before,
             ..UpdateInfo::default()
         };
-        match self.method {
+        match method {
             Method::NoTransfer => {
                 let delta = t.r + bootstrap - q_before;
                 info.td_error = delta;
@@ -291,7 +365,7 @@ impl Learner {
             }
             Method::Pd => {
                 let delta = t.r + bootstrap - q_before;
-                let g = self.g_pd(t.s, t.q, t.a, self.lambda_pd);
+                let g = self.g_pd::<N>(t.s, t.q, t.a, self.lambda_pd);
                 info.td_error = delta;
                 info.g_pd = g;
                 info.delta_q = delta + g;
@@ -316,19 +390,19 @@ impl Learner {
                 // r_AD (eq. 5), g_PD (eq. 6), ΔQ (eq. 9).
                 let delta = t.r + bootstrap - q_before;
                 let v = self.track_volatility(off, delta);
-                let omega = if self.method.info().gate == Gate::Fixed {
+                let omega = if method.info().gate == Gate::Fixed {
                     transfer.fixed_trust
                 } else {
                     trust_gate(v, transfer.k, transfer.theta)
                 };
                 let r_ad = self.r_ad(t.q, t.q_next, self.lambda_ad);
-                let g = self.g_pd(t.s, t.q, t.a, self.lambda_pd);
+                let g = self.g_pd::<N>(t.s, t.q, t.a, self.lambda_pd);
                 info.td_error = delta;
                 info.volatility = Some(v);
                 info.trust = omega;
                 info.r_ad = r_ad;
                 info.g_pd = g;
-                info.delta_q = if self.method == Method::CadentAdditive {
+                info.delta_q = if method == Method::CadentAdditive {
                     // The student's own TD error always applies in full; the
                     // gate scales only the teacher's guidance.
                     delta + (1.0 - omega) * (r_ad + g)
@@ -339,7 +413,7 @@ impl Learner {
             }
         }
         let q_after = q_before + alpha * info.delta_q;
-        self.q.set(t.s, t.q, t.a, q_after);
+        self.q.set_at(off, q_after);
         info.q_after = q_after;
         info
     }

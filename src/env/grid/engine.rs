@@ -24,7 +24,7 @@
 
 use super::map::{Map, Tile};
 use crate::env::context::{Ending, EnvContext, Rewards};
-use crate::env::{Env, EnvSpec, Labels, Obs, ObsDim, Scene, Step, Variant, MAX_OBS};
+use crate::env::{Env, EnvSpec, IndexedStep, Labels, Obs, ObsDim, Scene, Step, Variant, MAX_OBS};
 // `Obs`'s fields are `pub(crate)` (crate::spaces): the engine writes them in
 // place (see `GridEnv::obs`).
 use crate::error::{ConfigError, EnvError};
@@ -279,6 +279,59 @@ impl<G: Game> GridEnv<G> {
         let n = self.obs.len as usize;
         self.game.write_obs(&self.inv, &mut self.obs.values[2..n]);
     }
+
+    /// One step of the episode (see the module documentation):
+    /// `(reward, terminated, truncated, labels)`.
+    #[inline(always)]
+    fn advance(&mut self, action: usize) -> Result<(f64, bool, bool, Labels), EnvError> {
+        self.spec.check_action(action)?;
+        match self.phase {
+            Phase::Running => {}
+            Phase::NotReset => return Err(EnvError::NotReset),
+            Phase::Over => return Err(EnvError::EpisodeOver),
+        }
+        let r = self.rewards;
+        let mut reward = r.step;
+        let mut labels = Labels::new();
+        let mut terminated = false;
+        if action < NOOP {
+            let mut dir = action;
+            if self.params.slip > 0.0 && self.rng.random::<f64>() < self.params.slip {
+                dir = self.rng.random_range(0..4);
+            }
+            self.cell = self.map.next[self.cell as usize][dir];
+        } else if action == INTERACT {
+            let tile = self.map.tiles[self.cell as usize];
+            if tile.kind != 0 {
+                // Effects stay local to this (rarer) branch: built byte by
+                // byte and read back whole, they would stall every step.
+                let mut fx = Effects::default();
+                self.game.interact(tile, &mut self.inv, &mut fx);
+                self.observe_inventory();
+                if fx.subgoals > 0 {
+                    reward += r.subgoal * fx.subgoals as f64;
+                }
+                match fx.outcome {
+                    Outcome::Continue => {}
+                    Outcome::Success => {
+                        reward += r.completion;
+                        terminated = true;
+                    }
+                    Outcome::Failure => {
+                        reward += r.failure;
+                        terminated = true;
+                    }
+                }
+                labels = fx.labels;
+            }
+        }
+        self.steps += 1;
+        let truncated = !terminated && self.steps >= self.params.max_steps;
+        if terminated || truncated {
+            self.phase = Phase::Over;
+        }
+        Ok((reward, terminated, truncated, labels))
+    }
 }
 
 /// The error for an observation that is not a state of this grid.
@@ -340,52 +393,7 @@ impl<G: Game> Env for GridEnv<G> {
 
     #[inline]
     fn step(&mut self, action: usize) -> Result<Step, EnvError> {
-        self.spec.check_action(action)?;
-        match self.phase {
-            Phase::Running => {}
-            Phase::NotReset => return Err(EnvError::NotReset),
-            Phase::Over => return Err(EnvError::EpisodeOver),
-        }
-        let r = self.rewards;
-        let mut reward = r.step;
-        let mut labels = Labels::new();
-        let mut terminated = false;
-        if action < NOOP {
-            let mut dir = action;
-            if self.params.slip > 0.0 && self.rng.random::<f64>() < self.params.slip {
-                dir = self.rng.random_range(0..4);
-            }
-            self.cell = self.map.next[self.cell as usize][dir];
-        } else if action == INTERACT {
-            let tile = self.map.tiles[self.cell as usize];
-            if tile.kind != 0 {
-                // Effects stay local to this (rarer) branch: built byte by
-                // byte and read back whole, they would stall every step.
-                let mut fx = Effects::default();
-                self.game.interact(tile, &mut self.inv, &mut fx);
-                self.observe_inventory();
-                if fx.subgoals > 0 {
-                    reward += r.subgoal * fx.subgoals as f64;
-                }
-                match fx.outcome {
-                    Outcome::Continue => {}
-                    Outcome::Success => {
-                        reward += r.completion;
-                        terminated = true;
-                    }
-                    Outcome::Failure => {
-                        reward += r.failure;
-                        terminated = true;
-                    }
-                }
-                labels = fx.labels;
-            }
-        }
-        self.steps += 1;
-        let truncated = !terminated && self.steps >= self.params.max_steps;
-        if terminated || truncated {
-            self.phase = Phase::Over;
-        }
+        let (reward, terminated, truncated, labels) = self.advance(action)?;
         Ok(Step {
             obs: self.output_obs(),
             reward,
@@ -393,6 +401,30 @@ impl<G: Game> Env for GridEnv<G> {
             truncated,
             labels,
         })
+    }
+
+    /// As `step`, with the index of the current state ([`GridEnv::current_index`]):
+    /// no observation is written or parsed back.
+    // Always inlined into loops compiled for this type (`env::dispatch`).
+    #[inline(always)]
+    fn step_indexed(&mut self, action: usize) -> Result<IndexedStep, EnvError> {
+        let (reward, terminated, truncated, labels) = self.advance(action)?;
+        Ok(IndexedStep {
+            state: self.current_index(),
+            reward,
+            terminated,
+            truncated,
+            labels,
+        })
+    }
+
+    fn as_any_mut(&mut self) -> Option<&mut dyn std::any::Any> {
+        Some(self)
+    }
+
+    fn reset_indexed(&mut self, seed: u64) -> Result<usize, EnvError> {
+        self.reset(seed);
+        Ok(self.current_index())
     }
 
     #[inline]

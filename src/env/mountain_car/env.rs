@@ -4,7 +4,7 @@
 use super::config::Params;
 use crate::env::context::Ending;
 use crate::env::variants::BuildEnv;
-use crate::env::{Env, EnvSpec, Labels, Obs, ObsDim, Scene, Step};
+use crate::env::{Env, EnvSpec, IndexedStep, Labels, Obs, ObsDim, Scene, Step};
 use crate::error::EnvError;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -96,6 +96,38 @@ impl MountainCar {
     fn obs(&self) -> Obs {
         Obs::from_slice(&[self.position, self.velocity])
     }
+
+    /// One transition of the episode: `(reward, terminated, truncated, labels)`.
+    #[inline(always)]
+    fn advance(&mut self, action: usize) -> Result<(f64, bool, bool, Labels), EnvError> {
+        self.spec.check_action(action)?;
+        match self.done {
+            None => return Err(EnvError::NotReset),
+            Some(true) => return Err(EnvError::EpisodeOver),
+            Some(false) => {}
+        }
+        let (p, v, terminated) = gym_step(
+            self.position,
+            self.velocity,
+            action,
+            self.params.force,
+            self.params.gravity,
+        );
+        self.position = p;
+        self.velocity = v;
+        self.steps += 1;
+        let truncated = !terminated && self.steps >= self.params.max_steps;
+        let mut labels = Labels::new();
+        let mut reward = self.params.rewards.step;
+        if terminated {
+            labels.push(0);
+            reward += self.params.rewards.completion;
+        }
+        if terminated || truncated {
+            self.done = Some(true);
+        }
+        Ok((reward, terminated, truncated, labels))
+    }
 }
 
 /// One Gymnasium `MountainCar-v0` transition on the float64 state, line by
@@ -135,33 +167,9 @@ impl Env for MountainCar {
         self.reset_to(position, 0.0)
     }
 
+    #[inline]
     fn step(&mut self, action: usize) -> Result<Step, EnvError> {
-        self.spec.check_action(action)?;
-        match self.done {
-            None => return Err(EnvError::NotReset),
-            Some(true) => return Err(EnvError::EpisodeOver),
-            Some(false) => {}
-        }
-        let (p, v, terminated) = gym_step(
-            self.position,
-            self.velocity,
-            action,
-            self.params.force,
-            self.params.gravity,
-        );
-        self.position = p;
-        self.velocity = v;
-        self.steps += 1;
-        let truncated = !terminated && self.steps >= self.params.max_steps;
-        let mut labels = Labels::new();
-        let mut reward = self.params.rewards.step;
-        if terminated {
-            labels.push(0);
-            reward += self.params.rewards.completion;
-        }
-        if terminated || truncated {
-            self.done = Some(true);
-        }
+        let (reward, terminated, truncated, labels) = self.advance(action)?;
         Ok(Step {
             obs: self.obs(),
             reward,
@@ -169,6 +177,27 @@ impl Env for MountainCar {
             truncated,
             labels,
         })
+    }
+
+    /// As `step`, indexing the state directly (no observation is built).
+    // Always inlined into loops compiled for this type (`env::dispatch`).
+    #[inline(always)]
+    fn step_indexed(&mut self, action: usize) -> Result<IndexedStep, EnvError> {
+        let (reward, terminated, truncated, labels) = self.advance(action)?;
+        Ok(IndexedStep {
+            state: self
+                .params
+                .discretizer
+                .index_of(&[self.position, self.velocity])?,
+            reward,
+            terminated,
+            truncated,
+            labels,
+        })
+    }
+
+    fn as_any_mut(&mut self) -> Option<&mut dyn std::any::Any> {
+        Some(self)
     }
 
     fn state_index(&self, obs: &Obs) -> Result<usize, EnvError> {

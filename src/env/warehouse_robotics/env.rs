@@ -350,6 +350,10 @@ impl Env for WarehouseRobotics {
         })
     }
 
+    fn as_any_mut(&mut self) -> Option<&mut dyn std::any::Any> {
+        Some(self)
+    }
+
     fn state_index(&self, obs: &Obs) -> Result<usize, EnvError> {
         self.params.discretizer.index(obs)
     }
