@@ -1,12 +1,14 @@
 //! Warehouse Robotics throughput: the environment's control step beside the
 //! bare rapier2d pipeline doing the same physics on the same world (same
-//! template, same seeded action sequence, same force protocol), so the
-//! environment's overhead is a ratio measured in one run; plus resets
-//! (template clone vs. rebuilding the world) with the default variants.
+//! template, same seeded action sequence, same force protocol, the same
+//! episode starts: the two follow one trajectory bit for bit, checked while
+//! it is recorded), so the environment's overhead is a ratio measured in one
+//! run; plus resets (template clone vs. rebuilding the world) with the
+//! default variants.
 //!
 //! `cargo bench --bench warehouse`
 
-use cadent::env::warehouse_robotics::{self, WarehouseRobotics, World};
+use cadent::env::warehouse_robotics::{self, Physics, WarehouseRobotics, World};
 use cadent::env::Env;
 use cadent::{EnvConfig, Variant};
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion};
@@ -17,10 +19,8 @@ use rapier2d::prelude::{PhysicsPipeline, Vector};
 /// Push directions of the actions (north, east, south, west, noop).
 const DIRECTIONS: [(f32, f32); 5] = [(0.0, 1.0), (1.0, 0.0), (0.0, -1.0), (-1.0, 0.0), (0.0, 0.0)];
 
-/// The default variant, except that episodes never end (no battery drain,
-/// no step limit) and the start is not jittered: the env and the bare
-/// pipeline then simulate the same trajectory from the same template, and
-/// the difference in time is the environment's own work.
+/// The default variant, except that episodes end only by delivering (no
+/// battery drain, no step limit) and the start is not jittered.
 fn env(v: Variant) -> WarehouseRobotics {
     let overrides: Vec<String> = [
         "battery.drain_per_metre=0",
@@ -40,52 +40,116 @@ fn actions(n: usize) -> Vec<usize> {
     (0..n).map(|_| rng.random_range(0..5)).collect()
 }
 
+/// One control step done by rapier alone: force on, `push_steps` pipeline
+/// steps, force off, the remaining steps (no environment bookkeeping).
+fn bare_step(world: &mut World, pipeline: &mut PhysicsPipeline, p: &Physics, action: usize) {
+    let (dx, dy) = DIRECTIONS[action];
+    let force = p.push_force as f32;
+    let body = world.robot_mut();
+    body.reset_forces(false);
+    let push = dx != 0.0 || dy != 0.0;
+    if push {
+        body.add_force(Vector::new(dx * force, dy * force), true);
+    }
+    for s in 0..p.substeps {
+        if push && s == p.push_steps {
+            world.robot_mut().reset_forces(false);
+        }
+        world.physics.step(pipeline);
+    }
+}
+
+/// One recorded episode: its start world and actions.
+struct Episode {
+    start: World,
+    actions: Vec<usize>,
+}
+
+/// Runs `acts` on the environment, episode after episode (an episode ends
+/// only by delivering), stepping a bare copy of each episode's start world
+/// beside it and checking that both follow the same trajectory bit for bit.
+fn record(e: &mut WarehouseRobotics, acts: &[usize]) -> Vec<Episode> {
+    let mut pipeline = PhysicsPipeline::new();
+    let p = e.params().physics;
+    let mut episodes: Vec<Episode> = Vec::new();
+    let mut world: Option<World> = None;
+    for (t, &a) in acts.iter().enumerate() {
+        let w = world.get_or_insert_with(|| {
+            e.reset(episodes.len() as u64);
+            episodes.push(Episode {
+                start: e.world().clone(),
+                actions: Vec::new(),
+            });
+            e.world().clone()
+        });
+        let s = e.step(a).unwrap();
+        bare_step(w, &mut pipeline, &p, a);
+        let r = w.robot().translation();
+        assert_eq!(
+            (s.obs[0], s.obs[1]),
+            (r.x as f64, r.y as f64),
+            "the trajectories differ at step {t}"
+        );
+        episodes.last_mut().unwrap().actions.push(a);
+        if s.terminated || s.truncated {
+            world = None;
+        }
+    }
+    episodes
+}
+
+/// Where a replay of recorded episodes is: episode `i`, its step `j`.
+#[derive(Default)]
+struct Cursor {
+    i: usize,
+    j: usize,
+}
+
+impl Cursor {
+    /// The next action, its episode's index, and whether it starts the episode.
+    fn next(&mut self, run: &[Episode]) -> (usize, usize, bool) {
+        let (i, first) = (self.i, self.j == 0);
+        let a = run[i].actions[self.j];
+        self.j += 1;
+        if self.j == run[i].actions.len() {
+            (self.i, self.j) = ((i + 1) % run.len(), 0);
+        }
+        (a, i, first)
+    }
+}
+
 fn bench(c: &mut Criterion) {
     let acts = actions(4096);
     let mut g = c.benchmark_group("warehouse");
     for v in Variant::ALL {
         let mut e = env(v);
-        let substeps = e.params().physics.substeps;
-        let push_steps = e.params().physics.push_steps;
-        let force = e.params().physics.push_force as f32;
+        let p = e.params().physics;
+        let run = record(&mut e, &acts);
 
-        // The environment's control step (episodes do not end here, see `env`).
-        e.reset(0);
-        let mut k = 0usize;
-        let mut ep = 0u64;
+        // The environment's control step, replaying the recorded episodes.
+        let mut at = Cursor::default();
         g.bench_function(BenchmarkId::new("env_step", v), |b| {
             b.iter(|| {
-                let s = e.step(acts[k % acts.len()]).unwrap();
-                k += 1;
-                if s.terminated || s.truncated {
-                    ep += 1;
-                    e.reset(ep);
+                let (a, ep, first) = at.next(&run);
+                if first {
+                    e.reset(ep as u64);
                 }
-                black_box(s.reward)
+                black_box(e.step(a).unwrap().reward)
             })
         });
 
-        // The same control step done by rapier alone: force on, `push_steps`
-        // pipeline steps, force off, the remaining steps — no env bookkeeping.
-        let mut world: World = e.template().clone();
+        // The same control steps done by rapier alone (see `bare_step`), from
+        // the same episode starts.
+        let mut world: World = run[0].start.clone();
         let mut pipeline = PhysicsPipeline::new();
-        let mut k = 0usize;
+        let mut at = Cursor::default();
         g.bench_function(BenchmarkId::new("bare_rapier_control_step", v), |b| {
             b.iter(|| {
-                let (dx, dy) = DIRECTIONS[acts[k % acts.len()]];
-                k += 1;
-                let body = world.robot_mut();
-                body.reset_forces(false);
-                let push = dx != 0.0 || dy != 0.0;
-                if push {
-                    body.add_force(Vector::new(dx * force, dy * force), true);
+                let (a, ep, first) = at.next(&run);
+                if first {
+                    world.clone_from(&run[ep].start);
                 }
-                for s in 0..substeps {
-                    if push && s == push_steps {
-                        world.robot_mut().reset_forces(false);
-                    }
-                    world.physics.step(&mut pipeline);
-                }
+                bare_step(&mut world, &mut pipeline, &p, a);
                 black_box(world.robot().translation())
             })
         });

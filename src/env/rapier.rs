@@ -44,7 +44,15 @@ impl PhysicsState {
             gravity,
             integration_parameters,
             islands: IslandManager::new(),
-            broad_phase: DefaultBroadPhase::new(),
+            // No incremental BVH optimization: these worlds hold a handful
+            // of colliders, where rapier re-optimized the tree at every step
+            // (7.6% of the rover's physics step, 8% of the warehouse
+            // source's) for no faster query. It changes no trajectory (the
+            // pairs are the same; the golden runs and the exactness tests
+            // are bit-identical).
+            broad_phase: DefaultBroadPhase::with_optimization_strategy(
+                BvhOptimizationStrategy::None,
+            ),
             narrow_phase: NarrowPhase::new(),
             bodies,
             colliders,

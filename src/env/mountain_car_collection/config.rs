@@ -96,7 +96,7 @@ pub struct Items {
     pub sensor_array: f64,
     pub data_crystal: f64,
     pub base_station: f64,
-    /// Radius of each sensor collider (m).
+    /// Radius of each item's disc (m).
     pub radius: f64,
 }
 

@@ -55,8 +55,10 @@
 //! the rover can reach. The rover is a disc of `rover_radius` and `mass`,
 //! rolling with `friction`/`restitution` (shared with the terrain), damped by
 //! `linear_damping`/`angular_damping`, speed-capped at `max_speed`, in gravity
-//! `gravity` pointing down. Each item is a sensor disc of `items.radius`
-//! centred where the rover's centre passes above the item's `x`; after every
+//! `gravity` pointing down. Each item is a disc of `items.radius` (a
+//! geometric test, not a collider: the physics world holds only the terrain
+//! and the rover) centred where the rover's centre passes above the item's
+//! `x`; after every
 //! physics step the rover disc is tested against the next item in order (exact
 //! disc–disc overlap at the current poses), so several items can be taken in
 //! one control step, in order. Collecting the power cell refills the battery.
@@ -120,7 +122,7 @@
 //! | `terrain.keypoints` | `[[x, y], ...]` (m), x strictly increasing | ≥ 2 points, span > 4 radii |
 //! | `terrain.segment_length` | largest segment (m) | > 0, ≤ 100000 segments |
 //! | `items.power_cell`, `.sensor_array`, `.data_crystal`, `.base_station` | item x (m) | inside the walls by one radius |
-//! | `items.radius` | sensor radius (m) | (0, 100] |
+//! | `items.radius` | item disc radius (m) | (0, 100] |
 //! | `discretizer` | tabular index, see [`crate::discretize`] | |
 //!
 //! ## Version History

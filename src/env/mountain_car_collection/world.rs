@@ -1,5 +1,6 @@
-//! The rapier2d world of Mountain Car Collection: terrain polyline, rover and
-//! sensor colliders on a [`PhysicsState`]; the environment primes one as the
+//! The rapier2d world of Mountain Car Collection: terrain polyline and rover
+//! on a [`PhysicsState`] (the items are discs tested geometrically, not
+//! colliders); the environment primes one as the
 //! template that resets clone (`docs/PHYSICS.md`).
 
 use super::config::Params;
@@ -141,8 +142,10 @@ pub fn build_world(p: &Params, t: &Terrain, rover_at: (f64, f64)) -> World {
         &mut bodies,
     );
 
-    // Items: sensor discs centred where the rover's centre passes. Collection
-    // is the exact disc–disc test of `World::overlaps`, not sensor events.
+    // Items: discs centred where the rover's centre passes. Collection is the
+    // exact disc–disc test of `World::overlaps`; the discs are not colliders
+    // (rapier sensors would only add broad- and narrow-phase work whose
+    // events nothing reads).
     let xs = [
         p.items.power_cell,
         p.items.sensor_array,
@@ -153,13 +156,6 @@ pub fn build_world(p: &Params, t: &Terrain, rover_at: (f64, f64)) -> World {
     for (k, &x) in xs.iter().enumerate() {
         let c = Vector::new(x as f32, t.rest_y(x, r) as f32);
         item_centres[k] = (c.x as f64, c.y as f64);
-        colliders.insert_with_parent(
-            ColliderBuilder::ball(p.items.radius as f32)
-                .sensor(true)
-                .translation(c),
-            ground,
-            &mut bodies,
-        );
     }
 
     let rover = bodies.insert(
