@@ -258,6 +258,10 @@ impl Env for MountainCarCollection {
         self.advance(action[0].clamp(-1.0, 1.0) as f32 + 0.0)
     }
 
+    fn as_any_mut(&mut self) -> Option<&mut dyn std::any::Any> {
+        Some(self)
+    }
+
     fn state_index(&self, obs: &Obs) -> Result<usize, EnvError> {
         self.params.discretizer.index(obs)
     }

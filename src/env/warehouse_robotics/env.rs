@@ -294,6 +294,10 @@ impl Env for WarehouseRobotics {
         self.advance((ux as f32 + 0.0, uy as f32 + 0.0))
     }
 
+    fn as_any_mut(&mut self) -> Option<&mut dyn std::any::Any> {
+        Some(self)
+    }
+
     fn state_index(&self, obs: &Obs) -> Result<usize, EnvError> {
         self.params.discretizer.index(obs)
     }
