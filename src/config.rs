@@ -20,7 +20,8 @@
 use crate::dfa::{Dfa, DfaSpec};
 use crate::env::context::deserialize_table;
 pub use crate::env::context::{EnvContext, Origin, Rewards};
-use crate::env::registry::{self, EnvFactory, EnvKind};
+use crate::env::registry::{self, EnvKind};
+use crate::env::EnvFactory;
 use crate::env::{Env, Variant};
 use crate::error::{check::Checker, ConfigError, Error, Result};
 pub use crate::method::{Transfer, TransferFile, TransferOverride};
@@ -207,6 +208,7 @@ fn context<'a>(file: &'a EnvFile, origin: &'a Origin) -> EnvContext<'a> {
         target: &file.target,
         origin,
         label: origin.label(),
+        maps: registry::BUILTIN_MAPS,
     }
 }
 

@@ -4,7 +4,7 @@
 //! builds an [`EnvContext`] from a parsed file.
 
 use crate::dfa::DfaSpec;
-use crate::env::{registry, Variant};
+use crate::env::Variant;
 use crate::error::{check::Checker, ConfigError};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
@@ -122,6 +122,18 @@ pub struct EnvContext<'a> {
     pub origin: &'a Origin,
     /// `origin.label()`.
     pub label: String,
+    /// The built-in maps a file may name by file name.
+    pub maps: BuiltinMaps,
+}
+
+/// The built-in maps, passed in by whoever builds the context (the
+/// environment registry holds them), so that this file does not depend on it.
+#[derive(Clone, Copy)]
+pub struct BuiltinMaps {
+    /// The text of a built-in map, by file name (`assets/maps/` optional).
+    pub find: fn(&str) -> Option<&'static str>,
+    /// Every built-in map's file name, in alphabetical order.
+    pub names: fn() -> Vec<&'static str>,
 }
 
 impl EnvContext<'_> {
@@ -143,7 +155,7 @@ impl EnvContext<'_> {
     /// Loads a map (ASCII text): a built-in map name (`assets/maps/<name>`),
     /// else a path relative to the environment file. `key` names the setting.
     pub fn load_map(&self, name: &str, key: &str) -> Result<String, ConfigError> {
-        if let Some(text) = registry::map(name) {
+        if let Some(text) = (self.maps.find)(name) {
             return Ok(text.to_string());
         }
         let candidates: Vec<PathBuf> = match self.origin.base_dir() {
@@ -160,7 +172,7 @@ impl EnvContext<'_> {
             key,
             format!(
                 "map `{name}` not found: it is neither a built-in map ({}) nor a readable file at {}",
-                registry::map_names().join(", "),
+                (self.maps.names)().join(", "),
                 candidates
                     .iter()
                     .map(|p| p.display().to_string())

@@ -32,7 +32,8 @@ pub mod mountain_car;
 pub mod mountain_car_collection;
 pub mod warehouse_robotics;
 
-pub use registry::{EnvFactory, EnvKind};
+pub use registry::EnvKind;
+pub use variants::EnvFactory;
 
 pub use crate::spaces::{Labels, Obs, ObsDim, MAX_LABELS, MAX_OBS};
 

@@ -5,9 +5,9 @@
 //! so adding an environment adds one row here (see
 //! `docs/ADDING_AN_ENVIRONMENT.md`).
 
-use crate::env::context::EnvContext;
-use crate::env::variants::{BuildEnv, Variants};
-use crate::env::{Env, Variant};
+use crate::env::context::{BuiltinMaps, EnvContext};
+use crate::env::variants::factory;
+use crate::env::variants::EnvFactory;
 use crate::error::{ConfigError, Result};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
@@ -88,23 +88,6 @@ pub const ENVIRONMENTS: &[Environment] = &[
         step_cost_ns: 90.0,
     },
 ];
-
-/// Boxes parsed variants as the factory of their environment.
-pub fn factory<P: BuildEnv>(
-    variants: Result<Variants<P>, ConfigError>,
-) -> Result<Box<dyn EnvFactory>, ConfigError> {
-    Ok(Box::new(variants?))
-}
-
-/// Builds environments of one validated file. Parsing (the row's
-/// [`Environment::parse`]) checks every value of both variants, so `build`
-/// only fails on I/O-free construction problems.
-pub trait EnvFactory: Send + Sync {
-    /// The label alphabet the environment emits (the DFA's Σ).
-    fn labels(&self) -> Vec<String>;
-    /// A fresh environment of one variant.
-    fn build(&self, variant: Variant) -> Result<Box<dyn Env>>;
-}
 
 /// Which simulator an environment file configures (`env.kind`): a row of
 /// [`ENVIRONMENTS`]. Serialized as its name.
@@ -255,6 +238,12 @@ pub fn map(name: &str) -> Option<&'static str> {
         .find(|(k, _)| *k == n)
         .map(|(_, text)| *text)
 }
+
+/// The built-in maps, as an [`EnvContext`] looks them up.
+pub const BUILTIN_MAPS: BuiltinMaps = BuiltinMaps {
+    find: map,
+    names: map_names,
+};
 
 /// The built-in maps' file names, in alphabetical order.
 pub fn map_names() -> Vec<&'static str> {

@@ -7,9 +7,8 @@
 //! their environment ([`BuildEnv`]), the [`Variants`] themselves are the
 //! environment's factory.
 
-use crate::env::registry::EnvFactory;
 use crate::env::{Env, Variant};
-use crate::error::Result;
+use crate::error::{ConfigError, Result};
 
 /// One value per variant: the teacher's source and the student's target.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -88,4 +87,21 @@ impl<P: BuildEnv> EnvFactory for Variants<P> {
     fn build(&self, variant: Variant) -> Result<Box<dyn Env>> {
         Ok(self.get(variant).build())
     }
+}
+
+/// Boxes parsed variants as the factory of their environment.
+pub fn factory<P: BuildEnv>(
+    variants: Result<Variants<P>, ConfigError>,
+) -> Result<Box<dyn EnvFactory>, ConfigError> {
+    Ok(Box::new(variants?))
+}
+
+/// Builds environments of one validated file. Parsing (the row's
+/// [`Environment::parse`]) checks every value of both variants, so `build`
+/// only fails on I/O-free construction problems.
+pub trait EnvFactory: Send + Sync {
+    /// The label alphabet the environment emits (the DFA's Σ).
+    fn labels(&self) -> Vec<String>;
+    /// A fresh environment of one variant.
+    fn build(&self, variant: Variant) -> Result<Box<dyn Env>>;
 }

@@ -1,13 +1,39 @@
 //! The `[source]` / `[target]` tables of a `mountain_car` file: the raw
 //! [`VariantFile`], validated into [`Params`].
 
-use super::env::{obs_dims, FORCE, GRAVITY};
 use crate::discretize::{Discretizer, DiscretizerSpec};
 use crate::env::context::{EnvContext, Rewards};
 use crate::env::variants::Variants;
-use crate::env::Variant;
+use crate::env::{ObsDim, Variant};
 use crate::error::ConfigError;
 use serde::Deserialize;
+
+/// Gymnasium's `force`: engine acceleration per step.
+pub const FORCE: f64 = 0.001;
+/// Gymnasium's `gravity`: factor of the slope term `cos(3x)·(−gravity)`.
+pub const GRAVITY: f64 = 0.0025;
+/// Gymnasium's `min_position` (left wall).
+pub const MIN_POSITION: f64 = -1.2;
+/// Gymnasium's `max_position`.
+pub const MAX_POSITION: f64 = 0.6;
+/// Gymnasium's `max_speed`: velocity is clipped to `[-MAX_SPEED, MAX_SPEED]`.
+pub const MAX_SPEED: f64 = 0.07;
+/// Gymnasium's `goal_position`.
+pub const GOAL_POSITION: f64 = 0.5;
+/// Gymnasium's `goal_velocity`.
+pub const GOAL_VELOCITY: f64 = 0.0;
+/// Start position is uniform in `[START_LOW, START_HIGH)`.
+pub const START_LOW: f64 = -0.6;
+/// See [`START_LOW`].
+pub const START_HIGH: f64 = -0.4;
+
+/// Observation components (index, name, bounds, unit).
+pub fn obs_dims() -> Vec<ObsDim> {
+    vec![
+        ObsDim::new("position", MIN_POSITION, MAX_POSITION, "position units"),
+        ObsDim::new("velocity", -MAX_SPEED, MAX_SPEED, "position units/step"),
+    ]
+}
 
 fn default_force() -> f64 {
     FORCE

@@ -1,45 +1,21 @@
-//! [`MountainCar`]: Gymnasium's constants and transition, and the [`Env`]
-//! implementation (see [`super`] for the specification).
+//! [`MountainCar`]: Gymnasium's transition and the [`Env`] implementation
+//! (Gymnasium's constants are in [`super::config`]) (see [`super`] for the specification).
 
-use super::config::Params;
+use super::config::{
+    obs_dims, Params, GOAL_POSITION, GOAL_VELOCITY, MAX_POSITION, MAX_SPEED, MIN_POSITION,
+    START_HIGH, START_LOW,
+};
 use crate::env::context::Ending;
 use crate::env::variants::BuildEnv;
-use crate::env::{Env, EnvSpec, IndexedStep, Labels, Obs, ObsDim, Scene, Step};
+use crate::env::{Env, EnvSpec, IndexedStep, Labels, Obs, Scene, Step};
 use crate::error::EnvError;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-
-/// Gymnasium's `force`: engine acceleration per step.
-pub const FORCE: f64 = 0.001;
-/// Gymnasium's `gravity`: factor of the slope term `cos(3x)·(−gravity)`.
-pub const GRAVITY: f64 = 0.0025;
-/// Gymnasium's `min_position` (left wall).
-pub const MIN_POSITION: f64 = -1.2;
-/// Gymnasium's `max_position`.
-pub const MAX_POSITION: f64 = 0.6;
-/// Gymnasium's `max_speed`: velocity is clipped to `[-MAX_SPEED, MAX_SPEED]`.
-pub const MAX_SPEED: f64 = 0.07;
-/// Gymnasium's `goal_position`.
-pub const GOAL_POSITION: f64 = 0.5;
-/// Gymnasium's `goal_velocity`.
-pub const GOAL_VELOCITY: f64 = 0.0;
-/// Start position is uniform in `[START_LOW, START_HIGH)`.
-pub const START_LOW: f64 = -0.6;
-/// See [`START_LOW`].
-pub const START_HIGH: f64 = -0.4;
 
 /// The one label: the goal was reached.
 pub const LABELS: [&str; 1] = ["goal"];
 /// Action names, in action order.
 pub const ACTIONS: [&str; 3] = ["push_left", "none", "push_right"];
-
-/// Observation components (index, name, bounds, unit).
-pub fn obs_dims() -> Vec<ObsDim> {
-    vec![
-        ObsDim::new("position", MIN_POSITION, MAX_POSITION, "position units"),
-        ObsDim::new("velocity", -MAX_SPEED, MAX_SPEED, "position units/step"),
-    ]
-}
 
 /// Gymnasium `MountainCar-v0` with a discretized tabular index.
 #[derive(Clone, Debug)]

@@ -84,8 +84,8 @@
 pub mod config;
 pub mod env;
 
-pub use config::{parse, Params, VariantFile};
-pub use env::{
-    gym_step, obs_dims, MountainCar, ACTIONS, FORCE, GOAL_POSITION, GOAL_VELOCITY, GRAVITY, LABELS,
+pub use config::{
+    obs_dims, parse, Params, VariantFile, FORCE, GOAL_POSITION, GOAL_VELOCITY, GRAVITY,
     MAX_POSITION, MAX_SPEED, MIN_POSITION, START_HIGH, START_LOW,
 };
+pub use env::{gym_step, MountainCar, ACTIONS, LABELS};

@@ -2,13 +2,33 @@
 //! the raw [`VariantFile`] (unknown keys rejected) validated into [`Params`].
 //! Every value of both variants is checked here, before any world is built.
 
-use super::env::obs_names;
 use crate::discretize::{Discretizer, DiscretizerSpec};
 use crate::env::context::{EnvContext, Rewards};
 use crate::env::variants::Variants;
-use crate::env::Variant;
+use crate::env::{ObsDim, Variant};
 use crate::error::{check::Checker, ConfigError};
 use serde::Deserialize;
+
+/// Observation component names, in index order.
+pub const OBS_NAMES: [&str; 9] = [
+    "x",
+    "y",
+    "vx",
+    "vy",
+    "omega",
+    "battery",
+    "has_power_cell",
+    "has_sensor_array",
+    "has_data_crystal",
+];
+
+/// Names only (the discretizer is validated before the bounds are known).
+pub(crate) fn obs_names() -> Vec<ObsDim> {
+    OBS_NAMES
+        .iter()
+        .map(|n| ObsDim::new(n, 0.0, 0.0, ""))
+        .collect()
+}
 
 /// One variant as written in the file.
 #[derive(Clone, Debug, PartialEq, Deserialize)]

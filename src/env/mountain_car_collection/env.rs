@@ -1,7 +1,7 @@
 //! [`MountainCarCollection`]: the [`Env`] implementation (see [`super`] for
 //! the specification).
 
-use super::config::{OnEmpty, Params};
+use super::config::{OnEmpty, Params, OBS_NAMES};
 use super::world::{self, build_world, Terrain, World, N_ITEMS};
 use crate::env::context::Ending;
 use crate::env::variants::BuildEnv;
@@ -26,18 +26,6 @@ pub const ACTIONS: [&str; 3] = ["push_left", "none", "push_right"];
 /// The push (fraction of `engine_force`, the continuous action) each
 /// discrete action stands for: `push_left` −1, `none` 0, `push_right` +1.
 pub const PUSH: [f32; 3] = [-1.0, 0.0, 1.0];
-/// Observation component names, in index order.
-pub const OBS_NAMES: [&str; 9] = [
-    "x",
-    "y",
-    "vx",
-    "vy",
-    "omega",
-    "battery",
-    "has_power_cell",
-    "has_sensor_array",
-    "has_data_crystal",
-];
 /// Number of battery levels observed (0 = empty .. 4 = full).
 pub const BATTERY_LEVELS: u64 = 5;
 /// Relative slack on the declared speed bounds (f32 rounding of rapier's caps).
@@ -60,14 +48,6 @@ pub fn obs_dims(p: &Params, t: &Terrain) -> Vec<ObsDim> {
         ObsDim::new("has_sensor_array", 0.0, 1.0, "flag"),
         ObsDim::new("has_data_crystal", 0.0, 1.0, "flag"),
     ]
-}
-
-/// Names only (the discretizer is validated before the bounds are known).
-pub(crate) fn obs_names() -> Vec<ObsDim> {
-    OBS_NAMES
-        .iter()
-        .map(|n| ObsDim::new(n, 0.0, 0.0, ""))
-        .collect()
 }
 
 /// The environment: a primed template world, the live episode world, and the episode state.

@@ -146,6 +146,6 @@ pub mod config;
 pub mod env;
 pub mod world;
 
-pub use config::{parse, OnEmpty, Params, VariantFile};
-pub use env::{obs_dims, MountainCarCollection, ACTIONS, BATTERY_EMPTY, LABELS, OBS_NAMES, PUSH};
+pub use config::{parse, OnEmpty, Params, VariantFile, OBS_NAMES};
+pub use env::{obs_dims, MountainCarCollection, ACTIONS, BATTERY_EMPTY, LABELS, PUSH};
 pub use world::{Terrain, World};

@@ -4,14 +4,38 @@
 //! Every value is range-checked here, for both variants, before any rapier
 //! world exists; errors name the file, the dotted key and the allowed range.
 
-use super::env::obs_dims;
 use super::map::Map;
 use crate::discretize::{Discretizer, DiscretizerSpec};
 use crate::env::context::{EnvContext, Rewards};
 use crate::env::variants::Variants;
-use crate::env::Variant;
+use crate::env::{ObsDim, Variant};
 use crate::error::ConfigError;
 use serde::{Deserialize, Serialize};
+
+/// Observation length.
+pub const N_OBS: usize = 12;
+
+/// The observation components of a variant, with their bounds.
+pub fn obs_dims(map: &Map, cell: f64, p: &Physics) -> Vec<ObsDim> {
+    let w = map.width as f64 * cell;
+    let h = map.height as f64 * cell;
+    let diag = w.hypot(h);
+    let v = p.terminal_speed();
+    vec![
+        ObsDim::new("x", 0.0, w, "m"),
+        ObsDim::new("y", 0.0, h, "m"),
+        ObsDim::new("vx", -v, v, "m/s"),
+        ObsDim::new("vy", -v, v, "m/s"),
+        ObsDim::new("battery", 0.0, 1.0, "fraction"),
+        ObsDim::new("has_scanner", 0.0, 1.0, "flag"),
+        ObsDim::new("scanned", 0.0, 1.0, "flag"),
+        ObsDim::new("scanner_returned", 0.0, 1.0, "flag"),
+        ObsDim::new("has_item", 0.0, 1.0, "flag"),
+        ObsDim::new("next_station_distance", 0.0, diag, "m"),
+        ObsDim::new("charger_distance", 0.0, diag, "m"),
+        ObsDim::new("clearance", 0.0, cell - p.robot_radius, "m"),
+    ]
+}
 
 /// A variant table as written in the file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -1,12 +1,12 @@
 //! [`WarehouseRobotics`]: the [`Env`] implementation (see the module
 //! documentation of [`super`] for the specification).
 
-use super::config::{Params, Physics};
-use super::map::{Map, Station};
+use super::config::{obs_dims, Params, N_OBS};
+use super::map::Station;
 use super::world::{cell_centre, World};
 use crate::env::context::Ending;
 use crate::env::variants::BuildEnv;
-use crate::env::{check_continuous, Env, EnvSpec, Labels, Obs, ObsDim, Scene, Step};
+use crate::env::{check_continuous, Env, EnvSpec, Labels, Obs, Scene, Step};
 use crate::error::EnvError;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -16,30 +16,6 @@ use rapier2d::prelude::{PhysicsPipeline, Vector};
 pub const ACTIONS: [&str; 5] = ["north", "east", "south", "west", "noop"];
 /// Label names, in label-id order (= workflow order, = [`Station`] order).
 pub const LABELS: [&str; 5] = ["scanner", "scan", "charging_station", "item", "deliver"];
-/// Observation length.
-pub const N_OBS: usize = 12;
-
-/// The observation components of a variant, with their bounds.
-pub fn obs_dims(map: &Map, cell: f64, p: &Physics) -> Vec<ObsDim> {
-    let w = map.width as f64 * cell;
-    let h = map.height as f64 * cell;
-    let diag = w.hypot(h);
-    let v = p.terminal_speed();
-    vec![
-        ObsDim::new("x", 0.0, w, "m"),
-        ObsDim::new("y", 0.0, h, "m"),
-        ObsDim::new("vx", -v, v, "m/s"),
-        ObsDim::new("vy", -v, v, "m/s"),
-        ObsDim::new("battery", 0.0, 1.0, "fraction"),
-        ObsDim::new("has_scanner", 0.0, 1.0, "flag"),
-        ObsDim::new("scanned", 0.0, 1.0, "flag"),
-        ObsDim::new("scanner_returned", 0.0, 1.0, "flag"),
-        ObsDim::new("has_item", 0.0, 1.0, "flag"),
-        ObsDim::new("next_station_distance", 0.0, diag, "m"),
-        ObsDim::new("charger_distance", 0.0, diag, "m"),
-        ObsDim::new("clearance", 0.0, cell - p.robot_radius, "m"),
-    ]
-}
 
 /// Workflow stage: how many stations of `R → S → I → C → P → D` are done.
 /// Mirrors the default DFA (`start`, `has_scanner`, `scanned`, `returned`,

@@ -200,7 +200,7 @@ pub mod env;
 pub mod map;
 pub mod world;
 
-pub use config::{parse, Battery, Params, Physics, VariantFile};
-pub use env::{obs_dims, WarehouseRobotics, ACTIONS, DIRECTIONS, LABELS, N_OBS, STAGE_DONE};
+pub use config::{obs_dims, parse, Battery, Params, Physics, VariantFile, N_OBS};
+pub use env::{WarehouseRobotics, ACTIONS, DIRECTIONS, LABELS, STAGE_DONE};
 pub use map::{Map, Station};
 pub use world::World;
