@@ -53,7 +53,7 @@ impl LibLoop {
         let learner = Learner::new(method, hp, spec.n_states, n_q, spec.n_actions(), teacher);
         let gate = method
             .is_gated()
-            .then(|| GateSums::new(cfg.file.rewards.subgoal.abs()));
+            .then(|| GateSums::new(cfg.file.rewards.subgoal.abs(), method.info().td_gated));
         LibLoop {
             cfg,
             env,

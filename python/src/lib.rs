@@ -768,29 +768,10 @@ impl RawVecEnv {
 /// render`), and the agent as a gold disc.
 mod draw {
     use cadent::env::Scene;
+    use cadent::plot::render::{color_of, marker_color};
     use plotters::prelude::*;
     use pyo3::exceptions::PyRuntimeError;
     use pyo3::prelude::*;
-
-    fn box_color(kind: &str) -> RGBColor {
-        match kind {
-            "wall" => RGBColor(60, 60, 60),
-            "water" | "river" => RGBColor(110, 160, 230),
-            "shelf" => RGBColor(170, 120, 70),
-            _ => RGBColor(150, 150, 150),
-        }
-    }
-
-    const MARKERS: [RGBColor; 8] = [
-        RGBColor(228, 26, 28),
-        RGBColor(55, 126, 184),
-        RGBColor(77, 175, 74),
-        RGBColor(152, 78, 163),
-        RGBColor(255, 127, 0),
-        RGBColor(166, 86, 40),
-        RGBColor(247, 129, 191),
-        RGBColor(0, 150, 150),
-    ];
 
     pub fn rgb(
         scene: &Scene,
@@ -824,7 +805,7 @@ mod draw {
             for (a, b, c, d, k) in &scene.boxes {
                 root.draw(&Rectangle::new(
                     [px(*a, *d), px(*c, *b)],
-                    box_color(k).filled(),
+                    color_of(k).filled(),
                 ))
                 .map_err(e)?;
             }
@@ -846,7 +827,7 @@ mod draw {
                     }
                 };
                 let r = (w / 90).max(3) as i32;
-                root.draw(&Circle::new(px(*x, *y), r, MARKERS[i % 8].filled()))
+                root.draw(&Circle::new(px(*x, *y), r, marker_color(i).filled()))
                     .map_err(e)?;
             }
             if let Some((x, y)) = agent.filter(|(x, y)| x.is_finite() && y.is_finite()) {

@@ -443,9 +443,13 @@ pub(super) fn method_warnings(methods: &[MethodSummary], warnings: &mut Vec<Stri
                 seeds_text(&m.q_out_of_range_seeds)
             ));
         }
+        // A gate that scales only the teacher's term (cadent_additive) cannot
+        // withhold δ: a low ω there means full guidance, not a lock.
+        let td_gated = methods::info(&m.method).is_some_and(|x| x.td_gated);
         if let Some(t) = m
             .gate
             .as_ref()
+            .filter(|_| td_gated)
             .and_then(|g| g.reward_update_trust)
             .filter(|t| t.mean < LOCKED_TRUST)
         {

@@ -213,7 +213,7 @@ fn manifest(
 /// `ω = 1/(1 + |δ|)`, over `|δ|` from 10⁻² to 10², the largest ones carrying
 /// the reward.
 fn synthetic_gate(seed: u64) -> crate::learn::telemetry::GateTelemetry {
-    let mut g = crate::learn::telemetry::GateSums::new(1.0);
+    let mut g = crate::learn::telemetry::GateSums::new(1.0, true);
     for k in 0..=40 {
         let td = 10f64.powf(-2.0 + k as f64 / 10.0) * (1.0 + 0.01 * seed as f64);
         let r = if td > 50.0 { 99.9 } else { -0.1 };

@@ -248,7 +248,7 @@ pub fn run_student(
     let mut log = RunLog::new(method, episodes);
     let mut gate = method
         .is_gated()
-        .then(|| GateSums::new(f.rewards.subgoal.abs()));
+        .then(|| GateSums::new(f.rewards.subgoal.abs(), method.info().td_gated));
     for ep in 0..episodes {
         let st = learn_episode(
             &mut *env,

@@ -52,7 +52,8 @@ pub fn td_bin(abs_td: f64) -> usize {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GateTelemetry {
     /// `Σ(1−ω)|δ| / Σ|δ|` over the run's updates: the share of the student's
-    /// own TD signal the gate discarded (0 when every `δ` was 0).
+    /// own TD signal the gate discarded (0 when every `δ` was 0, and for a
+    /// gate that scales only the teacher's term, which discards none).
     pub blocked_td_share: f64,
     /// Mean ω over the updates whose `|r|` is at least the environment's
     /// subgoal reward (`None` when there were none). With the default
@@ -70,6 +71,8 @@ pub struct GateTelemetry {
 pub struct GateSums {
     /// `|r|` from which an update counts as a reward update.
     reward_threshold: f64,
+    /// The gate scales `δ` (`MethodInfo::td_gated`); otherwise nothing is blocked.
+    td_gated: bool,
     abs_td: f64,
     blocked_td: f64,
     reward_trust: f64,
@@ -79,9 +82,10 @@ pub struct GateSums {
 }
 
 impl GateSums {
-    pub fn new(reward_threshold: f64) -> Self {
+    pub fn new(reward_threshold: f64, td_gated: bool) -> Self {
         GateSums {
             reward_threshold,
+            td_gated,
             abs_td: 0.0,
             blocked_td: 0.0,
             reward_trust: 0.0,
@@ -96,7 +100,9 @@ impl GateSums {
     pub fn add(&mut self, r: f64, td: f64, omega: f64) {
         let a = td.abs();
         self.abs_td += a;
-        self.blocked_td += (1.0 - omega) * a;
+        if self.td_gated {
+            self.blocked_td += (1.0 - omega) * a;
+        }
         if r.abs() >= self.reward_threshold {
             self.reward_trust += omega;
             self.reward_updates += 1;
@@ -160,10 +166,14 @@ mod tests {
 
     #[test]
     fn blocked_share_and_reward_trust() {
-        let mut g = GateSums::new(1.0);
-        g.add(-0.1, 2.0, 1.0);
-        g.add(99.9, 98.0, 0.0);
-        g.add(0.9, 0.5, 0.5);
+        let updates = [(-0.1, 2.0, 1.0), (99.9, 98.0, 0.0), (0.9, 0.5, 0.5)];
+        let mut g = GateSums::new(1.0, true);
+        // The same updates through a gate that scales only the teacher's term.
+        let mut additive = GateSums::new(1.0, false);
+        for (r, td, omega) in updates {
+            g.add(r, td, omega);
+            additive.add(r, td, omega);
+        }
         let t = g.finish();
         assert!((t.blocked_td_share - (98.0 + 0.25) / 100.5).abs() < 1e-12);
         assert_eq!(t.reward_updates, 1);
@@ -171,5 +181,11 @@ mod tests {
         let total: u64 = t.trust_by_td_error.iter().map(|b| b.updates).sum();
         assert_eq!(total, 3);
         assert_eq!(t.trust_by_td_error[10].mean_trust, Some(0.0));
+        let a = additive.finish();
+        assert_eq!(a.blocked_td_share, 0.0);
+        assert_eq!(
+            (a.reward_update_trust, a.trust_by_td_error),
+            (t.reward_update_trust, t.trust_by_td_error)
+        );
     }
 }

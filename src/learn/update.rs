@@ -402,12 +402,13 @@ impl Learner {
                 info.trust = omega;
                 info.r_ad = r_ad;
                 info.g_pd = g;
-                info.delta_q = if method == Method::CadentAdditive {
-                    // The student's own TD error always applies in full; the
-                    // gate scales only the teacher's guidance.
-                    delta + (1.0 - omega) * (r_ad + g)
-                } else {
+                info.delta_q = if method.info().td_gated {
                     omega * delta + (1.0 - omega) * (r_ad + g)
+                } else {
+                    // cadent_additive: the student's own TD error always
+                    // applies in full; the gate scales only the teacher's
+                    // guidance.
+                    delta + (1.0 - omega) * (r_ad + g)
                 };
                 info.intrinsic = r_ad + g;
             }

@@ -79,6 +79,10 @@ pub struct MethodInfo {
     /// Uses the policy term `g_PD = λ_PD(π_T(a|q) − π_S(a|s))` (eq. 6).
     pub policy: bool,
     pub gate: Gate,
+    /// The gate scales the student's own TD error, `ΔQ = ω·δ + (1 − ω)·(teacher)`
+    /// (eq. 9), so a low ω withholds δ. False without a gate and for
+    /// `cadent_additive`, whose δ always applies in full (`ΔQ = δ + (1 − ω)·(teacher)`).
+    pub td_gated: bool,
     /// The `[transfer.<table>]` whose values override the shared `[transfer]`
     /// ones for this method (ablations share `cadent`'s, so an ablation
     /// differs from CADENT only in the component it removes).
@@ -149,6 +153,7 @@ method_table! {
         automaton: AutomatonTerm::None,
         policy: false,
         gate: Gate::None,
+        td_gated: false,
         table: None,
         search: &[],
         experiment: true,
@@ -162,6 +167,7 @@ method_table! {
         automaton: AutomatonTerm::Reward,
         policy: false,
         gate: Gate::None,
+        td_gated: false,
         table: Some("ad"),
         search: &["lambda_ad"],
         experiment: true,
@@ -175,6 +181,7 @@ method_table! {
         automaton: AutomatonTerm::Blend,
         policy: false,
         gate: Gate::None,
+        td_gated: false,
         table: Some("ad_blend"),
         search: &["w0", "rho"],
         experiment: true,
@@ -188,6 +195,7 @@ method_table! {
         automaton: AutomatonTerm::Potential,
         policy: false,
         gate: Gate::None,
+        td_gated: false,
         table: Some("ad_potential"),
         search: &["lambda_ad"],
         experiment: true,
@@ -201,6 +209,7 @@ method_table! {
         automaton: AutomatonTerm::None,
         policy: true,
         gate: Gate::None,
+        td_gated: false,
         table: Some("pd"),
         search: &["lambda_pd"],
         experiment: true,
@@ -214,6 +223,7 @@ method_table! {
         automaton: AutomatonTerm::Reward,
         policy: true,
         gate: Gate::Volatility,
+        td_gated: true,
         table: Some("cadent"),
         search: &["lambda_ad", "lambda_pd", "k", "theta", "eta", "v_init"],
         experiment: true,
@@ -227,6 +237,7 @@ method_table! {
         automaton: AutomatonTerm::Reward,
         policy: true,
         gate: Gate::Volatility,
+        td_gated: false,
         table: Some("cadent_additive"),
         search: &["lambda_ad", "lambda_pd", "k", "theta", "eta", "v_init"],
         experiment: true,
@@ -240,6 +251,7 @@ method_table! {
         automaton: AutomatonTerm::Reward,
         policy: true,
         gate: Gate::Fixed,
+        td_gated: true,
         table: Some("cadent"),
         search: &[],
         experiment: false,
@@ -253,6 +265,7 @@ method_table! {
         automaton: AutomatonTerm::Reward,
         policy: false,
         gate: Gate::Volatility,
+        td_gated: true,
         table: Some("cadent"),
         search: &[],
         experiment: false,
@@ -266,6 +279,7 @@ method_table! {
         automaton: AutomatonTerm::None,
         policy: true,
         gate: Gate::Volatility,
+        td_gated: true,
         table: Some("cadent"),
         search: &[],
         experiment: false,
@@ -423,6 +437,27 @@ mod tests {
         names.sort();
         names.dedup();
         assert_eq!(names.len(), METHODS.len(), "method names are unique");
+        for m in METHODS {
+            assert!(
+                !m.td_gated || m.is_gated(),
+                "{}: td_gated without a gate",
+                m.name
+            );
+        }
+        let td_gated: Vec<&str> = METHODS
+            .iter()
+            .filter(|m| m.td_gated)
+            .map(|m| m.name)
+            .collect();
+        assert_eq!(
+            td_gated,
+            [
+                "cadent",
+                "cadent_fixed_trust",
+                "cadent_ad_only",
+                "cadent_pd_only"
+            ]
+        );
     }
 
     #[test]

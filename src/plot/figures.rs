@@ -94,6 +94,12 @@ fn series(m: &MethodSummary, q: Quantity, grid: &[u64]) -> Option<Series> {
             .filter_map(|((&x, m), s)| Some((x as f64, (*m)?, (*s)?)))
             .collect(),
     };
+    method_series(m, points)
+}
+
+/// A method's series in its colour and legend label, dashed when a seed's
+/// Q-table left the allowed range; `None` without points.
+fn method_series(m: &MethodSummary, points: Vec<(f64, f64, f64)>) -> Option<Series> {
     (!points.is_empty()).then(|| Series {
         label: m.legend_label(),
         color: method_color(&m.method),
@@ -248,13 +254,7 @@ fn trust_by_td_error(summary: &EnvSummary) -> Option<(String, Figure)> {
                     Some((centre(b.td_error_low, b.td_error_high), t.mean, t.se))
                 })
                 .collect();
-            (!points.is_empty()).then(|| Series {
-                label: m.legend_label(),
-                color: method_color(&m.method),
-                points,
-                dashed: !m.q_out_of_range_seeds.is_empty(),
-                markers: false,
-            })
+            method_series(m, points)
         })
         .collect();
     if series.is_empty() {

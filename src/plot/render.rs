@@ -34,7 +34,9 @@ impl ImageFormat {
     }
 }
 
-fn color_of(kind: &str) -> RGBColor {
+/// The colour of a scene box of `kind` (`cadent render` and the Python
+/// package's `rgb_array` frames).
+pub fn color_of(kind: &str) -> RGBColor {
     match kind {
         "wall" => RGBColor(60, 60, 60),
         "water" | "river" => RGBColor(110, 160, 230),
@@ -44,7 +46,8 @@ fn color_of(kind: &str) -> RGBColor {
     }
 }
 
-fn marker_color(i: usize) -> RGBColor {
+/// The colour of a scene's `i`-th marker.
+pub fn marker_color(i: usize) -> RGBColor {
     const P: [RGBColor; 8] = [
         RGBColor(228, 26, 28),
         RGBColor(55, 126, 184),
