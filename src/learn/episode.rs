@@ -275,18 +275,7 @@ impl<F: FnMut(u64, &Transition, &UpdateInfo)> EnvVisitor for Episode<'_, F> {
                 }
             };
         }
-        per_method!(
-            NoTransfer,
-            Ad,
-            AdBlend,
-            Pd,
-            AdPotential,
-            Cadent,
-            CadentFixedTrust,
-            CadentAdOnly,
-            CadentPdOnly,
-            CadentAdditive,
-        )
+        crate::method::table::for_each_method!(per_method)
     }
 }
 

@@ -123,10 +123,13 @@ impl MethodInfo {
     }
 }
 
-/// Declares [`Method`] and [`METHODS`] from one list, so the enum and the
-/// table cannot disagree.
+/// Declares [`Method`], [`METHODS`] and `for_each_method!` from one list, so
+/// the enum, the table and code generated per method cannot disagree.
 macro_rules! method_table {
     ($( $(#[$attr:meta])* $variant:ident => $info:expr ),* $(,)?) => {
+        method_table!(@emit ($) $( $(#[$attr])* $variant => $info ),*);
+    };
+    (@emit ($d:tt) $( $(#[$attr:meta])* $variant:ident => $info:expr ),*) => {
         /// A student learning method (its [`MethodInfo`] is `METHODS[m as usize]`).
         #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
         pub enum Method {
@@ -141,6 +144,16 @@ macro_rules! method_table {
         /// The method table, one row per [`Method`] in declaration order: the
         /// order of tables, legends and the default experiment.
         pub static METHODS: &[MethodInfo] = &[$($info),*];
+
+        /// `for_each_method!(callback)` expands to `callback!(NoTransfer, Ad,
+        /// ...)`: every [`Method`] variant, in table order (code compiled once
+        /// per method, e.g. the learning loop, takes its list from here).
+        macro_rules! for_each_method {
+            ($d callback:ident) => {
+                $d callback!($($variant),*)
+            };
+        }
+        pub(crate) use for_each_method;
     };
 }
 
