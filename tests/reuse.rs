@@ -138,6 +138,12 @@ fn tree(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
     out
 }
 
+/// Asserts that no path under `dir` was added, removed or rewritten since
+/// `before` (a `tree`); `what` names the command.
+fn assert_unchanged(before: &[(PathBuf, Vec<u8>)], dir: &Path, what: &str) {
+    assert_eq!(changed(before, &tree(dir)), Vec::<String>::new(), "{what}");
+}
+
 /// The paths that were added, removed or rewritten between two `tree`s.
 fn changed(before: &[(PathBuf, Vec<u8>)], after: &[(PathBuf, Vec<u8>)]) -> Vec<String> {
     let mut out = vec![];
@@ -252,10 +258,10 @@ fn changing_a_source_or_teacher_key_is_refused_naming_the_teacher_file() {
             "{set}: {}",
             o.stderr
         );
-        assert_eq!(
-            changed(&before, &tree(dir)),
-            Vec::<String>::new(),
-            "{set}: a refused command wrote files"
+        assert_unchanged(
+            &before,
+            dir,
+            &format!("{set}: a refused command wrote files"),
         );
     }
 }
@@ -306,11 +312,7 @@ fn another_teacher_seed_is_refused_or_retrained() {
     assert!(o.stderr.contains(TEACHER), "{}", o.stderr);
     assert!(o.stderr.contains("seed 0 (requested 1)"), "{}", o.stderr);
     assert!(o.stderr.contains("--retrain-teacher"), "{}", o.stderr);
-    assert_eq!(
-        changed(&before, &tree(dir)),
-        Vec::<String>::new(),
-        "a refused command wrote files"
-    );
+    assert_unchanged(&before, dir, "a refused command wrote files");
     // Asking for the seed it was trained with is a reuse.
     let o = ok(dir, &run_args("ad"), &["--teacher-seed", "0"]);
     assert!(o.stdout.contains("reusing teacher"), "{}", o.stdout);
@@ -357,11 +359,7 @@ fn another_teacher_budget_is_refused_or_retrained() {
         "{}",
         o.stderr
     );
-    assert_eq!(
-        changed(&before, &tree(dir)),
-        Vec::<String>::new(),
-        "a refused command wrote files"
-    );
+    assert_unchanged(&before, dir, "a refused command wrote files");
 
     ok(
         dir,
@@ -399,11 +397,7 @@ fn a_retrain_refused_by_a_finished_run_writes_nothing() {
         &["--teacher-seed", "1", "--retrain-teacher"],
     );
     assert!(o.stderr.contains("--force"), "{}", o.stderr);
-    assert_eq!(
-        changed(&before, &tree(dir)),
-        Vec::<String>::new(),
-        "a refused command rewrote the teacher"
-    );
+    assert_unchanged(&before, dir, "a refused command rewrote the teacher");
 }
 
 /// The file's own teacher seed/budget (`--set teacher.seed=…`) selects the
@@ -518,11 +512,7 @@ fn another_configuration_needs_force_and_is_then_overwritten() {
     assert!(o.stderr.contains(json), "{}", o.stderr);
     assert!(o.stderr.contains("different configuration"), "{}", o.stderr);
     assert!(o.stderr.contains("--force"), "{}", o.stderr);
-    assert_eq!(
-        changed(&before, &tree(dir)),
-        Vec::<String>::new(),
-        "a refused command wrote files"
-    );
+    assert_unchanged(&before, dir, "a refused command wrote files");
 
     ok(
         dir,
@@ -557,11 +547,7 @@ fn another_transfer_configuration_of_a_teacher_method_needs_force() {
     assert!(o.stdout.contains("reusing teacher"), "{}", o.stdout);
     assert!(o.stderr.contains(AD_JSON), "{}", o.stderr);
     assert!(o.stderr.contains("--force"), "{}", o.stderr);
-    assert_eq!(
-        changed(&before, &tree(dir)),
-        Vec::<String>::new(),
-        "a refused command wrote files"
-    );
+    assert_unchanged(&before, dir, "a refused command wrote files");
 
     let teacher_before = teacher_snap(dir);
     ok(dir, &run_args("ad"), &[set[0], set[1], "--force"]);
