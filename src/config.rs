@@ -24,7 +24,10 @@ use crate::env::registry::{self, EnvKind};
 use crate::env::EnvFactory;
 use crate::env::{Env, Variant};
 use crate::error::{check::Checker, ConfigError, Error, Result};
+use crate::mapping::Mapping;
+pub use crate::mapping::MappingFile;
 pub use crate::method::{Transfer, TransferFile, TransferOverride};
+use crate::spaces::StateSpace;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use std::path::Path;
@@ -59,6 +62,22 @@ pub struct Learning {
     pub epsilon_decay_episodes: u64,
     /// Student episodes per run.
     pub episodes: u64,
+    /// Evaluate the greedy student (ε = 0, no updates) before episode 0 and
+    /// after every this many episodes (0: never); written to
+    /// `seed-<n>.eval.csv`, never counted as training samples.
+    #[serde(default)]
+    pub eval_every: u64,
+    /// Greedy episodes per evaluation (from a fixed set of starts).
+    #[serde(default = "default_eval_episodes")]
+    pub eval_episodes: u64,
+    /// Learn every transition also for the other non-terminal automaton
+    /// states (counterfactual experience, as `crm` does) with any method.
+    #[serde(default)]
+    pub counterfactual: bool,
+}
+
+fn default_eval_episodes() -> u64 {
+    10
 }
 
 /// `[teacher]`: Q-learning on the source variant, then distillation.
@@ -95,6 +114,10 @@ pub struct EnvFile {
     pub learning: Learning,
     pub teacher: TeacherCfg,
     pub transfer: TransferFile,
+    /// `[mapping]`: the inter-task state mapping χ ([`crate::mapping`]);
+    /// absent = every source dimension reads its namesake.
+    #[serde(default, skip_serializing_if = "MappingFile::is_empty")]
+    pub mapping: MappingFile,
     pub source: toml::Table,
     pub target: toml::Table,
 }
@@ -107,6 +130,10 @@ pub struct EnvConfig {
     pub origin: Origin,
     pub dfa: Dfa,
     factory: Arc<dyn EnvFactory>,
+    /// The validated `[mapping]`, or why it is not valid (a file without a
+    /// `[mapping]` table whose default does not fit loads, and the error
+    /// comes when a method needs the mapping).
+    mapping: std::result::Result<Arc<Mapping>, ConfigError>,
 }
 
 impl std::fmt::Debug for EnvConfig {
@@ -139,12 +166,45 @@ impl EnvConfig {
         validate_common(&file, &label)?;
         let factory = registry::parse(file.env.kind, &context(&file, &origin))?;
         let dfa = Dfa::from_spec(&file.dfa, &factory.labels(), &label)?;
+        let mapping = validate_mapping(&file.mapping, &*factory, &label);
+        if !file.mapping.is_empty() {
+            // A table that is written is checked on load.
+            mapping.clone()?;
+        }
         Ok(EnvConfig {
             file,
             origin,
             dfa,
             factory: Arc::from(factory),
+            mapping,
         })
+    }
+
+    /// The inter-task state mapping χ of this file ([`crate::mapping`]); an
+    /// input error when the file's `[mapping]` (or, without one, the default
+    /// of reading every source dimension's namesake) does not fit the variants.
+    pub fn mapping(&self) -> Result<Arc<Mapping>> {
+        self.mapping.clone().map_err(Error::from)
+    }
+
+    /// One variant's tabular state as named dimensions.
+    pub fn state_space(&self, variant: Variant) -> Option<Box<dyn StateSpace>> {
+        self.factory.state_space(variant)
+    }
+
+    /// χ of every target tabular state: the source state it maps to.
+    pub fn mapping_table(&self) -> Result<Vec<u32>> {
+        let m = self.mapping()?;
+        let (Some(t), Some(s)) = (
+            self.state_space(Variant::Target),
+            self.state_space(Variant::Source),
+        ) else {
+            return Err(Error::Input(format!(
+                "{}: this environment's variants have no tabular state dimensions to map",
+                self.origin.label()
+            )));
+        };
+        Ok(m.table(&*t, &*s))
     }
 
     pub fn name(&self) -> &str {
@@ -196,6 +256,25 @@ impl EnvConfig {
             teacher: &teacher,
             source: &f.source,
         })
+    }
+}
+
+/// The mapping of `file` between the factory's two variants.
+fn validate_mapping(
+    file: &MappingFile,
+    factory: &dyn EnvFactory,
+    label: &str,
+) -> std::result::Result<Arc<Mapping>, ConfigError> {
+    match (
+        factory.state_space(Variant::Source),
+        factory.state_space(Variant::Target),
+    ) {
+        (Some(s), Some(t)) => Mapping::new(file, s.dims(), t.dims(), label).map(Arc::new),
+        _ => Err(ConfigError::new(
+            label,
+            "mapping",
+            "this environment's variants have no tabular state dimensions to map",
+        )),
     }
 }
 
@@ -363,6 +442,8 @@ fn validate_common(f: &EnvFile, file: &str) -> Result<(), ConfigError> {
         0,
         10_000_000,
     )?;
+    l.count("eval_every", f.learning.eval_every, 0, 10_000_000)?;
+    l.count("eval_episodes", f.learning.eval_episodes, 1, 100_000)?;
 
     let t = Checker::new(file, "teacher");
     t.count("episodes", f.teacher.episodes, 1, 10_000_000)?;

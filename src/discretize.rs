@@ -18,7 +18,7 @@
 //! non-finite observation is an error, never an index.
 
 use crate::error::{ConfigError, EnvError};
-use crate::spaces::{Obs, ObsDim};
+use crate::spaces::{Obs, ObsDim, StateDim, StateSpace};
 use serde::{Deserialize, Serialize};
 
 /// One dimension as written in the file.
@@ -76,6 +76,47 @@ impl Dim {
             kind,
         }
     }
+
+    /// The bin (or category) of a finite value, in `0..size`.
+    #[inline(always)]
+    fn bin(&self, v: f64) -> usize {
+        match self.kind {
+            Kind::Bins { low, scale } => {
+                // The bin `floor(x)` clamped to `0..bins`, without
+                // calling `floor` (a libm call on baseline x86-64):
+                // `floor(x) <= 0` iff `x < 1`, `floor(x) >= bins − 1`
+                // iff `x >= bins − 1` (an integer), and in between `x`
+                // is positive, so truncation is `floor`. The same bin
+                // for every `x` (±∞ and NaN included).
+                let x = (v - low) * scale;
+                if x < 1.0 {
+                    0
+                } else if x >= self.top {
+                    self.size - 1
+                } else {
+                    x as usize
+                }
+            }
+            Kind::Categorical => {
+                let r = v.round();
+                if r <= 0.0 {
+                    0
+                } else if r >= self.top {
+                    self.size - 1
+                } else {
+                    r as usize
+                }
+            }
+        }
+    }
+
+    /// The representative value of bin `b`: a bin's centre, a category itself.
+    fn centre(&self, b: usize) -> f64 {
+        match self.kind {
+            Kind::Bins { low, scale } => low + (b as f64 + 0.5) / scale,
+            Kind::Categorical => b as f64,
+        }
+    }
 }
 
 /// A validated discretizer.
@@ -83,6 +124,8 @@ impl Dim {
 pub struct Discretizer {
     dims: Vec<Dim>,
     names: Vec<String>,
+    /// The dimensions as a [`StateSpace`] sees them.
+    state_dims: Vec<StateDim>,
     n_states: usize,
 }
 
@@ -110,6 +153,7 @@ impl Discretizer {
             ));
         }
         let mut dims = Vec::new();
+        let mut state_dims = Vec::new();
         let mut n_states: u64 = 1;
         for (i, d) in spec.dims.iter().enumerate() {
             let k = format!("{key}.dims[{i}]");
@@ -196,6 +240,12 @@ impl Discretizer {
                 }
             };
             n_states = n_states.saturating_mul(dim.size as u64);
+            state_dims.push(match dim.kind {
+                Kind::Bins { .. } => {
+                    StateDim::continuous(&d.name, d.low.expect("checked"), d.high.expect("checked"))
+                }
+                Kind::Categorical => StateDim::categorical(&d.name, dim.size),
+            });
             dims.push(dim);
         }
         if n_states > MAX_STATES {
@@ -208,6 +258,7 @@ impl Discretizer {
         Ok(Discretizer {
             dims,
             names: spec.dims.iter().map(|d| d.name.clone()).collect(),
+            state_dims,
             n_states: n_states as usize,
         })
     }
@@ -234,35 +285,7 @@ impl Discretizer {
         let mut idx = 0usize;
         for d in &self.dims {
             let v = obs_value(obs, d.obs)?;
-            let b = match d.kind {
-                Kind::Bins { low, scale } => {
-                    // The bin `floor(x)` clamped to `0..bins`, without
-                    // calling `floor` (a libm call on baseline x86-64):
-                    // `floor(x) <= 0` iff `x < 1`, `floor(x) >= bins − 1`
-                    // iff `x >= bins − 1` (an integer), and in between `x`
-                    // is positive, so truncation is `floor`. The same bin
-                    // for every `x` (±∞ and NaN included).
-                    let x = (v - low) * scale;
-                    if x < 1.0 {
-                        0
-                    } else if x >= d.top {
-                        d.size - 1
-                    } else {
-                        x as usize
-                    }
-                }
-                Kind::Categorical => {
-                    let r = v.round();
-                    if r <= 0.0 {
-                        0
-                    } else if r >= d.top {
-                        d.size - 1
-                    } else {
-                        r as usize
-                    }
-                }
-            };
-            idx = idx * d.size + b;
+            idx = idx * d.size + d.bin(v);
         }
         Ok(idx)
     }
@@ -276,6 +299,34 @@ impl Discretizer {
             idx /= d.size;
         }
         Ok(out)
+    }
+}
+
+/// The discretized dimensions as a state space: a state's point is its
+/// bins' centres (categories as themselves), and a point's state is the
+/// index of those values, clamped as [`Discretizer::index`] clamps.
+impl StateSpace for Discretizer {
+    fn dims(&self) -> &[StateDim] {
+        &self.state_dims
+    }
+
+    fn n_states(&self) -> usize {
+        self.n_states
+    }
+
+    fn point(&self, s: usize, out: &mut [f64]) {
+        let mut idx = s;
+        for (i, d) in self.dims.iter().enumerate().rev() {
+            out[i] = d.centre(idx % d.size);
+            idx /= d.size;
+        }
+    }
+
+    fn nearest(&self, point: &[f64]) -> usize {
+        self.dims
+            .iter()
+            .zip(point)
+            .fold(0, |idx, (d, &v)| idx * d.size + d.bin(v))
     }
 }
 

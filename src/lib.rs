@@ -11,6 +11,7 @@ pub mod discretize;
 pub mod env;
 pub mod error;
 pub mod learn;
+pub mod mapping;
 pub mod method;
 pub mod orchestrate;
 pub mod plot;

@@ -127,3 +127,56 @@ impl ObsDim {
         }
     }
 }
+
+/// One dimension of a variant's tabular state, as an inter-task mapping
+/// ([`crate::mapping`]) reads it on the target and writes it on the source.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct StateDim {
+    /// The observation component it is made of.
+    pub name: String,
+    /// Its range: a discretizer dimension's `[low, high]`, a grid
+    /// coordinate's `[0, width − 1]`, a categorical dimension's `[0, n − 1]`.
+    pub low: f64,
+    pub high: f64,
+    /// `Some(n)`: the values are the integers `0..n` (flags, counts,
+    /// discrete levels), mapped by value; `None`: continuous (rescaled).
+    pub categories: Option<usize>,
+}
+
+impl StateDim {
+    pub fn continuous(name: &str, low: f64, high: f64) -> Self {
+        StateDim {
+            name: name.to_string(),
+            low,
+            high,
+            categories: None,
+        }
+    }
+
+    pub fn categorical(name: &str, n: usize) -> Self {
+        StateDim {
+            name: name.to_string(),
+            low: 0.0,
+            high: n.saturating_sub(1) as f64,
+            categories: Some(n),
+        }
+    }
+}
+
+/// A variant's tabular state space seen as named dimensions: what an
+/// inter-task mapping needs of the two variants. Every tabular state has a
+/// representative point (one value per dimension: a bin's centre, a
+/// category, a grid cell and its inventory), and every point has a nearest
+/// tabular state, so a mapping is a total function of the student's state.
+pub trait StateSpace: Send + Sync {
+    /// The dimensions, in the order of [`StateSpace::point`].
+    fn dims(&self) -> &[StateDim];
+    /// Number of tabular states.
+    fn n_states(&self) -> usize;
+    /// The representative point of tabular state `s` (`out.len() == dims().len()`).
+    fn point(&self, s: usize, out: &mut [f64]);
+    /// The tabular state whose representative point is nearest to `point`
+    /// (values outside a dimension's range clamp to it; categorical values
+    /// round). Never fails: every point has a state.
+    fn nearest(&self, point: &[f64]) -> usize;
+}

@@ -96,6 +96,13 @@ impl Layout {
             .join(format!("seed-{seed}.csv"))
     }
 
+    /// The greedy evaluations of a run (`learning.eval_every > 0`).
+    pub fn run_eval_csv(&self, env: &str, method: Method, seed: u64) -> PathBuf {
+        self.env_dir(env)
+            .join(method.name())
+            .join(format!("seed-{seed}.eval.csv"))
+    }
+
     pub fn run_manifest(&self, env: &str, method: Method, seed: u64) -> PathBuf {
         self.env_dir(env)
             .join(method.name())
@@ -121,6 +128,10 @@ pub struct RunManifest {
     pub teacher: Option<TeacherRef>,
     /// SHA-256 of the CSV file.
     pub csv_sha256: String,
+    /// SHA-256 of the greedy-evaluation CSV (`seed-<n>.eval.csv`), when
+    /// the run evaluated its greedy policy (`learning.eval_every > 0`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub eval_csv_sha256: Option<String>,
     pub wall_time_s: f64,
     pub diagnostics: RunDiagnostics,
     /// The fully resolved environment file.
@@ -205,6 +216,16 @@ pub fn run_state(layout: &Layout, env: &str, method: Method, seed: u64, hash: &s
             mp.display()
         ));
     }
+    if let Some(want) = &m.eval_csv_sha256 {
+        let ok = std::fs::read(layout.run_eval_csv(env, method, seed))
+            .is_ok_and(|b| &sha256_hex(&b) == want);
+        if !ok {
+            return RunState::Corrupt(format!(
+                "{}: the evaluation CSV is missing or does not match its manifest",
+                mp.display()
+            ));
+        }
+    }
     if m.run_hash == hash {
         RunState::Finished(Box::new(m))
     } else {
@@ -247,11 +268,23 @@ pub fn write_teacher(layout: &Layout, a: &TeacherArtifact, q: &QTable) -> Result
 /// together (the table's SHA-256 is the one the artifact records); `None`
 /// when there is no artifact, or when the pair is torn (an interrupted save).
 pub fn read_teacher_pair(layout: &Layout, env: &str) -> Result<Option<TeacherArtifact>> {
+    Ok(read_teacher_with_q(layout, env)?.map(|(a, _)| a))
+}
+
+/// [`read_teacher_pair`] with the decoded Q-table.
+pub fn read_teacher_with_q(
+    layout: &Layout,
+    env: &str,
+) -> Result<Option<(TeacherArtifact, QTable)>> {
     let Some(a) = read_teacher(&layout.teacher(env))? else {
         return Ok(None);
     };
     match std::fs::read(layout.teacher_q(env)) {
-        Ok(q) if sha256_hex(&q) == a.q_sha256 => Ok(Some(a)),
+        Ok(q) if sha256_hex(&q) == a.q_sha256 => {
+            let table = QTableFile::decode(&q)
+                .map_err(|e| Error::Input(format!("{}: {e}", layout.teacher_q(env).display())))?;
+            Ok(Some((a, table)))
+        }
         _ => Ok(None),
     }
 }

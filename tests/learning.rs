@@ -6,6 +6,7 @@ use cadent::config::{Learning, Transfer};
 use cadent::dfa::{Dfa, DfaSpec, TransitionSpec};
 use cadent::env::{Env, EnvSpec, Labels, Obs, ObsDim, Scene, Step, Variant};
 use cadent::learn::episode::{greedy_episode, learn_episode};
+use cadent::learn::mapped::MappedTeacher;
 use cadent::learn::student::TraceRecord;
 use cadent::learn::{Hyper, Learner, Method, QTable, TeacherKnowledge};
 use cadent::EnvError;
@@ -155,6 +156,9 @@ fn hyper(alpha: f64) -> Hyper {
             epsilon_end: 1.0,
             epsilon_decay_episodes: 0,
             episodes: 1,
+            eval_every: 0,
+            eval_episodes: 1,
+            counterfactual: false,
         },
         &Transfer {
             lambda_ad: 0.1,
@@ -167,6 +171,10 @@ fn hyper(alpha: f64) -> Hyper {
             w0: 0.5,
             rho: 0.99,
             fixed_trust: 0.5,
+            beta: 0.8,
+            psi: 0.6,
+            upsilon: 0.9,
+            lambda_phi: 0.7,
             volatility: cadent::method::Volatility::Abs,
         },
     )
@@ -306,7 +314,25 @@ fn trace_replays_to_the_same_q_table() {
     for &m in Method::ALL {
         let mut env = KeyDoor::new();
         let h = hyper(0.2);
-        let mut l = Learner::new(m, h, LEN * 2, d.n_states(), 3, Some(knowledge()));
+        let mapped = Arc::new(MappedTeacher::synthetic(LEN * 2, d.n_states(), 3));
+        let mut l = Learner::with_mapped(
+            m,
+            h,
+            LEN * 2,
+            d.n_states(),
+            3,
+            Some(knowledge()),
+            Some(mapped.clone()),
+        );
+        if m.info().counterfactual {
+            l.set_counterfactual(Some(cadent::config::Rewards {
+                step: -0.1,
+                subgoal: 1.0,
+                completion: 10.0,
+                failure: 0.0,
+            }));
+        }
+        let start = l.q.clone();
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         let mut trace = vec![];
         for ep in 0..30 {
@@ -316,11 +342,25 @@ fn trace_replays_to_the_same_q_table() {
             })
             .unwrap();
         }
-        // Replay from the JSON lines alone.
-        let mut q = QTable::new(LEN * 2, d.n_states(), 3, 0.0);
+        // Replay from the JSON lines alone (q_reuse from its documented
+        // start, β·Q_T(χ(s), q, a)).
+        let mut q = if m == Method::QReuse {
+            let v = mapped
+                .values()
+                .iter()
+                .map(|x| h.transfer.beta * x)
+                .collect();
+            QTable::from_values(LEN * 2, d.n_states(), 3, v)
+        } else {
+            QTable::new(LEN * 2, d.n_states(), 3, 0.0)
+        };
+        assert_eq!(q, start, "{m}: the documented start");
         let mut vol = vec![h.transfer.v_init; LEN * 2 * d.n_states() * 3];
+        let mut residual = vec![h.transfer.v_init; LEN * 2 * d.n_states()];
+        let mut counterfactual = 0;
         for line in &trace {
             let r: TraceRecord = serde_json::from_str(line).unwrap();
+            counterfactual += r.counterfactual as usize;
             assert_eq!(r.q_before, q.get(r.s, r.q, r.a), "{m}: q_before");
             let max_next = if r.terminated {
                 0.0
@@ -329,7 +369,10 @@ fn trace_replays_to_the_same_q_table() {
             };
             assert_eq!(r.max_next_q, max_next, "{m}: max_next_q");
             let delta = r.r + h.gamma * max_next - r.q_before;
-            if m.is_gated() {
+            if matches!(
+                m.info().gate,
+                cadent::method::Gate::Volatility | cadent::method::Gate::Fixed
+            ) {
                 assert_eq!(r.td_error, delta, "{m}: td_error");
                 let i = (r.s * d.n_states() + r.q) * 3 + r.a;
                 vol[i] = (1.0 - h.transfer.eta) * vol[i] + h.transfer.eta * delta.abs();
@@ -340,11 +383,7 @@ fn trace_replays_to_the_same_q_table() {
                     1.0 / (1.0 + (h.transfer.k * (vol[i] - h.transfer.theta)).exp())
                 };
                 assert_eq!(r.trust, w, "{m}: trust");
-                let own = if m == Method::CadentAdditive {
-                    delta
-                } else {
-                    w * delta
-                };
+                let own = if !m.info().td_gated { delta } else { w * delta };
                 assert_eq!(
                     r.delta_q,
                     own + (1.0 - w) * (r.r_ad + r.g_pd),
@@ -355,10 +394,50 @@ fn trace_replays_to_the_same_q_table() {
                 let shaped = r.r + r.r_ad + h.gamma * max_next - r.q_before;
                 assert_eq!(r.td_error, shaped, "{m}: shaped td_error");
                 assert_eq!(r.delta_q, r.td_error, "{m}: delta_q");
+            } else if m == Method::PotentialMapped || m == Method::PotentialGated {
+                // Φ(s,q) = max_a Q_T(χ(s),q,a), logged; the shaping λ_Φ(γΦ' − Φ),
+                // scaled by ω_T = σ(−k(U − θ)) for potential_gated.
+                assert_eq!(r.phi, Some(mapped.potential(r.s, r.q)), "{m}: phi");
+                let next = if r.terminated {
+                    0.0
+                } else {
+                    mapped.potential(r.s_next, r.q_next)
+                };
+                assert_eq!(r.phi_next, Some(next), "{m}: phi_next");
+                let step = h.gamma * next - mapped.potential(r.s, r.q);
+                let w = if m == Method::PotentialGated {
+                    let i = r.s * d.n_states() + r.q;
+                    residual[i] =
+                        (1.0 - h.transfer.eta) * residual[i] + h.transfer.eta * (r.r + step).abs();
+                    assert_eq!(r.teacher_residual, Some(residual[i]), "{m}: U");
+                    1.0 / (1.0 + (h.transfer.k * (residual[i] - h.transfer.theta)).exp())
+                } else {
+                    1.0
+                };
+                assert_eq!(r.trust, w, "{m}: trust");
+                assert_eq!(r.r_ad, w * (h.transfer.lambda_phi * step), "{m}: shaping");
+                let shaped = r.r + r.r_ad + h.gamma * max_next - r.q_before;
+                assert_eq!(r.td_error, shaped, "{m}: shaped td_error");
+            } else if matches!(
+                m,
+                Method::NoTransfer | Method::Crm | Method::QReuse | Method::PolicyReuse
+            ) {
+                assert_eq!(r.td_error, r.r + h.gamma * max_next - r.q_before, "{m}");
+                assert_eq!(r.delta_q, r.td_error, "{m}: delta_q");
+            }
+            if m.info().uses_mapping() {
+                assert_eq!(r.chi, Some(mapped.chi(r.s)), "{m}: chi");
             }
             assert_eq!(r.q_after, r.q_before + h.alpha * r.delta_q, "{m}: q_after");
             q.set(r.s, r.q, r.a, r.q_after);
         }
         assert_eq!(q, l.q, "{m}: replayed table differs");
+        if m == Method::Crm {
+            // Every real step of the corridor has one other non-terminal
+            // automaton state (start or has_key) to learn counterfactually.
+            assert_eq!(counterfactual * 2, trace.len(), "{m}: one per step");
+        } else {
+            assert_eq!(counterfactual, 0, "{m}");
+        }
     }
 }

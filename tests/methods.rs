@@ -3,8 +3,9 @@
 //! lock, docs/METHODS.md §8) is reproduced.
 
 use cadent::config::{Learning, Transfer};
+use cadent::learn::mapped::MappedTeacher;
 use cadent::learn::update::trust_gate;
-use cadent::learn::{Hyper, Learner, Method, TeacherKnowledge, Transition};
+use cadent::learn::{Hyper, Learner, Method, QTable, TeacherKnowledge, Transition};
 use cadent::method::Volatility;
 use std::sync::Arc;
 
@@ -24,6 +25,10 @@ fn transfer() -> Transfer {
         w0: 0.8,
         rho: 0.9,
         fixed_trust: 0.5,
+        beta: 0.8,
+        psi: 0.6,
+        upsilon: 0.9,
+        lambda_phi: 0.7,
         volatility: Volatility::Abs,
     }
 }
@@ -37,6 +42,9 @@ fn hyper() -> Hyper {
             epsilon_end: 0.1,
             epsilon_decay_episodes: 10,
             episodes: 10,
+            eval_every: 0,
+            eval_episodes: 1,
+            counterfactual: false,
         },
         &transfer(),
     )
@@ -60,9 +68,43 @@ fn teacher() -> Arc<TeacherKnowledge> {
     })
 }
 
+/// The teacher's Q-table over 3 source states: distinct values, except
+/// that source state 1 was never updated in automaton state 2 (no advice).
+fn teacher_q() -> QTable {
+    let mut t = QTable::new(3, N_Q, N_A, 0.0);
+    for s in 0..3 {
+        for q in 0..N_Q {
+            if (s, q) == (1, 2) {
+                continue;
+            }
+            for a in 0..N_A {
+                t.set(
+                    s,
+                    q,
+                    a,
+                    10.0 * s as f64 + 3.0 * q as f64 - 2.0 * a as f64 + 0.5,
+                );
+            }
+        }
+    }
+    t
+}
+
+/// χ of the student's states 0..4: source states 2, 0, 1, 1.
+const CHI: [u32; N_S] = [2, 0, 1, 1];
+
+fn mapped() -> Arc<MappedTeacher> {
+    Arc::new(MappedTeacher::new(&teacher_q(), CHI.to_vec(), 2.0))
+}
+
+/// A fresh learner with the test teacher and its mapped Q-table.
+fn fresh(m: Method, h: Hyper) -> Learner {
+    Learner::with_mapped(m, h, N_S, N_Q, N_A, Some(teacher()), Some(mapped()))
+}
+
 /// A learner whose table holds distinct, known values.
 fn learner(m: Method) -> Learner {
-    let mut l = Learner::new(m, hyper(), N_S, N_Q, N_A, Some(teacher()));
+    let mut l = fresh(m, hyper());
     for s in 0..N_S {
         for q in 0..N_Q {
             for a in 0..N_A {
@@ -156,10 +198,24 @@ fn r_ad(t: &Transition, lambda: f64) -> f64 {
 }
 
 fn g_pd(l: &Learner, t: &Transition, lambda: f64) -> f64 {
+    if l.method.info().tactics == cadent::method::Tactics::Policy {
+        return g_pd_mapped(l, t, lambda);
+    }
     match &teacher().policy[t.q] {
         Some(p) => lambda * (p[t.a] - softmax(l.q.row(t.s, t.q), transfer().tau_s)[t.a]),
         None => 0.0,
     }
+}
+
+/// `λ(π_T(a | χ(s), q) − π_S(a | s))` with `π_T = softmax(Q_T(χ(s), q, ·)/2)`,
+/// 0 where the teacher row is all zeros.
+fn g_pd_mapped(l: &Learner, t: &Transition, lambda: f64) -> f64 {
+    let tq = teacher_q();
+    let row = tq.row(CHI[t.s] as usize, t.q);
+    if row.iter().all(|&v| v == 0.0) {
+        return 0.0;
+    }
+    lambda * (softmax(row, 2.0)[t.a] - softmax(l.q.row(t.s, t.q), transfer().tau_s)[t.a])
 }
 
 #[test]
@@ -241,7 +297,7 @@ fn check_gated_with(
     };
     let mut h = hyper();
     h.transfer = x;
-    let mut l = Learner::new(m, h, N_S, N_Q, N_A, Some(teacher()));
+    let mut l = fresh(m, h);
     l.q = learner(m).q;
     let mut vol = vec![x.v_init; N_S * N_Q * N_A];
     let mut mean = vec![0.0; N_S * N_Q * N_A];
@@ -260,7 +316,7 @@ fn check_gated_with(
             let omega = fixed.unwrap_or(1.0 / (1.0 + (x.k * (vol[i] - x.theta)).exp()));
             let ra = r_ad(&t, lambda_ad);
             let g = g_pd(&l, &t, lambda_pd);
-            let dq = if m == Method::CadentAdditive {
+            let dq = if !m.info().td_gated && fixed.is_none() {
                 e.delta + (1.0 - omega) * (ra + g)
             } else {
                 omega * e.delta + (1.0 - omega) * (ra + g)
@@ -310,6 +366,166 @@ fn ad_potential_adds_potential_based_shaping() {
         close(u.intrinsic, f);
         assert_eq!(u.trust, 1.0);
     }
+}
+
+/// Φ(s, q) = max_a Q_T(χ(s), q, a) of the test teacher (0 without advice).
+fn phi(s: usize, q: usize) -> f64 {
+    let tq = teacher_q();
+    let row = tq.row(CHI[s] as usize, q);
+    if row.iter().all(|&v| v == 0.0) {
+        0.0
+    } else {
+        row.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+    }
+}
+
+#[test]
+fn q_reuse_starts_from_beta_times_the_mapped_teacher_then_q_learns() {
+    let l = fresh(Method::QReuse, hyper());
+    let tq = teacher_q();
+    for (s, &chi) in CHI.iter().enumerate() {
+        for q in 0..N_Q {
+            for a in 0..N_A {
+                assert_eq!(
+                    l.q.get(s, q, a),
+                    0.8 * tq.get(chi as usize, q, a),
+                    "Q_S({s},{q},{a}) = β·Q_T(χ(s),q,a)"
+                );
+            }
+        }
+    }
+    let mut l = learner(Method::QReuse);
+    for t in transitions() {
+        let e = basics(&l, &t);
+        let u = l.update(&t);
+        close(u.q_after, e.q0 + 0.3 * e.delta);
+        assert_eq!(u.chi, Some(CHI[t.s]));
+        assert_eq!(u.prior, Some(0.8 * tq.get(CHI[t.s] as usize, t.q, t.a)));
+        assert_eq!(u.intrinsic, 0.0);
+    }
+}
+
+#[test]
+fn policy_reuse_acts_on_the_teacher_with_probability_psi_upsilon_to_the_episode() {
+    use rand::SeedableRng;
+    let mut l = fresh(Method::PolicyReuse, hyper());
+    l.begin_episode(0);
+    close(l.reuse_probability(), 0.6);
+    l.begin_episode(3);
+    close(l.reuse_probability(), 0.6 * 0.9f64.powi(3));
+    // ψ = 1, υ = 1: always the teacher's greedy action where it has advice.
+    let mut h = hyper();
+    h.transfer.psi = 1.0;
+    h.transfer.upsilon = 1.0;
+    let mut l = fresh(Method::PolicyReuse, h);
+    l.begin_episode(10);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+    for (s, &chi) in CHI.iter().enumerate() {
+        for q in 0..N_Q {
+            let (a, reused) = l.act(s, q, 1.0, &mut rng);
+            if (chi, q) == (1, 2) {
+                assert!(!reused, "no advice at ({s}, {q}): ε-greedy");
+            } else {
+                assert!(reused);
+                assert_eq!(a, 0, "Q_T decreases in a: the teacher's greedy action is 0");
+            }
+        }
+    }
+    // ψ = 0: never the teacher; after its coin, no_transfer's own draws.
+    h.transfer.psi = 0.0;
+    let mut reuse = fresh(Method::PolicyReuse, h);
+    reuse.begin_episode(0);
+    let plain = fresh(Method::NoTransfer, h);
+    let mut r1 = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+    let mut r2 = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+    use rand::Rng;
+    for i in 0..50 {
+        let (a, reused) = reuse.act(i % N_S, i % N_Q, 0.5, &mut r1);
+        let _coin = r2.random::<f64>();
+        let (b, _) = plain.act(i % N_S, i % N_Q, 0.5, &mut r2);
+        assert!(!reused);
+        assert_eq!(a, b);
+    }
+    // The update is plain Q-learning.
+    let mut l = learner(Method::PolicyReuse);
+    for t in transitions() {
+        let e = basics(&l, &t);
+        let u = l.update(&t);
+        close(u.q_after, e.q0 + 0.3 * e.delta);
+        assert_eq!(u.chi, Some(CHI[t.s]));
+    }
+}
+
+#[test]
+fn potential_mapped_shapes_with_the_state_potential() {
+    let mut l = learner(Method::PotentialMapped);
+    for t in transitions() {
+        let e = basics(&l, &t);
+        let next = if t.terminated {
+            0.0
+        } else {
+            phi(t.s_next, t.q_next)
+        };
+        let f = 0.7 * (0.9 * next - phi(t.s, t.q));
+        let u = l.update(&t);
+        close(u.r_ad, f);
+        assert_eq!(u.phi, Some(phi(t.s, t.q)));
+        assert_eq!(u.phi_next, Some(next));
+        close(u.td_error, e.delta + f);
+        close(u.q_after, e.q0 + 0.3 * (e.delta + f));
+        assert_eq!(u.trust, 1.0);
+        assert_eq!(u.teacher_residual, None);
+    }
+}
+
+#[test]
+fn potential_gated_scales_the_shaping_by_the_trust_in_the_teacher() {
+    let mut l = learner(Method::PotentialGated);
+    let x = transfer();
+    let mut u_tab = [x.v_init; N_S * N_Q];
+    for round in 0..3 {
+        for t in transitions() {
+            let e = basics(&l, &t);
+            let (p, next) = (
+                phi(t.s, t.q),
+                if t.terminated {
+                    0.0
+                } else {
+                    phi(t.s_next, t.q_next)
+                },
+            );
+            // U ← (1−η)U + η|r + γΦ(s',q') − Φ(s,q)|; ω_T = σ(−k(U − θ)).
+            let i = t.s * N_Q + t.q;
+            u_tab[i] = (1.0 - x.eta) * u_tab[i] + x.eta * (t.r + 0.9 * next - p).abs();
+            let w = 1.0 / (1.0 + (x.k * (u_tab[i] - x.theta)).exp());
+            let f = w * (0.7 * (0.9 * next - p));
+            let u = l.update(&t);
+            assert_eq!(u.teacher_residual, Some(u_tab[i]), "round {round}");
+            close(u.trust, w);
+            close(u.r_ad, f);
+            close(u.q_after, e.q0 + 0.3 * (e.delta + f));
+            assert_eq!(l.teacher_residuals()[i], u_tab[i]);
+        }
+    }
+}
+
+#[test]
+fn pd_mapped_uses_the_state_mapped_teacher_policy() {
+    let mut l = learner(Method::PdMapped);
+    for t in transitions() {
+        let e = basics(&l, &t);
+        let g = g_pd_mapped(&l, &t, 2.0);
+        let u = l.update(&t);
+        close(u.g_pd, g);
+        close(u.q_after, e.q0 + 0.3 * (e.delta + g));
+        assert_eq!(u.chi, Some(CHI[t.s]));
+    }
+}
+
+#[test]
+fn cadent_mapped_is_algorithm_1_with_the_mapped_policy() {
+    check_gated(Method::CadentMapped, 0.5, 2.0, None);
+    check_gated(Method::CadentAdditiveMapped, 0.5, 2.0, None);
 }
 
 #[test]
@@ -376,6 +592,10 @@ fn single_pair(m: Method, volatility: Volatility, r_ad_value: f64) -> (f64, f64)
         w0: 0.0,
         rho: 1.0,
         fixed_trust: 0.5,
+        beta: 0.8,
+        psi: 0.6,
+        upsilon: 0.9,
+        lambda_phi: 0.7,
         volatility,
     };
     let h = Hyper {

@@ -218,6 +218,7 @@ fn diagnostics(out_of_range: bool, q_max: f64, share: f64) -> RunDiagnostics {
         final_success_rate: 0.0,
         final_mean_return: 0.0,
         gate: None,
+        counterfactual_updates: 0,
     }
 }
 
@@ -234,6 +235,7 @@ fn manifest(env: &str, method: &str, seed: u64, csv: &str, d: RunDiagnostics) ->
         config_hash: "test".into(),
         teacher: None,
         csv_sha256: cadent::store::sha256_hex(csv.as_bytes()),
+        eval_csv_sha256: None,
         wall_time_s: 0.0,
         diagnostics: d,
         config: cadent::EnvConfig::load("dungeon_quest", &[]).unwrap().file,

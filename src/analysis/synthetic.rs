@@ -189,6 +189,7 @@ fn manifest(
         config_hash,
         teacher: None,
         csv_sha256: sha256_hex(csv.as_bytes()),
+        eval_csv_sha256: None,
         wall_time_s: 0.0,
         diagnostics: RunDiagnostics {
             updates,
@@ -204,6 +205,7 @@ fn manifest(
             final_success_rate: tail_mean(|r| r.success as f64),
             final_mean_return: tail_mean(|r| r.ret),
             gate: m.gated.then(|| synthetic_gate(seed)),
+            counterfactual_updates: 0,
         },
         config: config.clone(),
     }

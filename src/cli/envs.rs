@@ -15,6 +15,10 @@ pub struct EnvsArgs {
     /// Overrides for ENV (as in `run`).
     #[arg(long = "set", value_name = "KEY=VALUE", requires = "env")]
     pub set: Vec<String>,
+    /// Print ENV's inter-task state mapping χ (target state → source state)
+    /// as a table: each source dimension and the expression that gives it.
+    #[arg(long, requires = "env")]
+    pub mapping: bool,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -35,9 +39,48 @@ pub struct DfaArgs {
 
 pub fn envs(a: EnvsArgs) -> Result<()> {
     match a.env {
+        Some(env) if a.mapping => mapping(&EnvArgs { env, set: a.set }),
         Some(env) => detail(&EnvArgs { env, set: a.set }),
         None => list(),
     }
+}
+
+/// `cadent envs ENV --mapping`: the inter-task mapping, one source
+/// dimension per row, and how it covers the source's states.
+fn mapping(a: &EnvArgs) -> Result<()> {
+    let cfg = a.load(&[])?;
+    let m = cfg.mapping()?;
+    let chi = cfg.mapping_table()?;
+    println!(
+        "{}: inter-task state mapping χ (target state → source state){}",
+        cfg.name(),
+        if cfg.file.mapping.is_empty() {
+            " — no [mapping] table: every source dimension reads its namesake"
+        } else {
+            ""
+        }
+    );
+    let rows = m.describe();
+    let w = rows.iter().map(|(n, _)| n.len()).max().unwrap_or(0).max(16);
+    println!("{:<w$}   TARGET EXPRESSION", "SOURCE DIMENSION");
+    for (name, expr) in &rows {
+        println!("{name:<w$} ← {expr}");
+    }
+    let source_states = cfg
+        .state_space(Variant::Source)
+        .map(|s| s.n_states())
+        .unwrap_or(0);
+    let mut hit = vec![false; source_states];
+    for &c in &chi {
+        hit[c as usize] = true;
+    }
+    println!(
+        "{} target states map onto {} of the source's {} states (each target state is mapped at its representative point, its bins' centres or its grid cell and inventory, to the nearest source state).",
+        chi.len(),
+        hit.iter().filter(|&&h| h).count(),
+        source_states
+    );
+    Ok(())
 }
 
 pub fn dfa(a: DfaArgs) -> Result<()> {

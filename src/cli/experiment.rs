@@ -187,7 +187,7 @@ pub fn experiment(a: ExperimentArgs) -> Result<()> {
         jobs.extend(runner::plan(
             c,
             &layout,
-            Some(&t.artifact),
+            Some(t),
             &methods,
             &seeds,
             a.run.force,

@@ -47,7 +47,7 @@ pub fn teacher(a: TeacherArgs) -> Result<()> {
     super::options::check_out_dir("--out", &a.out)?;
     let cfg = a.env.load(&[])?;
     let layout = Layout::new(&a.out);
-    let (t, _) = runner::ensure_teacher(
+    let t = runner::ensure_teacher(
         &cfg,
         &layout,
         TeacherRequest {
@@ -56,7 +56,8 @@ pub fn teacher(a: TeacherArgs) -> Result<()> {
             retrain: true,
         },
         false,
-    )?;
+    )?
+    .artifact;
     print_teacher(&t, &layout);
     print!("{}", describe_knowledge(&t));
     Ok(())

@@ -45,7 +45,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
         return Err(input_error("--values: every value must be a finite number"));
     }
     let layout = Layout::new(&a.run.out);
-    let (teacher, _) = runner::ensure_teacher(&cfg, &layout, TeacherRequest::default(), false)?;
+    let teacher = runner::ensure_teacher(&cfg, &layout, TeacherRequest::default(), false)?;
     let req = a.run.request();
     let plan = cadent::orchestrate::sweep::SweepPlan {
         key: a.param.clone(),

@@ -48,7 +48,7 @@ pub fn run(a: TuneArgs) -> Result<()> {
     }
     let cfg = a.env.load(&a.run.episodes_override())?;
     let layout = Layout::new(&a.run.out);
-    let (teacher, _) = runner::ensure_teacher(&cfg, &layout, TeacherRequest::default(), false)?;
+    let teacher = runner::ensure_teacher(&cfg, &layout, TeacherRequest::default(), false)?;
     let opts = TuneOptions {
         methods,
         trials: a.trials,

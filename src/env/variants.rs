@@ -9,6 +9,7 @@
 
 use crate::env::{Env, Variant};
 use crate::error::{ConfigError, Result};
+use crate::spaces::StateSpace;
 
 /// One value per variant: the teacher's source and the student's target.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -77,6 +78,11 @@ pub trait BuildEnv: Send + Sync + 'static {
     /// A fresh environment of this variant. Parsing validated every value,
     /// so building cannot fail.
     fn build(&self) -> Box<dyn Env>;
+    /// The variant's tabular state as named dimensions (for inter-task
+    /// mappings); `None` when it has none.
+    fn state_space(&self) -> Option<Box<dyn StateSpace>> {
+        None
+    }
 }
 
 impl<P: BuildEnv> EnvFactory for Variants<P> {
@@ -86,6 +92,10 @@ impl<P: BuildEnv> EnvFactory for Variants<P> {
 
     fn build(&self, variant: Variant) -> Result<Box<dyn Env>> {
         Ok(self.get(variant).build())
+    }
+
+    fn state_space(&self, variant: Variant) -> Option<Box<dyn StateSpace>> {
+        self.get(variant).state_space()
     }
 }
 
@@ -104,4 +114,6 @@ pub trait EnvFactory: Send + Sync {
     fn labels(&self) -> Vec<String>;
     /// A fresh environment of one variant.
     fn build(&self, variant: Variant) -> Result<Box<dyn Env>>;
+    /// One variant's tabular state as named dimensions ([`StateSpace`]).
+    fn state_space(&self, variant: Variant) -> Option<Box<dyn StateSpace>>;
 }

@@ -8,8 +8,9 @@
 
 use crate::dfa::Dfa;
 use crate::env::dispatch::{self, EnvVisitor};
-use crate::env::{Env, IndexedStep, Obs, Step};
+use crate::env::{Env, IndexedStep, Labels, Obs, Step};
 use crate::error::{EnvError, Error, Result};
+use crate::learn::counterfactual;
 use crate::learn::qtable::QTable;
 use crate::learn::update::{Learner, Transition, UpdateInfo};
 use crate::method::Method;
@@ -21,6 +22,10 @@ pub mod streams {
     pub const ENV: u64 = 0x0e17;
     pub const AGENT: u64 = 0xa9e7;
     pub const EVAL: u64 = 0xe7a1;
+    /// The episode starts of a student's greedy evaluations.
+    pub const STUDENT_EVAL: u64 = 0x57e7;
+    /// The tie-breaking of a student's greedy evaluations.
+    pub const STUDENT_EVAL_TIES: u64 = 0x57e8;
 }
 
 /// SplitMix64 finaliser.
@@ -68,6 +73,8 @@ pub struct EpisodeStats {
     pub trust_sum: f64,
     /// Updates with ω < 0.5 (teacher-dominated).
     pub low_trust: u64,
+    /// Counterfactual updates made besides the real ones (CRM).
+    pub counterfactual_updates: u64,
     pub terminated: bool,
     pub truncated: bool,
 }
@@ -159,7 +166,7 @@ pub fn product_reset<E: Env + ?Sized>(
 }
 
 /// [`product_step`] without the observation ([`Env::step_indexed`]): the
-/// transition and whether the step was truncated.
+/// transition, whether the step was truncated, and its labels.
 #[inline(always)]
 fn indexed_step<E: Env + ?Sized>(
     env: &mut E,
@@ -167,7 +174,7 @@ fn indexed_step<E: Env + ?Sized>(
     s: usize,
     q: usize,
     a: usize,
-) -> Result<(Transition, bool)> {
+) -> Result<(Transition, bool, Labels)> {
     let IndexedStep {
         state,
         reward,
@@ -192,7 +199,7 @@ fn indexed_step<E: Env + ?Sized>(
         q_next,
         terminated,
     };
-    Ok((tr, truncated))
+    Ok((tr, truncated, labels))
 }
 
 /// [`product_reset`] without the observation: the start's index and the
@@ -270,6 +277,7 @@ impl<F: FnMut(u64, &Transition, &UpdateInfo)> EnvVisitor for Episode<'_, F> {
                         env_seed,
                         rng,
                         on_update,
+                        |l, s, q, eps, rng| l.act_as::<N, ChaCha8Rng>(Method::$m, s, q, eps, rng),
                         |l, t| l.update_as::<N>(Method::$m, t),
                     ),)*
                 }
@@ -291,22 +299,46 @@ fn learn_loop<E: Env + ?Sized, const N: usize>(
     env_seed: u64,
     rng: &mut ChaCha8Rng,
     mut on_update: impl FnMut(u64, &Transition, &UpdateInfo),
+    act: impl Fn(&Learner, usize, usize, f64, &mut ChaCha8Rng) -> (usize, bool),
     update: impl Fn(&mut Learner, &Transition) -> UpdateInfo,
 ) -> Result<EpisodeStats> {
     let (mut s, mut q) = indexed_reset(env, dfa, env_seed)?;
     let mut st = EpisodeStats::default();
+    let reuse = learner.method.info().tactics == crate::method::Tactics::Reuse;
     loop {
-        let a = learner.q.epsilon_greedy_w::<N, _>(s, q, epsilon, rng);
-        let (tr, truncated) = indexed_step(env, dfa, s, q, a)?;
-        let info = update(learner, &tr);
+        let (a, reused) = act(learner, s, q, epsilon, rng);
+        let (tr, truncated, labels) = indexed_step(env, dfa, s, q, a)?;
+        let mut info = update(learner, &tr);
         if !info.q_after.is_finite() {
             return Err(non_finite_q(info.q_after, tr.s, tr.q, tr.a, learner.method));
+        }
+        if reuse {
+            info.reused = Some(reused);
         }
         on_update(st.steps, &tr, &info);
         st.intrinsic += info.intrinsic;
         st.trust_sum += info.trust;
         if info.trust < 0.5 {
             st.low_trust += 1;
+        }
+        if let Some(rewards) = learner.counterfactual().copied() {
+            // Counterfactual experience (CRM): the same transition for every
+            // other non-terminal automaton state, after the real update.
+            for ctr in counterfactual::transitions(dfa, &rewards, &tr, &labels) {
+                let mut cinfo = update(learner, &ctr);
+                if !cinfo.q_after.is_finite() {
+                    return Err(non_finite_q(
+                        cinfo.q_after,
+                        ctr.s,
+                        ctr.q,
+                        ctr.a,
+                        learner.method,
+                    ));
+                }
+                cinfo.counterfactual = true;
+                on_update(st.steps, &ctr, &cinfo);
+                st.counterfactual_updates += 1;
+            }
         }
         if st.record(&tr, tr.terminated, truncated) {
             break;
@@ -341,7 +373,7 @@ pub fn greedy_episode<E: Env + ?Sized>(
     let mut st = EpisodeStats::default();
     loop {
         let a = table.greedy(s, q, rng);
-        let (tr, truncated) = indexed_step(env, dfa, s, q, a)?;
+        let (tr, truncated, _) = indexed_step(env, dfa, s, q, a)?;
         on_step(s, q, a, tr.q_next);
         if st.record(&tr, tr.terminated, truncated) {
             break;

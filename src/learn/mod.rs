@@ -1,8 +1,10 @@
 //! Tabular learning on the product MDP: Q-table, episode loop, the eight
 //! student methods, the teacher pipeline and one student run.
 
+pub mod counterfactual;
 pub mod episode;
 pub mod knowledge;
+pub mod mapped;
 pub mod qtable;
 pub mod student;
 pub mod teacher;

@@ -33,6 +33,21 @@ impl QTable {
         }
     }
 
+    /// A table holding `data` (in table order: `(s·|Q| + q)·|A| + a`).
+    pub fn from_values(n_states: usize, n_q: usize, n_actions: usize, data: Vec<f64>) -> Self {
+        let t = QTable::new(0, n_q, n_actions, 0.0);
+        assert_eq!(
+            data.len(),
+            n_states * n_q * n_actions,
+            "table data does not match its shape"
+        );
+        QTable {
+            n_states,
+            data,
+            ..t
+        }
+    }
+
     pub fn n_states(&self) -> usize {
         self.n_states
     }

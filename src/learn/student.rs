@@ -3,11 +3,14 @@
 use crate::config::EnvConfig;
 use crate::env::Variant;
 use crate::error::{Error, Result};
-use crate::learn::episode::{derive_seed, learn_episode, streams, EpisodeStats, Epsilon};
+use crate::learn::episode::{
+    derive_seed, greedy_episode, learn_episode, streams, EpisodeStats, Epsilon,
+};
 use crate::learn::knowledge::TeacherKnowledge;
+use crate::learn::mapped::MappedTeacher;
 use crate::learn::telemetry::{GateSums, GateTelemetry};
 use crate::learn::update::{Hyper, Learner, Transition, UpdateInfo};
-use crate::method::{AutomatonTerm, Method};
+use crate::method::{AutomatonTerm, Method, Tactics};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -81,6 +84,55 @@ pub struct RunDiagnostics {
     /// The trust gate's telemetry (gated methods; absent otherwise).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gate: Option<GateTelemetry>,
+    /// Counterfactual updates made besides the real ones (CRM; absent when none).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub counterfactual_updates: u64,
+}
+
+fn is_zero(n: &u64) -> bool {
+    *n == 0
+}
+
+/// One greedy evaluation of a student (`learning.eval_every`): a row of
+/// the run's `seed-<n>.eval.csv`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EvalRow {
+    /// Training episodes completed before this evaluation.
+    pub episode: u64,
+    /// Training steps taken before it (the samples the student had).
+    pub cumulative_steps: u64,
+    /// Mean extrinsic return of the greedy episodes.
+    #[serde(rename = "return")]
+    pub ret: f64,
+    /// Share of greedy episodes whose final automaton state is accepting.
+    pub success_rate: f64,
+    /// Mean steps of the greedy episodes.
+    pub steps: f64,
+}
+
+/// CSV header of a run's evaluation file.
+pub const EVAL_CSV_HEADER: &str = "episode,cumulative_steps,return,success_rate,steps";
+
+/// The whole evaluation CSV text of a run.
+pub fn eval_csv_text(rows: &[EvalRow]) -> String {
+    let mut s = String::with_capacity(rows.len() * 40 + 60);
+    s.push_str(EVAL_CSV_HEADER);
+    s.push('\n');
+    for r in rows {
+        s.push_str(&format!(
+            "{},{},{},{},{}\n",
+            r.episode, r.cumulative_steps, r.ret, r.success_rate, r.steps
+        ));
+    }
+    s
+}
+
+/// What a student may read of its teacher: the distilled knowledge
+/// (`Q_AD`, `π_T(a|q)`, `Φ(q)`) and the Q-table through the mapping.
+#[derive(Clone, Debug, Default)]
+pub struct Teaching {
+    pub knowledge: Option<Arc<TeacherKnowledge>>,
+    pub mapped: Option<Arc<MappedTeacher>>,
 }
 
 /// Result of one run.
@@ -88,6 +140,8 @@ pub struct RunDiagnostics {
 pub struct RunOutcome {
     pub rows: Vec<EpisodeRow>,
     pub diagnostics: RunDiagnostics,
+    /// The greedy evaluations (`learning.eval_every > 0`).
+    pub eval: Option<Vec<EvalRow>>,
 }
 
 /// One line of `--trace` (one per Q update), enough to check Algorithm 1 line by line.
@@ -117,6 +171,29 @@ pub struct TraceRecord {
     pub delta_q: f64,
     pub q_before: f64,
     pub q_after: f64,
+    /// χ(s) (mapped methods).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub chi: Option<u32>,
+    /// `q_reuse`: `β·Q_T(χ(s), q, a)`, the value the entry started at.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub prior: Option<f64>,
+    /// `policy_reuse`: the action was the teacher's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reused: Option<bool>,
+    /// Potential methods: `Φ(s, q)` and `Φ(s', q')` as the shaping used them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub phi: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub phi_next: Option<f64>,
+    /// `potential_gated`: `U(s, q)` after this update's step.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub teacher_residual: Option<f64>,
+    /// Mapped policy methods: `π_T(a | χ(s), q)`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pi_t: Option<f64>,
+    /// A counterfactual update (CRM).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub counterfactual: bool,
 }
 
 impl TraceRecord {
@@ -150,6 +227,14 @@ impl TraceRecord {
             delta_q: u.delta_q,
             q_before: u.q_before,
             q_after: u.q_after,
+            chi: u.chi,
+            prior: u.prior,
+            reused: u.reused,
+            phi: u.phi,
+            phi_next: u.phi_next,
+            teacher_residual: u.teacher_residual,
+            pi_t: u.pi_t,
+            counterfactual: u.counterfactual,
         }
     }
 }
@@ -163,6 +248,7 @@ pub fn q_allowed_range(
     cfg: &EnvConfig,
     method: Method,
     teacher: Option<&TeacherKnowledge>,
+    mapped: Option<&MappedTeacher>,
     lo: f64,
     hi: f64,
 ) -> (f64, f64) {
@@ -199,6 +285,12 @@ pub fn q_allowed_range(
         x.lambda_pd.abs() / (1.0 - g)
     } else {
         0.0
+    } + match (info.tactics, mapped) {
+        // The reused values start the table at β·Q_T(χ(s),q,a).
+        (Tactics::ValuePrior, Some(m)) => x.beta.abs() * m.max_abs_value(),
+        // Shaping moves the fixed point by −λ_Φ·Φ(s,q).
+        (Tactics::Potential, Some(m)) => x.lambda_phi.abs() * m.max_abs_potential(),
+        _ => 0.0,
     };
     lo -= widen;
     hi += widen;
@@ -208,33 +300,52 @@ pub fn q_allowed_range(
 
 /// Runs `method` with `seed` for `episodes` episodes on the target variant.
 /// `trace` receives one JSON line per update; `progress(episode)` is called
-/// after each episode.
+/// after each episode. With `learning.eval_every = k > 0`, the greedy
+/// student is evaluated before episode 0 and after every `k` episodes
+/// ([`evaluate_greedy`]): on its own environment and generators, so the
+/// training episodes and their CSV are the same with or without it.
 pub fn run_student(
     cfg: &EnvConfig,
     method: Method,
     seed: u64,
     episodes: u64,
-    teacher: Option<Arc<TeacherKnowledge>>,
+    teaching: Teaching,
     trace: Option<&mut dyn Write>,
     mut progress: impl FnMut(u64),
 ) -> Result<RunOutcome> {
-    if method.needs_teacher() && teacher.is_none() {
+    let Teaching {
+        knowledge: teacher,
+        mapped,
+    } = teaching;
+    let info = method.info();
+    if (info.automaton != AutomatonTerm::None || info.policy && info.tactics == Tactics::None)
+        && teacher.is_none()
+    {
         return Err(Error::Other(format!("method {method} needs a teacher")));
+    }
+    if info.uses_mapping() && mapped.is_none() {
+        return Err(Error::Other(format!(
+            "method {method} needs the teacher's Q-table through the inter-task mapping"
+        )));
     }
     let f = &cfg.file;
     let mut env = cfg.build(Variant::Target)?;
     let spec = env.spec().clone();
     let hp = Hyper::new(&f.learning, &f.transfer.for_method(method));
     let (lo, hi) = spec.return_bounds;
-    let q_allowed = q_allowed_range(cfg, method, teacher.as_deref(), lo, hi);
-    let mut learner = Learner::new(
+    let q_allowed = q_allowed_range(cfg, method, teacher.as_deref(), mapped.as_deref(), lo, hi);
+    let mut learner = Learner::with_mapped(
         method,
         hp,
         spec.n_states,
         cfg.dfa.n_states(),
         spec.n_actions(),
         teacher,
+        mapped,
     );
+    if info.counterfactual || f.learning.counterfactual {
+        learner.set_counterfactual(Some(f.rewards));
+    }
     let eps = Epsilon {
         start: f.learning.epsilon_start,
         end: f.learning.epsilon_end,
@@ -249,7 +360,15 @@ pub fn run_student(
     let mut gate = method
         .is_gated()
         .then(|| GateSums::new(f.rewards.subgoal.abs(), method.info().td_gated));
+    let every = f.learning.eval_every;
+    let mut eval = (every > 0).then(|| Evaluator::new(cfg, seed));
     for ep in 0..episodes {
+        if let Some(e) = &mut eval {
+            if ep.is_multiple_of(every) {
+                e.evaluate(cfg, &learner.q, ep, log.cumulative)?;
+            }
+        }
+        learner.begin_episode(ep);
         let st = learn_episode(
             &mut *env,
             &cfg.dfa,
@@ -259,7 +378,7 @@ pub fn run_student(
             &mut rng,
             |t, tr, u| {
                 tracer.record(|| TraceRecord::new(method, seed, ep, t, tr, u));
-                if let Some(g) = &mut gate {
+                if let (Some(g), false) = (&mut gate, u.counterfactual) {
                     g.add(tr.r, u.td_error, u.trust);
                 }
             },
@@ -270,7 +389,91 @@ pub fn run_student(
         log.episode(ep, &st, cfg.dfa.state_name(st.final_q));
         progress(ep);
     }
-    Ok(log.finish(&learner, q_allowed, gate.map(|g| g.finish())))
+    if let Some(e) = &mut eval {
+        if episodes.is_multiple_of(every) {
+            e.evaluate(cfg, &learner.q, episodes, log.cumulative)?;
+        }
+    }
+    let mut out = log.finish(&learner, q_allowed, gate.map(|g| g.finish()));
+    out.eval = eval.map(|e| e.rows);
+    Ok(out)
+}
+
+/// Greedy evaluations of one run: its own environment, its own episode
+/// starts (`derive_seed(seed, streams::STUDENT_EVAL, i)`, the same set at
+/// every evaluation) and its own tie-breaking generator, so evaluating
+/// never changes what the training episodes see.
+struct Evaluator {
+    env: Box<dyn crate::env::Env>,
+    seed: u64,
+    rows: Vec<EvalRow>,
+}
+
+impl Evaluator {
+    fn new(cfg: &EnvConfig, seed: u64) -> Self {
+        Evaluator {
+            env: cfg
+                .build(Variant::Target)
+                .expect("the target variant was built for the run"),
+            seed,
+            rows: Vec::new(),
+        }
+    }
+
+    fn evaluate(
+        &mut self,
+        cfg: &EnvConfig,
+        q: &crate::learn::QTable,
+        episode: u64,
+        steps: u64,
+    ) -> Result<()> {
+        let n = cfg.file.learning.eval_episodes;
+        let k = self.rows.len() as u64;
+        let st = evaluate_greedy(&mut *self.env, cfg, q, self.seed, k, n)?;
+        self.rows.push(EvalRow {
+            episode,
+            cumulative_steps: steps,
+            ..st
+        });
+        Ok(())
+    }
+}
+
+/// `n` greedy episodes (ε = 0, no updates) of `q` on `env`: the mean
+/// return, success rate and steps. Episode `i` starts from
+/// `derive_seed(seed, STUDENT_EVAL, i)`; ties are broken by a generator of
+/// its own per evaluation `k`.
+pub fn evaluate_greedy(
+    env: &mut dyn crate::env::Env,
+    cfg: &EnvConfig,
+    q: &crate::learn::QTable,
+    seed: u64,
+    k: u64,
+    n: u64,
+) -> Result<EvalRow> {
+    let mut rng = ChaCha8Rng::seed_from_u64(derive_seed(seed, streams::STUDENT_EVAL_TIES, k));
+    let (mut ret, mut succ, mut steps) = (0.0, 0u64, 0u64);
+    for i in 0..n {
+        let st = greedy_episode(
+            env,
+            &cfg.dfa,
+            q,
+            derive_seed(seed, streams::STUDENT_EVAL, i),
+            &mut rng,
+            |_, _, _, _| {},
+        )?;
+        ret += st.ret;
+        succ += st.success as u64;
+        steps += st.steps;
+    }
+    let n = n.max(1) as f64;
+    Ok(EvalRow {
+        episode: 0,
+        cumulative_steps: 0,
+        ret: ret / n,
+        success_rate: succ as f64 / n,
+        steps: steps as f64 / n,
+    })
 }
 
 /// Writes trace records as JSON lines, keeping the first write error.
@@ -306,6 +509,7 @@ struct RunLog {
     trust_sum: f64,
     /// (episode, cumulative steps) of the first success.
     first_success: Option<(u64, u64)>,
+    counterfactual_updates: u64,
 }
 
 impl RunLog {
@@ -318,6 +522,7 @@ impl RunLog {
             low_trust: 0,
             trust_sum: 0.0,
             first_success: None,
+            counterfactual_updates: 0,
         }
     }
 
@@ -326,6 +531,7 @@ impl RunLog {
         self.updates += st.steps;
         self.low_trust += st.low_trust;
         self.trust_sum += st.trust_sum;
+        self.counterfactual_updates += st.counterfactual_updates;
         if st.success && self.first_success.is_none() {
             self.first_success = Some((ep, self.cumulative));
         }
@@ -372,8 +578,13 @@ impl RunLog {
             final_success_rate,
             final_mean_return,
             gate,
+            counterfactual_updates: self.counterfactual_updates,
         };
-        RunOutcome { rows, diagnostics }
+        RunOutcome {
+            rows,
+            diagnostics,
+            eval: None,
+        }
     }
 }
 

@@ -16,6 +16,12 @@
 //! | `cadent_ad_only` | as `cadent` with `λ_PD = 0` |
 //! | `cadent_pd_only` | as `cadent` with `λ_AD = 0` |
 //! | `cadent_additive` | V, ω, r_AD, g_PD as `cadent`; `ΔQ = δ + (1−ω)(r_AD + g_PD[a])` |
+//! | `crm` | as `no_transfer`, also for every other non-terminal automaton state (counterfactual experience, [`crate::learn::counterfactual`]) |
+//! | `q_reuse` | as `no_transfer`, from a table that starts at `β·Q_T(χ(s), q, a)` |
+//! | `policy_reuse` | as `no_transfer`; acts on the teacher with probability `ψ·υ^episode` ([`Learner::act_as`]) |
+//! | `potential_mapped` | `Q += α (r + F + γ max Q(s') − Q)`, `F = λ_Φ(γΦ(s',q') − Φ(s,q))`, `Φ(s,q) = max_a Q_T(χ(s),q,a)`, `Φ(s',q') = 0` after a terminating step |
+//! | `potential_gated` | as `potential_mapped` with `F` scaled by `ω_T = σ(−k(U − θ))`, `U(s,q) ← (1−η)U + η·∣r + γΦ(s',q') − Φ(s,q)∣` |
+//! | `pd_mapped`, `cadent_mapped`, `cadent_additive_mapped` | as `pd`, `cadent`, `cadent_additive` with `π_T(a ∣ χ(s), q)` in `g_PD` |
 //!
 //! Gated methods read the volatility the `volatility` key chooses: the
 //! paper's EMA of `|δ|` (default) or the EMA of `|δ − m|` around the running
@@ -24,8 +30,10 @@
 
 use crate::config::Learning;
 use crate::learn::knowledge::TeacherKnowledge;
-use crate::learn::qtable::{softmax_at, QTable};
-use crate::method::{AutomatonTerm, Gate, Method, Transfer, Volatility};
+use crate::learn::mapped::MappedTeacher;
+use crate::learn::qtable::{argmax_random_tie, softmax_at, QTable};
+use crate::method::{AutomatonTerm, Gate, Method, Tactics, Transfer, Volatility};
+use rand::Rng;
 use serde::Serialize;
 use std::sync::Arc;
 
@@ -67,8 +75,26 @@ pub struct UpdateInfo {
     pub q_after: f64,
     /// The teacher-guidance term of this update before gating (logged as
     /// intrinsic return): `r_AD` for `ad`, `g_PD` for `pd`, `r_AD + g_PD`
-    /// for CADENT variants, `w(Q_AD − (r + γ max Q))` for `ad_blend`.
+    /// for CADENT variants, `w(Q_AD − (r + γ max Q))` for `ad_blend`, the
+    /// shaping `F` for the potential methods.
     pub intrinsic: f64,
+    /// χ(s), the source state the teacher's advice was read at (mapped methods).
+    pub chi: Option<u32>,
+    /// `q_reuse`: the value the updated entry started at, `β·Q_T(χ(s), q, a)`.
+    pub prior: Option<f64>,
+    /// `policy_reuse`: the action was the teacher's greedy action.
+    pub reused: Option<bool>,
+    /// The state potentials `Φ(s, q)` and `Φ(s', q')` (0 after a terminating
+    /// step) of the mapped potential methods.
+    pub phi: Option<f64>,
+    pub phi_next: Option<f64>,
+    /// `potential_gated`: `U(s, q)` after this update's step.
+    pub teacher_residual: Option<f64>,
+    /// Mapped policy methods: `π_T(a | χ(s), q)` (`None` without advice there).
+    pub pi_t: Option<f64>,
+    /// A counterfactual update (CRM): the automaton state `q` of the
+    /// transition is not the one the episode was in.
+    pub counterfactual: bool,
 }
 
 /// Hyperparameters a learner uses (copied from the environment file).
@@ -103,6 +129,17 @@ pub struct Learner {
     counts: Vec<u64>,
     /// The teacher's knowledge as the updates read it.
     teacher: Option<Guidance>,
+    /// The teacher's Q-table through the inter-task mapping (mapped methods).
+    mapped: Option<Arc<MappedTeacher>>,
+    /// `U(s, q)` of `potential_gated`, at `s·|Q| + q` (empty otherwise).
+    residual: Vec<f64>,
+    /// `policy_reuse`: the probability `ψ·υ^episode` of acting on the
+    /// teacher in the current episode ([`Learner::begin_episode`]).
+    reuse_prob: f64,
+    /// The rewards that define the automaton's reward of a step, when every
+    /// transition is also learned counterfactually for the other automaton
+    /// states (`crm`, or `learning.counterfactual = true`).
+    counterfactual: Option<crate::env::context::Rewards>,
     lambda_ad: f64,
     lambda_pd: f64,
 }
@@ -167,7 +204,8 @@ impl Guidance {
 }
 
 impl Learner {
-    /// A fresh student. `teacher` is required by every method but `no_transfer`.
+    /// A fresh student. `teacher` is required by every method that needs a
+    /// teacher; the mapped methods need [`Learner::with_mapped`].
     pub fn new(
         method: Method,
         hp: Hyper,
@@ -176,28 +214,71 @@ impl Learner {
         n_actions: usize,
         teacher: Option<Arc<TeacherKnowledge>>,
     ) -> Self {
+        Self::with_mapped(method, hp, n_states, n_q, n_actions, teacher, None)
+    }
+
+    /// A fresh student, with the teacher's Q-table through the inter-task
+    /// mapping for the methods that read it (`q_reuse` starts from it).
+    pub fn with_mapped(
+        method: Method,
+        hp: Hyper,
+        n_states: usize,
+        n_q: usize,
+        n_actions: usize,
+        teacher: Option<Arc<TeacherKnowledge>>,
+        mapped: Option<Arc<MappedTeacher>>,
+    ) -> Self {
+        let info = method.info();
         assert!(
-            !method.needs_teacher() || teacher.is_some(),
+            !(info.automaton != AutomatonTerm::None
+                || info.policy && info.tactics == Tactics::None)
+                || teacher.is_some(),
             "method {method} needs a teacher"
+        );
+        assert!(
+            !info.uses_mapping() || mapped.is_some(),
+            "method {method} needs the teacher's Q-table through the inter-task mapping"
         );
         if let Some(t) = &teacher {
             assert_eq!(t.n_q, n_q, "teacher DFA size differs");
             assert_eq!(t.n_actions, n_actions, "teacher action count differs");
         }
-        let q = QTable::new(n_states, n_q, n_actions, 0.0);
+        if let Some(m) = &mapped {
+            assert_eq!(
+                (m.n_states(), m.n_q(), m.n_actions()),
+                (n_states, n_q, n_actions),
+                "the mapped teacher's shape differs from the student's table"
+            );
+        }
+        let q = match (&mapped, info.tactics) {
+            (Some(m), Tactics::ValuePrior) => {
+                let beta = hp.transfer.beta;
+                QTable::from_values(
+                    n_states,
+                    n_q,
+                    n_actions,
+                    m.values().iter().map(|&v| beta * v).collect(),
+                )
+            }
+            _ => QTable::new(n_states, n_q, n_actions, 0.0),
+        };
         let teacher = teacher.as_deref().map(Guidance::new);
-        let volatility = if method.is_gated() {
+        let volatility = if matches!(info.gate, Gate::Volatility | Gate::Fixed) {
             vec![hp.transfer.v_init; q.values().len()]
         } else {
             Vec::new()
         };
-        let td_mean = if method.is_gated() && hp.transfer.volatility == Volatility::Deviation {
+        let td_mean = if !volatility.is_empty() && hp.transfer.volatility == Volatility::Deviation {
             vec![0.0; q.values().len()]
         } else {
             Vec::new()
         };
+        let residual = if info.gate == Gate::Teacher {
+            vec![hp.transfer.v_init; n_states * n_q]
+        } else {
+            Vec::new()
+        };
         // A term the method does not use has scale 0 (the ablations).
-        let info = method.info();
         let lambda_ad = if info.automaton == AutomatonTerm::None {
             0.0
         } else {
@@ -216,9 +297,78 @@ impl Learner {
             td_mean,
             counts: vec![0; n_q * n_q],
             teacher,
+            mapped,
+            residual,
+            reuse_prob: 0.0,
+            counterfactual: None,
             lambda_ad,
             lambda_pd,
         }
+    }
+
+    /// Learns every transition also for the other non-terminal automaton
+    /// states, with the automaton's rewards from `rewards` (counterfactual
+    /// experience, [`crate::learn::counterfactual`]); `None` turns it off.
+    pub fn set_counterfactual(&mut self, rewards: Option<crate::env::context::Rewards>) {
+        self.counterfactual = rewards;
+    }
+
+    /// The rewards of counterfactual updates, when they are on.
+    #[inline(always)]
+    pub fn counterfactual(&self) -> Option<&crate::env::context::Rewards> {
+        self.counterfactual.as_ref()
+    }
+
+    /// Starts episode `episode` (0-based): sets `policy_reuse`'s probability
+    /// of acting on the teacher, `ψ·υ^episode`.
+    pub fn begin_episode(&mut self, episode: u64) {
+        let t = &self.hp.transfer;
+        self.reuse_prob = t.psi * t.upsilon.powi(episode.min(i32::MAX as u64) as i32);
+    }
+
+    /// `policy_reuse`'s probability of acting on the teacher in this episode.
+    pub fn reuse_probability(&self) -> f64 {
+        self.reuse_prob
+    }
+
+    /// The teacher's Q-table through the mapping, if the method reads it.
+    pub fn mapped(&self) -> Option<&Arc<MappedTeacher>> {
+        self.mapped.as_ref()
+    }
+
+    /// `U(s, q)` of `potential_gated` (empty for other methods).
+    pub fn teacher_residuals(&self) -> &[f64] {
+        &self.residual
+    }
+
+    /// [`Learner::act_as`] for the learner's own method.
+    pub fn act<R: Rng>(&self, s: usize, q: usize, epsilon: f64, rng: &mut R) -> (usize, bool) {
+        self.act_as::<0, R>(self.method, s, q, epsilon, rng)
+    }
+
+    /// The action in `(s, q)` and whether it was the teacher's: ε-greedy on
+    /// the student's table for every method but `policy_reuse`, which first
+    /// takes the teacher's greedy action at `χ(s)` (ties broken uniformly at
+    /// random) with probability `ψ·υ^episode`, where the teacher has advice
+    /// (π-reuse, Fernández & Veloso 2006). Other methods draw exactly what
+    /// `no_transfer` draws.
+    #[inline(always)]
+    pub(crate) fn act_as<const N: usize, R: Rng>(
+        &self,
+        method: Method,
+        s: usize,
+        q: usize,
+        epsilon: f64,
+        rng: &mut R,
+    ) -> (usize, bool) {
+        if method.info().tactics == Tactics::Reuse {
+            if let Some(m) = &self.mapped {
+                if rng.random::<f64>() < self.reuse_prob && m.known(s, q) {
+                    return (argmax_random_tie(m.row(s, q), rng), true);
+                }
+            }
+        }
+        (self.q.epsilon_greedy_w::<N, R>(s, q, epsilon, rng), false)
     }
 
     /// The volatility table (empty unless gated).
@@ -291,6 +441,30 @@ impl Learner {
         lambda_pd * (pi_t - pi_s)
     }
 
+    /// `g_PD[a] = λ_PD (π_T(a|χ(s),q) − π_S(a|s))` with the state-mapped
+    /// teacher policy; 0 where the teacher has no advice. Returns the term
+    /// and `π_T(a|χ(s),q)`.
+    #[inline]
+    fn g_pd_mapped<const N: usize>(
+        &self,
+        s: usize,
+        q: usize,
+        a: usize,
+        lambda_pd: f64,
+    ) -> (f64, Option<f64>) {
+        let Some(m) = &self.mapped else {
+            return (0.0, None);
+        };
+        let pi_t = m.policy(s, q, a);
+        match pi_t {
+            Some(p) if lambda_pd != 0.0 => {
+                let pi_s = softmax_at(self.q.row_w::<N>(s, q), self.hp.transfer.tau_s, a);
+                (lambda_pd * (p - pi_s), pi_t)
+            }
+            _ => (0.0, pi_t),
+        }
+    }
+
     /// Applies the method's update for one transition and returns every term.
     #[inline]
     pub fn update(&mut self, t: &Transition) -> UpdateInfo {
@@ -328,11 +502,21 @@ impl Learner {
             q_before,
             ..UpdateInfo::default()
         };
+        let tactics = method.info().tactics;
+        if tactics != Tactics::None {
+            info.chi = self.mapped.as_ref().map(|m| m.chi(t.s));
+        }
         match method {
-            Method::NoTransfer => {
+            Method::NoTransfer | Method::Crm | Method::QReuse | Method::PolicyReuse => {
                 let delta = t.r + bootstrap - q_before;
                 info.td_error = delta;
                 info.delta_q = delta;
+                if tactics == Tactics::ValuePrior {
+                    info.prior = self
+                        .mapped
+                        .as_ref()
+                        .map(|m| transfer.beta * m.row(t.s, t.q)[t.a]);
+                }
             }
             Method::Ad => {
                 let r_ad = self.r_ad(t.q, t.q_next, self.lambda_ad);
@@ -363,9 +547,15 @@ impl Learner {
                 info.td_error = delta;
                 info.delta_q = delta;
             }
-            Method::Pd => {
+            Method::Pd | Method::PdMapped => {
                 let delta = t.r + bootstrap - q_before;
-                let g = self.g_pd::<N>(t.s, t.q, t.a, self.lambda_pd);
+                let g = if tactics == Tactics::Policy {
+                    let (g, pi_t) = self.g_pd_mapped::<N>(t.s, t.q, t.a, self.lambda_pd);
+                    info.pi_t = pi_t;
+                    g
+                } else {
+                    self.g_pd::<N>(t.s, t.q, t.a, self.lambda_pd)
+                };
                 info.td_error = delta;
                 info.g_pd = g;
                 info.delta_q = delta + g;
@@ -381,11 +571,48 @@ impl Learner {
                 info.delta_q = delta;
                 info.intrinsic = shaping;
             }
+            Method::PotentialMapped | Method::PotentialGated => {
+                // F = λ_Φ(γΦ(s',q') − Φ(s,q)) with the state potential
+                // Φ(s,q) = max_a Q_T(χ(s),q,a), Φ := 0 after a terminating
+                // step; potential_gated scales it by ω_T(s,q).
+                let m = self.mapped.as_ref().expect("checked in with_mapped");
+                let phi = m.potential(t.s, t.q);
+                let phi_next = if t.terminated {
+                    0.0
+                } else {
+                    m.potential(t.s_next, t.q_next)
+                };
+                let step = gamma * phi_next - phi;
+                let omega = if method.info().gate == Gate::Teacher {
+                    // U(s,q) ← (1−η)U + η|r + γΦ(s',q') − Φ(s,q)|: how far
+                    // the teacher's value at (s,q) is from a one-step
+                    // backup over what the student saw happen.
+                    let i = t.s * self.q.n_q() + t.q;
+                    let eta = transfer.eta;
+                    let u = (1.0 - eta) * self.residual[i] + eta * (t.r + step).abs();
+                    self.residual[i] = u;
+                    info.teacher_residual = Some(u);
+                    trust_gate(u, transfer.k, transfer.theta)
+                } else {
+                    1.0
+                };
+                let shaping = omega * (transfer.lambda_phi * step);
+                let delta = t.r + shaping + bootstrap - q_before;
+                info.td_error = delta;
+                info.trust = omega;
+                info.r_ad = shaping;
+                info.phi = Some(phi);
+                info.phi_next = Some(phi_next);
+                info.delta_q = delta;
+                info.intrinsic = shaping;
+            }
             Method::Cadent
             | Method::CadentFixedTrust
             | Method::CadentAdOnly
             | Method::CadentPdOnly
-            | Method::CadentAdditive => {
+            | Method::CadentAdditive
+            | Method::CadentMapped
+            | Method::CadentAdditiveMapped => {
                 // Algorithm 1, line by line: δ, V (eq. 7), ω (eq. 8),
                 // r_AD (eq. 5), g_PD (eq. 6), ΔQ (eq. 9).
                 let delta = t.r + bootstrap - q_before;
@@ -396,7 +623,13 @@ impl Learner {
                     trust_gate(v, transfer.k, transfer.theta)
                 };
                 let r_ad = self.r_ad(t.q, t.q_next, self.lambda_ad);
-                let g = self.g_pd::<N>(t.s, t.q, t.a, self.lambda_pd);
+                let g = if tactics == Tactics::Policy {
+                    let (g, pi_t) = self.g_pd_mapped::<N>(t.s, t.q, t.a, self.lambda_pd);
+                    info.pi_t = pi_t;
+                    g
+                } else {
+                    self.g_pd::<N>(t.s, t.q, t.a, self.lambda_pd)
+                };
                 info.td_error = delta;
                 info.volatility = Some(v);
                 info.trust = omega;

@@ -40,6 +40,24 @@ pub struct SearchRange {
     pub high: f64,
     /// Log-uniform (where the scale is unknown) rather than uniform.
     pub log: bool,
+    /// Log-uniform in `1 − v` (a per-episode decay near 1, whose time scale
+    /// `1/(1 − v)` is what is unknown); `low`/`high` bound `v` itself.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub complement: bool,
+}
+
+impl SearchRange {
+    /// The value at `u ∈ [0, 1)` of the range's scale.
+    pub fn at(&self, u: f64) -> f64 {
+        if self.complement {
+            let (a, b) = ((1.0 - self.high).ln(), (1.0 - self.low).ln());
+            1.0 - (a + u * (b - a)).exp()
+        } else if self.log {
+            (self.low.ln() + u * (self.high.ln() - self.low.ln())).exp()
+        } else {
+            self.low + u * (self.high - self.low)
+        }
+    }
 }
 
 /// One hyperparameter of the table.
@@ -71,7 +89,22 @@ impl Param {
 }
 
 const fn search(low: f64, high: f64, log: bool) -> Option<SearchRange> {
-    Some(SearchRange { low, high, log })
+    Some(SearchRange {
+        low,
+        high,
+        log,
+        complement: false,
+    })
+}
+
+/// A decay near 1 searched log-uniformly in `1 − v` ([`SearchRange::complement`]).
+const fn search_decay(low: f64, high: f64) -> Option<SearchRange> {
+    Some(SearchRange {
+        low,
+        high,
+        log: false,
+        complement: true,
+    })
 }
 
 macro_rules! hyperparameters {
@@ -193,6 +226,14 @@ hyperparameters! {
     rho: Check::Closed(0.0, 1.0), search(0.9, 0.9999, false);
     /// Fixed trust ω of the `cadent_fixed_trust` ablation (paper: 0.5), in [0, 1].
     fixed_trust: Check::Closed(0.0, 1.0), None;
+    /// β, scale of the reused teacher values: `q_reuse` starts at `β·Q_T(χ(s),q,a)`, >= 0.
+    beta: Check::NonNegative, search(1e-3, 1.0, true);
+    /// ψ, probability of acting on the teacher at episode 0 (`policy_reuse`), in [0, 1].
+    psi: Check::Closed(0.0, 1.0), search(1e-3, 1.0, true);
+    /// υ, per-episode decay of the reuse probability `ψ·υ^episode` (`policy_reuse`), in [0, 1].
+    upsilon: Check::Closed(0.0, 1.0), search_decay(0.9, 0.9999);
+    /// λ_Φ, scale of the state-potential shaping `λ_Φ(γΦ(s',q') − Φ(s,q))` (`potential_mapped`, `potential_gated`).
+    lambda_phi: Check::Finite, search(1e-3, 2.0, true);
     choices {
         /// The volatility `V` the trust gate reads (eq. 7): `abs` (the paper) or `deviation`.
         volatility: Volatility;

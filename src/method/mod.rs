@@ -5,5 +5,5 @@ pub mod table;
 
 pub use hyper::{Param, Transfer, TransferFile, TransferOverride, Volatility, PARAMS};
 pub use table::{
-    display_name, info, Ablates, AutomatonTerm, Gate, Method, MethodInfo, Role, METHODS,
+    display_name, info, Ablates, AutomatonTerm, Gate, Method, MethodInfo, Role, Tactics, METHODS,
 };

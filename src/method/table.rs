@@ -28,6 +28,11 @@ pub enum Role {
     /// A method beyond the paper whose results the paper's claims are also
     /// checked for, beside the proposed method's.
     Extension,
+    /// A transfer method that reads the teacher's Q-table through the
+    /// inter-task mapping χ (value or policy reuse, a state potential, the
+    /// state-mapped policy prior): compared with the reference, and in the
+    /// strongest-baseline table, but not a subject of the paper's claims.
+    Mapped,
 }
 
 /// The component an ablation removes from CADENT.
@@ -64,6 +69,30 @@ pub enum Gate {
     Volatility,
     /// `ω ≡ fixed_trust` (the "No Trust Gate" ablation); `V` is still tracked.
     Fixed,
+    /// A trust in the teacher, `ω_T(s,q) = σ(−k(U(s,q) − θ))`, from `U`, the
+    /// running size of the teacher's own Bellman residual on the student's
+    /// transitions (`potential_gated`): it measures the teacher, not the student.
+    Teacher,
+}
+
+/// How a method uses the teacher's Q-table through the inter-task mapping
+/// χ (target state → source state, [`crate::mapping`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Tactics {
+    /// Not at all.
+    None,
+    /// The student's table starts at `β·Q_T(χ(s), q, a)` (value-function
+    /// transfer, Taylor, Stone & Liu 2007).
+    ValuePrior,
+    /// With probability `ψ·υ^episode` the student takes the teacher's greedy
+    /// action at `χ(s)` (π-reuse, Fernández & Veloso 2006).
+    Reuse,
+    /// Potential-based shaping with the state potential
+    /// `Φ(s,q) = max_a Q_T(χ(s),q,a)` (Ng, Harada & Russell 1999).
+    Potential,
+    /// The policy term reads `π_T(a | χ(s), q) = softmax(Q_T(χ(s),q,·)/τ)`
+    /// in place of `π_T(a | q)`.
+    Policy,
 }
 
 /// One row of the method table.
@@ -78,6 +107,11 @@ pub struct MethodInfo {
     pub automaton: AutomatonTerm,
     /// Uses the policy term `g_PD = λ_PD(π_T(a|q) − π_S(a|s))` (eq. 6).
     pub policy: bool,
+    /// Use of the teacher's Q-table through the inter-task mapping χ.
+    pub tactics: Tactics,
+    /// Counterfactual experience (CRM): every real transition also updates
+    /// every other non-terminal automaton state (as `learning.counterfactual = true`).
+    pub counterfactual: bool,
     pub gate: Gate,
     /// The gate scales the student's own TD error, `ΔQ = ω·δ + (1 − ω)·(teacher)`
     /// (eq. 9), so a low ω withholds δ. False without a gate and for
@@ -92,6 +126,8 @@ pub struct MethodInfo {
     pub search: &'static [&'static str],
     /// In the default `cadent experiment` on every environment.
     pub experiment: bool,
+    /// Line colour in every figure (RGB; distinct per method).
+    pub color: (u8, u8, u8),
     /// One-line description for `--help` and the README.
     pub describe: &'static str,
 }
@@ -104,7 +140,12 @@ impl MethodInfo {
 
     /// Needs a trained teacher.
     pub fn needs_teacher(&self) -> bool {
-        self.automaton != AutomatonTerm::None || self.policy
+        self.automaton != AutomatonTerm::None || self.policy || self.uses_mapping()
+    }
+
+    /// Reads the teacher's Q-table through the inter-task mapping χ.
+    pub fn uses_mapping(&self) -> bool {
+        self.tactics != Tactics::None
     }
 
     pub fn is_ablation(&self) -> bool {
@@ -165,11 +206,14 @@ method_table! {
         role: Role::Reference,
         automaton: AutomatonTerm::None,
         policy: false,
+        tactics: Tactics::None,
+        counterfactual: false,
         gate: Gate::None,
         td_gated: false,
         table: None,
         search: &[],
         experiment: true,
+        color: (127, 127, 127),
         describe: "Q-learning from scratch (No Transfer baseline)",
     },
     /// Q-learning with the automaton reward (eq. 5).
@@ -179,11 +223,14 @@ method_table! {
         role: Role::Baseline,
         automaton: AutomatonTerm::Reward,
         policy: false,
+        tactics: Tactics::None,
+        counterfactual: false,
         gate: Gate::None,
         td_gated: false,
         table: Some("ad"),
         search: &["lambda_ad"],
         experiment: true,
+        color: (31, 119, 180),
         describe: "Q-learning with intrinsic reward λ_AD·Q_AD(q,q') on automaton progress (AD baseline)",
     },
     /// Original Automaton Distillation (blended target).
@@ -193,11 +240,14 @@ method_table! {
         role: Role::Baseline,
         automaton: AutomatonTerm::Blend,
         policy: false,
+        tactics: Tactics::None,
+        counterfactual: false,
         gate: Gate::None,
         td_gated: false,
         table: Some("ad_blend"),
         search: &["w0", "rho"],
         experiment: true,
+        color: (23, 190, 207),
         describe: "original Automaton Distillation: target blends Q_AD with weight w0·ρ^n",
     },
     /// Potential-based automaton shaping.
@@ -207,11 +257,14 @@ method_table! {
         role: Role::Baseline,
         automaton: AutomatonTerm::Potential,
         policy: false,
+        tactics: Tactics::None,
+        counterfactual: false,
         gate: Gate::None,
         td_gated: false,
         table: Some("ad_potential"),
         search: &["lambda_ad"],
         experiment: true,
+        color: (188, 189, 34),
         describe: "Q-learning with potential-based shaping λ_AD(γΦ(q') − Φ(q)), Φ from the teacher's greedy values (policy-invariant)",
     },
     /// Q-learning plus the policy term (eq. 6).
@@ -221,12 +274,32 @@ method_table! {
         role: Role::Baseline,
         automaton: AutomatonTerm::None,
         policy: true,
+        tactics: Tactics::None,
+        counterfactual: false,
         gate: Gate::None,
         td_gated: false,
         table: Some("pd"),
         search: &["lambda_pd"],
         experiment: true,
+        color: (44, 160, 44),
         describe: "Q-learning plus λ_PD(π_T(a|q) − π_S(a|s)) (Policy Distillation baseline)",
+    },
+    /// Counterfactual experience on the product MDP (CRM, Toro Icarte et al. 2022).
+    Crm => MethodInfo {
+        name: "crm",
+        display: "CRM (counterfactual)",
+        role: Role::Baseline,
+        automaton: AutomatonTerm::None,
+        policy: false,
+        tactics: Tactics::None,
+        counterfactual: true,
+        gate: Gate::None,
+        td_gated: false,
+        table: None,
+        search: &[],
+        experiment: true,
+        color: (82, 84, 163),
+        describe: "no teacher: every real transition also updates Q(s, q~, a) for every other non-terminal automaton state q~ (counterfactual experiences, CRM)",
     },
     /// Algorithm 1 (eqs. 7–10).
     Cadent => MethodInfo {
@@ -235,11 +308,14 @@ method_table! {
         role: Role::Proposed,
         automaton: AutomatonTerm::Reward,
         policy: true,
+        tactics: Tactics::None,
+        counterfactual: false,
         gate: Gate::Volatility,
         td_gated: true,
         table: Some("cadent"),
         search: &["lambda_ad", "lambda_pd", "k", "theta", "eta", "v_init"],
         experiment: true,
+        color: (214, 39, 40),
         describe: "CADENT, Algorithm 1: trust-gated mix of TD error and teacher guidance",
     },
     /// CADENT with the TD error always applied; the gate scales the teacher only.
@@ -249,12 +325,134 @@ method_table! {
         role: Role::Extension,
         automaton: AutomatonTerm::Reward,
         policy: true,
+        tactics: Tactics::None,
+        counterfactual: false,
         gate: Gate::Volatility,
         td_gated: false,
         table: Some("cadent_additive"),
         search: &["lambda_ad", "lambda_pd", "k", "theta", "eta", "v_init"],
         experiment: true,
+        color: (227, 119, 194),
         describe: "CADENT whose gate scales only the teacher's term: ΔQ = δ + (1−ω)(r_AD + g_PD) (cannot lock)",
+    },
+    /// Value-function transfer through the inter-task mapping.
+    QReuse => MethodInfo {
+        name: "q_reuse",
+        display: "Q reuse (mapped)",
+        role: Role::Mapped,
+        automaton: AutomatonTerm::None,
+        policy: false,
+        tactics: Tactics::ValuePrior,
+        counterfactual: false,
+        gate: Gate::None,
+        td_gated: false,
+        table: Some("q_reuse"),
+        search: &["beta"],
+        experiment: true,
+        color: (152, 223, 138),
+        describe: "value-function transfer: Q starts at β·Q_T(χ(s), q, a), then Q-learning",
+    },
+    /// π-reuse through the inter-task mapping.
+    PolicyReuse => MethodInfo {
+        name: "policy_reuse",
+        display: "π-reuse (mapped)",
+        role: Role::Mapped,
+        automaton: AutomatonTerm::None,
+        policy: false,
+        tactics: Tactics::Reuse,
+        counterfactual: false,
+        gate: Gate::None,
+        td_gated: false,
+        table: Some("policy_reuse"),
+        search: &["psi", "upsilon"],
+        experiment: true,
+        color: (196, 156, 148),
+        describe: "π-reuse: with probability ψ·υ^episode act greedily on Q_T(χ(s), q, ·), else ε-greedy; Q-learning",
+    },
+    /// Shaping with the teacher's state potential through the mapping.
+    PotentialMapped => MethodInfo {
+        name: "potential_mapped",
+        display: "State potential (mapped)",
+        role: Role::Mapped,
+        automaton: AutomatonTerm::None,
+        policy: false,
+        tactics: Tactics::Potential,
+        counterfactual: false,
+        gate: Gate::None,
+        td_gated: false,
+        table: Some("potential_mapped"),
+        search: &["lambda_phi"],
+        experiment: true,
+        color: (219, 219, 141),
+        describe: "potential-based shaping λ_Φ(γΦ(s',q') − Φ(s,q)), Φ(s,q) = max_a Q_T(χ(s),q,a) (policy-invariant)",
+    },
+    /// The state potential gated by a trust in the teacher.
+    PotentialGated => MethodInfo {
+        name: "potential_gated",
+        display: "State potential, teacher-gated",
+        role: Role::Mapped,
+        automaton: AutomatonTerm::None,
+        policy: false,
+        tactics: Tactics::Potential,
+        counterfactual: false,
+        gate: Gate::Teacher,
+        td_gated: false,
+        table: Some("potential_gated"),
+        search: &["lambda_phi", "k", "theta", "eta"],
+        experiment: true,
+        color: (0, 0, 0),
+        describe: "potential_mapped with the shaping at (s,q) scaled by ω_T = σ(−k(U − θ)), U = EMA of the teacher's Bellman residual on the student's transitions",
+    },
+    /// PD with the state-mapped teacher policy.
+    PdMapped => MethodInfo {
+        name: "pd_mapped",
+        display: "PD (mapped)",
+        role: Role::Mapped,
+        automaton: AutomatonTerm::None,
+        policy: true,
+        tactics: Tactics::Policy,
+        counterfactual: false,
+        gate: Gate::None,
+        td_gated: false,
+        table: Some("pd_mapped"),
+        search: &["lambda_pd"],
+        experiment: true,
+        color: (0, 100, 0),
+        describe: "pd with π_T(a | χ(s), q) = softmax(Q_T(χ(s),q,·)/τ) in place of π_T(a | q)",
+    },
+    /// Algorithm 1 with the state-mapped teacher policy.
+    CadentMapped => MethodInfo {
+        name: "cadent_mapped",
+        display: "CADENT (mapped)",
+        role: Role::Mapped,
+        automaton: AutomatonTerm::Reward,
+        policy: true,
+        tactics: Tactics::Policy,
+        counterfactual: false,
+        gate: Gate::Volatility,
+        td_gated: true,
+        table: Some("cadent_mapped"),
+        search: &["lambda_ad", "lambda_pd", "k", "theta", "eta", "v_init"],
+        experiment: true,
+        color: (140, 0, 0),
+        describe: "cadent (Algorithm 1) with the state-mapped policy π_T(a | χ(s), q): the gate given advice that can be right or wrong",
+    },
+    /// cadent_additive with the state-mapped teacher policy.
+    CadentAdditiveMapped => MethodInfo {
+        name: "cadent_additive_mapped",
+        display: "CADENT additive (mapped)",
+        role: Role::Mapped,
+        automaton: AutomatonTerm::Reward,
+        policy: true,
+        tactics: Tactics::Policy,
+        counterfactual: false,
+        gate: Gate::Volatility,
+        td_gated: false,
+        table: Some("cadent_additive_mapped"),
+        search: &["lambda_ad", "lambda_pd", "k", "theta", "eta", "v_init"],
+        experiment: true,
+        color: (170, 60, 140),
+        describe: "cadent_additive with the state-mapped policy π_T(a | χ(s), q)",
     },
     /// Ablation "No Trust Gate".
     CadentFixedTrust => MethodInfo {
@@ -263,11 +461,14 @@ method_table! {
         role: Role::Ablation(Ablates::Gate),
         automaton: AutomatonTerm::Reward,
         policy: true,
+        tactics: Tactics::None,
+        counterfactual: false,
         gate: Gate::Fixed,
         td_gated: true,
         table: Some("cadent"),
         search: &[],
         experiment: false,
+        color: (255, 127, 14),
         describe: "ablation: CADENT with fixed trust ω = 0.5 (No Trust Gate)",
     },
     /// Ablation "AD Only".
@@ -277,11 +478,14 @@ method_table! {
         role: Role::Ablation(Ablates::PolicyTerm),
         automaton: AutomatonTerm::Reward,
         policy: false,
+        tactics: Tactics::None,
+        counterfactual: false,
         gate: Gate::Volatility,
         td_gated: true,
         table: Some("cadent"),
         search: &[],
         experiment: false,
+        color: (148, 103, 189),
         describe: "ablation: CADENT with λ_PD = 0 (AD Only)",
     },
     /// Ablation "PD Only".
@@ -291,11 +495,14 @@ method_table! {
         role: Role::Ablation(Ablates::AutomatonTerm),
         automaton: AutomatonTerm::None,
         policy: true,
+        tactics: Tactics::None,
+        counterfactual: false,
         gate: Gate::Volatility,
         td_gated: true,
         table: Some("cadent"),
         search: &[],
         experiment: false,
+        color: (140, 86, 75),
         describe: "ablation: CADENT with λ_AD = 0 (PD Only)",
     },
 }
@@ -466,11 +673,25 @@ mod tests {
             td_gated,
             [
                 "cadent",
+                "cadent_mapped",
                 "cadent_fixed_trust",
                 "cadent_ad_only",
                 "cadent_pd_only"
             ]
         );
+        for m in METHODS {
+            assert_eq!(
+                m.gate == Gate::Teacher,
+                m.name == "potential_gated",
+                "{}: only potential_gated has the teacher gate",
+                m.name
+            );
+            assert!(
+                m.tactics == Tactics::None || m.needs_teacher(),
+                "{}: a mapped method needs the teacher",
+                m.name
+            );
+        }
     }
 
     #[test]
@@ -504,8 +725,23 @@ mod tests {
         use Method::*;
         assert_eq!(
             Method::tuned(),
-            [Ad, AdBlend, AdPotential, Pd, Cadent, CadentAdditive]
+            [
+                Ad,
+                AdBlend,
+                AdPotential,
+                Pd,
+                Cadent,
+                CadentAdditive,
+                QReuse,
+                PolicyReuse,
+                PotentialMapped,
+                PotentialGated,
+                PdMapped,
+                CadentMapped,
+                CadentAdditiveMapped
+            ]
         );
+        assert!(!Crm.needs_teacher(), "CRM learns without a teacher");
         assert_eq!(
             Method::ablation_set(),
             [Cadent, CadentFixedTrust, CadentAdOnly, CadentPdOnly]
@@ -518,7 +754,14 @@ mod tests {
                 "ad_potential",
                 "pd",
                 "cadent",
-                "cadent_additive"
+                "cadent_additive",
+                "q_reuse",
+                "policy_reuse",
+                "potential_mapped",
+                "potential_gated",
+                "pd_mapped",
+                "cadent_mapped",
+                "cadent_additive_mapped"
             ]
         );
     }

@@ -10,7 +10,8 @@ use crate::config::EnvConfig;
 use crate::env::Variant;
 use crate::error::{Error, Result};
 use crate::learn::knowledge::TeacherKnowledge;
-use crate::learn::student::{csv_text, run_student};
+use crate::learn::mapped::MappedTeacher;
+use crate::learn::student::{csv_text, eval_csv_text, run_student, Teaching};
 use crate::learn::teacher::{train_teacher, TeacherArtifact, TeacherOptions, TEACHER_FORMAT};
 use crate::learn::QTable;
 use crate::method::{AutomatonTerm, Method};
@@ -49,24 +50,37 @@ pub fn progress_bar(total: u64, what: &str) -> ProgressBar {
 
 /// A teacher ready for students: reused from disk, or trained now and not
 /// yet saved (see [`ObtainedTeacher::save`]).
+#[derive(Clone)]
 pub struct ObtainedTeacher {
     pub artifact: TeacherArtifact,
-    /// The table of a teacher trained now (`None` when reused).
-    trained: Option<QTable>,
+    /// Its Q-table over the source's states (what the mapped methods read
+    /// through the inter-task mapping).
+    pub q: Arc<QTable>,
+    /// Trained by this command, not yet saved.
+    new: bool,
 }
 
 impl ObtainedTeacher {
+    /// A teacher from its parts (trained now: `new`).
+    pub fn from_parts(artifact: TeacherArtifact, q: QTable, new: bool) -> Self {
+        ObtainedTeacher {
+            artifact,
+            q: Arc::new(q),
+            new,
+        }
+    }
+
     /// Trained by this command (rather than reused from disk).
     pub fn is_new(&self) -> bool {
-        self.trained.is_some()
+        self.new
     }
 
     /// Saves a teacher trained now (teacher-q.bin, then teacher.json), and
     /// writes the automaton's `dfa.dot` beside it if it is missing or stale.
     /// Call it after planning, so a command refused by the plan writes nothing.
     pub fn save(&self, cfg: &EnvConfig, layout: &Layout) -> Result<()> {
-        if let Some(q) = &self.trained {
-            store::write_teacher(layout, &self.artifact, q)?;
+        if self.new {
+            store::write_teacher(layout, &self.artifact, &self.q)?;
         }
         let dot = cfg.dfa.to_dot(cfg.name());
         let path = layout.dfa_dot(cfg.name());
@@ -93,14 +107,11 @@ pub fn obtain_teacher(
     let budget = req.episodes.unwrap_or(cfg.file.teacher.episodes);
     if !req.retrain {
         // A torn pair (an interrupted save) counts as no teacher.
-        if let Some(old) = store::read_teacher_pair(layout, cfg.name())? {
+        if let Some((old, q)) = store::read_teacher_with_q(layout, cfg.name())? {
             let same_cfg = old.teacher_hash == cfg.teacher_hash();
             if same_cfg && old.seed == seed && old.budget == budget {
                 if old.format == TEACHER_FORMAT {
-                    return Ok(ObtainedTeacher {
-                        artifact: old,
-                        trained: None,
-                    });
+                    return Ok(ObtainedTeacher::from_parts(old, q, false));
                 }
                 // An older artifact format: training is deterministic, so the
                 // same seed and budget give the same teacher, distilled anew.
@@ -123,18 +134,16 @@ pub fn obtain_teacher(
 }
 
 /// [`obtain_teacher`] and [`ObtainedTeacher::save`] at once, for commands
-/// that plan nothing that could refuse them afterwards. Returns the artifact
-/// and whether it was trained now.
+/// that plan nothing that could refuse them afterwards.
 pub fn ensure_teacher(
     cfg: &EnvConfig,
     layout: &Layout,
     req: TeacherRequest,
     quiet: bool,
-) -> Result<(TeacherArtifact, bool)> {
+) -> Result<ObtainedTeacher> {
     let t = obtain_teacher(cfg, layout, req, quiet)?;
     t.save(cfg, layout)?;
-    let new = t.is_new();
-    Ok((t.artifact, new))
+    Ok(t)
 }
 
 /// Trains a teacher in memory.
@@ -153,10 +162,11 @@ fn train(cfg: &EnvConfig, seed: u64, budget: u64, quiet: bool) -> Result<Obtaine
         |_| pb.inc(1),
     )?;
     pb.finish_and_clear();
-    Ok(ObtainedTeacher {
-        artifact: trained.artifact,
-        trained: Some(trained.q),
-    })
+    Ok(ObtainedTeacher::from_parts(
+        trained.artifact,
+        trained.q,
+        true,
+    ))
 }
 
 /// What to run.
@@ -212,6 +222,8 @@ pub struct Job {
     /// The target variant's step limit (for the cost estimate).
     max_steps: usize,
     knowledge: Option<Arc<TeacherKnowledge>>,
+    /// The teacher's Q-table through the inter-task mapping (mapped methods).
+    mapped: Option<Arc<MappedTeacher>>,
     teacher: Option<TeacherRef>,
     method: Method,
     seed: u64,
@@ -226,13 +238,40 @@ pub struct Job {
 pub fn plan(
     cfg: &Arc<EnvConfig>,
     layout: &Layout,
-    teacher: Option<&TeacherArtifact>,
+    teacher: Option<&ObtainedTeacher>,
     methods: &[Method],
     seeds: &[u64],
     force: bool,
 ) -> Result<Vec<Job>> {
     let env = cfg.name().to_string();
     let spec = cfg.build(Variant::Target)?.spec().clone();
+    let mapped = match teacher {
+        Some(t) if methods.iter().any(|m| m.info().uses_mapping()) => {
+            let chi = cfg.mapping_table()?;
+            let tq = &t.q;
+            let source_states = cfg
+                .state_space(Variant::Source)
+                .map(|s| s.n_states())
+                .unwrap_or(0);
+            if tq.n_states() != source_states
+                || tq.n_q() != cfg.dfa.n_states()
+                || tq.n_actions() != spec.n_actions()
+            {
+                return Err(Error::Input(format!(
+                    "the teacher's Q-table is {}×{}×{}, but {env}'s source has {} states, {} automaton states and {} actions; pass --retrain-teacher",
+                    tq.n_states(),
+                    tq.n_q(),
+                    tq.n_actions(),
+                    source_states,
+                    cfg.dfa.n_states(),
+                    spec.n_actions()
+                )));
+            }
+            Some(Arc::new(MappedTeacher::new(tq, chi, t.artifact.tau)))
+        }
+        _ => None,
+    };
+    let teacher = teacher.map(|t| &t.artifact);
     let knowledge = match teacher {
         Some(t) => {
             let k = &t.knowledge;
@@ -291,6 +330,11 @@ pub fn plan(
                 } else {
                     None
                 },
+                mapped: if method.info().uses_mapping() {
+                    mapped.clone()
+                } else {
+                    None
+                },
                 teacher: tref.clone(),
                 method,
                 seed,
@@ -312,8 +356,7 @@ pub fn run_methods(
     req: &RunRequest,
 ) -> Result<Vec<RunReport>> {
     let cfg = Arc::new(cfg.clone());
-    let artifact = teacher.map(|t| &t.artifact);
-    let jobs = plan(&cfg, layout, artifact, &req.methods, &req.seeds, req.force)?;
+    let jobs = plan(&cfg, layout, teacher, &req.methods, &req.seeds, req.force)?;
     if let Some(t) = teacher {
         t.save(&cfg, layout)?;
     }
@@ -445,7 +488,10 @@ fn run_job(job: &Job, trace: Option<PathBuf>, pb: &ProgressBar) -> Result<RunRep
         job.method,
         job.seed,
         episodes,
-        job.knowledge.clone(),
+        Teaching {
+            knowledge: job.knowledge.clone(),
+            mapped: job.mapped.clone(),
+        },
         trace_file.as_mut().map(|w| w as &mut dyn Write),
         |_| pb.inc(1),
     )?;
@@ -454,10 +500,12 @@ fn run_job(job: &Job, trace: Option<PathBuf>, pb: &ProgressBar) -> Result<RunRep
     }
     let csv = csv_text(&out.rows);
     let csv_sha256 = sha256_hex(csv.as_bytes());
+    let eval_csv = out.eval.as_deref().map(eval_csv_text);
+    let eval_csv_sha256 = eval_csv.as_deref().map(|t| sha256_hex(t.as_bytes()));
     if let Some(old) = &job.reuse {
         // Traced again only: the finished files stay as they are, and the
         // recomputation must agree with them.
-        if old.csv_sha256 != csv_sha256 {
+        if old.csv_sha256 != csv_sha256 || old.eval_csv_sha256 != eval_csv_sha256 {
             return Err(Error::Other(format!(
                 "recomputing {} seed {} for the trace gave a different CSV than the finished run: results are not reproducible",
                 job.method, job.seed
@@ -476,12 +524,19 @@ fn run_job(job: &Job, trace: Option<PathBuf>, pb: &ProgressBar) -> Result<RunRep
         config_hash: cfg.hash(),
         teacher: job.teacher.clone(),
         csv_sha256,
+        eval_csv_sha256,
         wall_time_s: start.elapsed().as_secs_f64(),
         diagnostics: out.diagnostics,
         config: cfg.file.clone(),
     };
     let layout = &job.layout;
     atomic_write(&layout.run_csv(&env, job.method, job.seed), csv.as_bytes())?;
+    if let Some(e) = &eval_csv {
+        atomic_write(
+            &layout.run_eval_csv(&env, job.method, job.seed),
+            e.as_bytes(),
+        )?;
+    }
     let json = serde_json::to_string_pretty(&manifest).expect("serializable");
     atomic_write(
         &layout.run_manifest(&env, job.method, job.seed),

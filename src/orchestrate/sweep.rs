@@ -19,7 +19,8 @@ use crate::analysis::results::{read_manifest, read_run_csv};
 use crate::analysis::stats::{self, MeanSe};
 use crate::config::EnvConfig;
 use crate::error::{Error, Result};
-use crate::learn::{Method, TeacherArtifact};
+use crate::learn::Method;
+use crate::orchestrate::runner::ObtainedTeacher;
 use crate::orchestrate::runner::{self, RunRequest};
 use crate::plot::{Figure, Panel, Series};
 use crate::store::{atomic_write, Layout};
@@ -112,7 +113,7 @@ pub fn sweep(
     base_overrides: &[String],
     plan: &SweepPlan,
     layout: &Layout,
-    teacher: &TeacherArtifact,
+    teacher: &ObtainedTeacher,
     req: &RunRequest,
 ) -> Result<Option<SweepReport>> {
     check_plan(plan)?;

@@ -31,9 +31,9 @@ use crate::analysis::stats::{self, fnv1a, MeanSe};
 use crate::config::{EnvConfig, TransferOverride};
 use crate::error::{Error, Result};
 use crate::learn::episode::derive_seed;
-use crate::learn::TeacherArtifact;
 use crate::method::hyper::{self, Param};
 use crate::method::Method;
+use crate::orchestrate::runner::ObtainedTeacher;
 use crate::plot::{Figure, HLine, Panel, Series};
 use crate::store::Layout;
 use rand::{Rng, SeedableRng};
@@ -134,10 +134,8 @@ pub fn candidates(cfg: &EnvConfig, opts: &TuneOptions) -> Vec<Candidate> {
                 let d = p.search.expect("searched hyperparameters have a range");
                 let v = if trial == 0 {
                     (p.get)(&current)
-                } else if d.log {
-                    (d.low.ln() + rng.random::<f64>() * (d.high.ln() - d.low.ln())).exp()
                 } else {
-                    d.low + rng.random::<f64>() * (d.high - d.low)
+                    d.at(rng.random::<f64>())
                 };
                 (p.set)(&mut o, v);
                 values.push((p.name.to_string(), v));
@@ -192,7 +190,7 @@ pub fn plan_path(layout: &Layout, env: &str) -> PathBuf {
 /// `req.shard`) and, unless sharded, scores them from their files.
 pub fn tune(
     cfg: &EnvConfig,
-    teacher: &TeacherArtifact,
+    teacher: &ObtainedTeacher,
     layout: &Layout,
     opts: &TuneOptions,
     req: &RunRequest,

@@ -23,32 +23,23 @@ pub const BAND_ALPHA: f64 = 0.18;
 /// Text colour of subtitles.
 pub const SUBTLE: RGBColor = RGBColor(70, 70, 70);
 
-/// Colour per known method (the Tableau 10 palette): the same method has
-/// the same colour in every figure.
-const METHOD_COLORS: [(&str, RGBColor); 10] = [
-    ("no_transfer", RGBColor(127, 127, 127)),       // grey
-    ("ad", RGBColor(31, 119, 180)),                 // blue
-    ("ad_blend", RGBColor(23, 190, 207)),           // cyan
-    ("ad_potential", RGBColor(188, 189, 34)),       // olive
-    ("pd", RGBColor(44, 160, 44)),                  // green
-    ("cadent", RGBColor(214, 39, 40)),              // red
-    ("cadent_additive", RGBColor(227, 119, 194)),   // pink
-    ("cadent_fixed_trust", RGBColor(255, 127, 14)), // orange
-    ("cadent_ad_only", RGBColor(148, 103, 189)),    // purple
-    ("cadent_pd_only", RGBColor(140, 86, 75)),      // brown
-];
-
-/// Colours for other methods, picked by a stable hash of the name.
+/// Colours for methods outside the method table (e.g. a method written in
+/// Python and recorded with `cadent.Recorder`), picked by a stable hash of
+/// the name; none of them is a table method's colour.
 const EXTRA_COLORS: [RGBColor; 3] = [
-    RGBColor(0, 0, 0),
-    RGBColor(255, 187, 120),
-    RGBColor(174, 199, 232),
+    RGBColor(199, 199, 199),
+    RGBColor(158, 218, 229),
+    RGBColor(247, 182, 210),
 ];
 
-/// The colour of a method.
+/// The colour of a method: its method-table row's (the same method has the
+/// same colour in every figure), else one of [`EXTRA_COLORS`].
 pub fn method_color(name: &str) -> RGBColor {
-    match METHOD_COLORS.iter().find(|(n, _)| *n == name) {
-        Some((_, c)) => *c,
+    match crate::method::info(name) {
+        Some(m) => {
+            let (r, g, b) = m.color;
+            RGBColor(r, g, b)
+        }
         None => EXTRA_COLORS[(fnv1a(name) % EXTRA_COLORS.len() as u64) as usize],
     }
 }

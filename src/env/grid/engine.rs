@@ -233,6 +233,11 @@ impl<G: Game> GridEnv<G> {
         &self.map
     }
 
+    /// The map, shared.
+    pub(crate) fn shared_map(&self) -> Arc<Map> {
+        self.map.clone()
+    }
+
     /// The game rules.
     pub fn game(&self) -> &G {
         &self.game

@@ -14,6 +14,7 @@
 
 pub mod engine;
 pub mod map;
+pub mod space;
 
 pub use engine::{Game, GridEnv, Params, ACTIONS, INTERACT, NOOP};
 
@@ -67,6 +68,10 @@ impl<G: Game> BuildEnv for GridEnv<G> {
 
     fn build(&self) -> Box<dyn Env> {
         Box::new(self.clone())
+    }
+
+    fn state_space(&self) -> Option<Box<dyn crate::spaces::StateSpace>> {
+        space::GridStateSpace::new(self).map(|s| Box::new(s) as Box<dyn crate::spaces::StateSpace>)
     }
 }
 

@@ -444,6 +444,10 @@ impl BuildEnv for Params {
         LABELS.iter().map(|s| s.to_string()).collect()
     }
 
+    fn state_space(&self) -> Option<Box<dyn crate::spaces::StateSpace>> {
+        Some(Box::new(self.discretizer.clone()))
+    }
+
     fn build(&self) -> Box<dyn Env> {
         Box::new(WarehouseRobotics::new(self.clone()))
     }
