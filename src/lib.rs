@@ -5,6 +5,7 @@
 //! Experience-gated Transfer).
 
 pub mod analysis;
+pub mod cli;
 pub mod config;
 pub mod dfa;
 pub mod discretize;

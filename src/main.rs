@@ -1,6 +1,5 @@
-//! The `cadent` binary: see `cadent --help`.
-
-mod cli;
+//! The `cadent` binary: see `cadent --help` (the command line is
+//! [`cadent::cli`], which the Python package's `cadent` command runs too).
 
 fn main() -> std::process::ExitCode {
     // SAFETY: called first, before any thread exists; restores the default
@@ -10,5 +9,5 @@ fn main() -> std::process::ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
-    cli::main()
+    cadent::cli::main()
 }

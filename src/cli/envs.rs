@@ -1,10 +1,10 @@
 //! `cadent envs` and `cadent dfa`: what the environments are.
 
 use super::options::EnvArgs;
+use crate::config::EnvConfig;
+use crate::env::{EnvKind, Variant};
+use crate::method::table;
 use anyhow::Result;
-use cadent::config::EnvConfig;
-use cadent::env::{EnvKind, Variant};
-use cadent::method::table;
 use clap::{Args, ValueEnum};
 
 #[derive(Args, Debug)]
@@ -121,7 +121,7 @@ fn list() -> Result<()> {
         "MAX_STEPS",
     ];
     let mut rows: Vec<[String; 9]> = Vec::new();
-    for name in cadent::env::registry::env_names() {
+    for name in crate::env::registry::env_names() {
         let cfg = EnvConfig::load(name, &[])?;
         for v in Variant::ALL {
             let env = cfg.build(v)?;

@@ -2,12 +2,12 @@
 
 use super::input_error;
 use super::options::{EnvArgs, RunOpts};
+use crate::config::EnvConfig;
+use crate::env::Variant;
+use crate::learn::Method;
+use crate::orchestrate::runner::{self, ObtainedTeacher, RunRequest, TeacherRequest};
+use crate::store::Layout;
 use anyhow::{Context, Result};
-use cadent::config::EnvConfig;
-use cadent::env::Variant;
-use cadent::learn::Method;
-use cadent::orchestrate::runner::{self, ObtainedTeacher, RunRequest, TeacherRequest};
-use cadent::store::Layout;
 use clap::Args;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
@@ -86,19 +86,19 @@ fn write_layouts(cfg: &EnvConfig, layout: &Layout) -> Result<()> {
         let title = format!("{} — {} variant ({})", cfg.name(), v, env.spec().size);
         for ext in ["svg", "png"] {
             let p = dir.join(format!("layout-{}.{ext}", v.name()));
-            cadent::plot::render::render_scene(&scene, &[], &title, &p)?;
+            crate::plot::render::render_scene(&scene, &[], &title, &p)?;
         }
     }
     Ok(())
 }
 
 fn report(dir: &Path, figures: bool) -> Result<()> {
-    let opts = cadent::orchestrate::report::ReportOptions {
+    let opts = crate::orchestrate::report::ReportOptions {
         figures,
         ..Default::default()
     };
     let r =
-        cadent::orchestrate::report::write_report_with(dir, &opts).context("writing the report")?;
+        crate::orchestrate::report::write_report_with(dir, &opts).context("writing the report")?;
     println!(
         "report: {} files, summary in {}",
         r.files.len(),
@@ -115,7 +115,7 @@ fn teachers(
 ) -> Result<Vec<ObtainedTeacher>> {
     let pool = run.pool()?;
     println!("teachers: {} environment(s)…", cfgs.len());
-    let out: Vec<cadent::Result<ObtainedTeacher>> = pool.install(|| {
+    let out: Vec<crate::Result<ObtainedTeacher>> = pool.install(|| {
         cfgs.par_iter()
             .map(|c| runner::obtain_teacher(c, layout, TeacherRequest::default(), true))
             .collect()
@@ -255,7 +255,7 @@ pub fn plot(a: PlotArgs) -> Result<()> {
 
 pub fn merge(a: MergeArgs) -> Result<()> {
     super::options::check_out_dir("--out", &a.out)?;
-    let m = cadent::orchestrate::merge::merge(&a.out, &a.shards, !a.no_figures)?;
+    let m = crate::orchestrate::merge::merge(&a.out, &a.shards, !a.no_figures)?;
     println!(
         "merged {} shard(s) into {}: {} files copied, {} found in several shards (identical); {} report files written",
         a.shards.len(),

@@ -9,8 +9,8 @@ mod run;
 mod sweep;
 mod tune;
 
+use crate::Error;
 use anyhow::Result;
-use cadent::Error;
 use clap::{Parser, Subcommand};
 
 /// cadent: a physics-backed transfer-learning benchmark and the reference
@@ -55,9 +55,25 @@ pub enum Command {
     Sweep(sweep::SweepArgs),
 }
 
-/// Parses the command line and runs it.
+/// Parses the process's command line and runs it.
 pub fn main() -> std::process::ExitCode {
-    let cli = Cli::parse();
+    main_with(std::env::args_os())
+}
+
+/// Parses `args` (the program name first) and runs the command: what the
+/// `cadent` binary and the Python package's `cadent` command both do.
+pub fn main_with<I, T>(args: I) -> std::process::ExitCode
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    let cli = match Cli::try_parse_from(args) {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = e.print();
+            return std::process::ExitCode::from(e.exit_code().clamp(0, 255) as u8);
+        }
+    };
     match dispatch(cli) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {

@@ -1,12 +1,12 @@
 //! Option groups shared by several commands (flattened into each), so a flag
 //! means the same thing, with the same check, everywhere.
 
+use crate::config::EnvConfig;
+use crate::method::{table, Method};
+use crate::orchestrate::runner::{RunRequest, TeacherRequest};
+use crate::orchestrate::shard::Shard;
+use crate::orchestrate::tune::TUNE_SEED_BASE;
 use anyhow::Result;
-use cadent::config::EnvConfig;
-use cadent::method::{table, Method};
-use cadent::orchestrate::runner::{RunRequest, TeacherRequest};
-use cadent::orchestrate::shard::Shard;
-use cadent::orchestrate::tune::TUNE_SEED_BASE;
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::Args;
 use std::path::{Path, PathBuf};

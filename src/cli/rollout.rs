@@ -2,11 +2,11 @@
 
 use super::input_error;
 use super::options::EnvArgs;
+use crate::config::EnvConfig;
+use crate::env::Variant;
+use crate::learn::episode::{derive_seed, product_reset, product_step, streams};
+use crate::store::{self, Layout, QTableFile};
 use anyhow::{Context, Result};
-use cadent::config::EnvConfig;
-use cadent::env::Variant;
-use cadent::learn::episode::{derive_seed, product_reset, product_step, streams};
-use cadent::store::{self, Layout, QTableFile};
 use clap::{Args, ValueEnum};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -57,18 +57,18 @@ pub struct RolloutArgs {
 enum Actor {
     List(Vec<usize>),
     Random(ChaCha8Rng),
-    Greedy(cadent::learn::QTable, ChaCha8Rng),
-    Distilled(cadent::learn::TeacherKnowledge, ChaCha8Rng),
+    Greedy(crate::learn::QTable, ChaCha8Rng),
+    Distilled(crate::learn::TeacherKnowledge, ChaCha8Rng),
 }
 
 /// One step of a played episode.
 pub struct Row {
     pub t: u64,
     pub action: usize,
-    pub obs: cadent::Obs,
+    pub obs: crate::Obs,
     pub s: usize,
     pub reward: f64,
-    pub labels: cadent::Labels,
+    pub labels: crate::Labels,
     pub q: usize,
     pub terminated: bool,
     pub truncated: bool,
@@ -78,7 +78,7 @@ pub struct Row {
 fn actor(
     cfg: &EnvConfig,
     variant: Variant,
-    spec: &cadent::env::EnvSpec,
+    spec: &crate::env::EnvSpec,
     seed: u64,
     actions: Option<&Vec<usize>>,
     policy: Policy,
@@ -113,8 +113,8 @@ fn actor(
                     "no teacher at {}; train one with `cadent teacher {}` (or pass --results DIR)",
                     path.display(),
                     match &cfg.origin {
-                        cadent::config::Origin::Builtin(n) => n.to_string(),
-                        cadent::config::Origin::Path(p) => p.display().to_string(),
+                        crate::config::Origin::Builtin(n) => n.to_string(),
+                        crate::config::Origin::Path(p) => p.display().to_string(),
                     }
                 ))
             })?;
@@ -129,7 +129,7 @@ fn actor(
                     let qp = layout.teacher_q(cfg.name());
                     let bytes =
                         std::fs::read(&qp).with_context(|| format!("reading {}", qp.display()))?;
-                    if cadent::store::sha256_hex(&bytes) != t.q_sha256 {
+                    if crate::store::sha256_hex(&bytes) != t.q_sha256 {
                         return Err(input_error(format!(
                             "{} does not belong to {} (an interrupted save?); train the teacher again with `cadent teacher`",
                             qp.display(),
@@ -149,11 +149,11 @@ fn actor(
 /// Plays one episode (at most `limit` steps, or the action list's length).
 fn play(
     cfg: &EnvConfig,
-    env: &mut dyn cadent::Env,
+    env: &mut dyn crate::Env,
     seed: u64,
     mut actor: Actor,
     limit: Option<u64>,
-) -> Result<(cadent::Obs, Vec<Row>)> {
+) -> Result<(crate::Obs, Vec<Row>)> {
     let spec = env.spec().clone();
     let limit = limit.unwrap_or(match &actor {
         Actor::List(l) => l.len() as u64,
@@ -269,7 +269,7 @@ pub struct RenderArgs {
 
 pub fn render(a: RenderArgs) -> Result<()> {
     super::options::check_out_file("--out", &a.out)?;
-    cadent::plot::render::ImageFormat::from_path(&a.out)?;
+    crate::plot::render::ImageFormat::from_path(&a.out)?;
     let cfg = a.env.load(&[])?;
     let variant = variant_of(a.variant);
     let mut env = cfg.build(variant)?;
@@ -294,7 +294,7 @@ pub fn render(a: RenderArgs) -> Result<()> {
             .to_lowercase(),
         );
     }
-    cadent::plot::render::render_scene(&scene, &path, &title, &a.out)?;
+    crate::plot::render::render_scene(&scene, &path, &title, &a.out)?;
     println!("wrote {}", a.out.display());
     Ok(())
 }

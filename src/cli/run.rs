@@ -1,13 +1,13 @@
 //! `cadent teacher` and `cadent run`.
 
 use super::options::{dedup, method_parser, EnvArgs, RunOpts, TeacherOpts};
+use crate::config::EnvConfig;
+use crate::learn::teacher::describe_knowledge;
+use crate::learn::TeacherArtifact;
+use crate::method::Method;
+use crate::orchestrate::runner::{self, RunReport, RunRequest, TeacherRequest};
+use crate::store::Layout;
 use anyhow::{Context, Result};
-use cadent::config::EnvConfig;
-use cadent::learn::teacher::describe_knowledge;
-use cadent::learn::TeacherArtifact;
-use cadent::method::Method;
-use cadent::orchestrate::runner::{self, RunReport, RunRequest, TeacherRequest};
-use cadent::store::Layout;
 use clap::Args;
 use std::path::PathBuf;
 

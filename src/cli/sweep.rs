@@ -1,11 +1,11 @@
-//! `cadent sweep`: transfer gain against a target parameter (see `cadent::orchestrate::sweep`).
+//! `cadent sweep`: transfer gain against a target parameter (see `crate::orchestrate::sweep`).
 
 use super::input_error;
 use super::options::{dedup, method_parser, EnvArgs, RunOpts};
+use crate::method::Method;
+use crate::orchestrate::runner::{self, TeacherRequest};
+use crate::store::Layout;
 use anyhow::Result;
-use cadent::method::Method;
-use cadent::orchestrate::runner::{self, TeacherRequest};
-use cadent::store::Layout;
 use clap::Args;
 
 #[derive(Args, Debug)]
@@ -32,7 +32,7 @@ pub struct SweepArgs {
 pub fn run(a: SweepArgs) -> Result<()> {
     a.run.check_out()?;
     let overrides = a.env.overrides(&a.run.episodes_override());
-    let cfg = cadent::EnvConfig::load(&a.env.env, &overrides)?;
+    let cfg = crate::EnvConfig::load(&a.env.env, &overrides)?;
     let mut methods = if a.methods.is_empty() {
         vec![Method::Cadent, Method::Ad, Method::Pd]
     } else {
@@ -47,20 +47,20 @@ pub fn run(a: SweepArgs) -> Result<()> {
     let layout = Layout::new(&a.run.out);
     let teacher = runner::ensure_teacher(&cfg, &layout, TeacherRequest::default(), false)?;
     let req = a.run.request();
-    let plan = cadent::orchestrate::sweep::SweepPlan {
+    let plan = crate::orchestrate::sweep::SweepPlan {
         key: a.param.clone(),
         values: a.values.clone(),
         methods,
         seeds: a.run.seed_list(),
     };
     let Some(report) =
-        cadent::orchestrate::sweep::sweep(&cfg, &overrides, &plan, &layout, &teacher, &req)?
+        crate::orchestrate::sweep::sweep(&cfg, &overrides, &plan, &layout, &teacher, &req)?
     else {
         println!("{}", a.run.shard_note().expect("sharded"));
         return Ok(());
     };
-    let files = cadent::orchestrate::sweep::write_outputs(&report, &layout)?;
-    print!("{}", cadent::orchestrate::sweep::table(&report));
+    let files = crate::orchestrate::sweep::write_outputs(&report, &layout)?;
+    print!("{}", crate::orchestrate::sweep::table(&report));
     for f in files {
         println!("wrote {}", f.display());
     }

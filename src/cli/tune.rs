@@ -1,12 +1,12 @@
-//! `cadent tune`: equal-budget hyperparameter search (see `cadent::orchestrate::tune`).
+//! `cadent tune`: equal-budget hyperparameter search (see `crate::orchestrate::tune`).
 
 use super::input_error;
 use super::options::{method_parser, positive, EnvArgs, RunOpts};
+use crate::method::Method;
+use crate::orchestrate::runner::{self, TeacherRequest};
+use crate::orchestrate::tune::{self, TuneOptions};
+use crate::store::Layout;
 use anyhow::Result;
-use cadent::method::Method;
-use cadent::orchestrate::runner::{self, TeacherRequest};
-use cadent::orchestrate::tune::{self, TuneOptions};
-use cadent::store::Layout;
 use clap::Args;
 
 #[derive(Args, Debug)]
