@@ -117,7 +117,9 @@ pub struct RunManifest {
     pub format: String,
     pub crate_version: String,
     pub env: String,
-    pub method: Method,
+    /// The method's name: a row of the method table, or, for an
+    /// [`ExternalRun`], a method written elsewhere (e.g. in Python).
+    pub method: String,
     pub seed: u64,
     pub episodes: u64,
     /// Identity of the run: hash of (resolved configuration, method, seed, teacher).
@@ -136,6 +138,19 @@ pub struct RunManifest {
     pub diagnostics: RunDiagnostics,
     /// The fully resolved environment file.
     pub config: EnvFile,
+    /// Present when the run was not made by cadent's own learner but
+    /// recorded from outside (`cadent.Recorder` in Python): what made it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub external: Option<ExternalRun>,
+}
+
+/// What recorded an external run, and its own configuration.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ExternalRun {
+    /// The recorder (`cadent.Recorder` and its package version).
+    pub recorder: String,
+    /// The configuration the method's author gave, verbatim.
+    pub config: serde_json::Value,
 }
 
 /// Which teacher a run used.

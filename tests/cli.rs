@@ -68,7 +68,7 @@ fn run_writes_csv_and_manifest_for_every_method() {
             let man: RunManifest =
                 serde_json::from_str(&std::fs::read_to_string(csv.with_extension("json")).unwrap())
                     .unwrap();
-            assert_eq!(man.method, m);
+            assert_eq!(man.method, m.name());
             assert_eq!(man.seed, seed);
             assert_eq!(man.config.learning.episodes, 15);
             assert_eq!(man.teacher.is_some(), m.needs_teacher());

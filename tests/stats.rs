@@ -228,7 +228,7 @@ fn manifest(env: &str, method: &str, seed: u64, csv: &str, d: RunDiagnostics) ->
         format: "cadent-run/1".into(),
         crate_version: env!("CARGO_PKG_VERSION").into(),
         env: env.into(),
-        method: Method::from_name(method).unwrap(),
+        method: Method::from_name(method).unwrap().name().to_string(),
         seed,
         episodes: csv.lines().count().saturating_sub(1) as u64,
         run_hash: "test".into(),
@@ -239,6 +239,7 @@ fn manifest(env: &str, method: &str, seed: u64, csv: &str, d: RunDiagnostics) ->
         wall_time_s: 0.0,
         diagnostics: d,
         config: cadent::EnvConfig::load("dungeon_quest", &[]).unwrap().file,
+        external: None,
     }
 }
 
@@ -694,7 +695,7 @@ fn reads_what_the_runner_writes() {
     assert_eq!(cadent.mean_trust[19], Some(0.1 + 19.0 / 40.0));
     assert_eq!(env.methods["no_transfer"][0].mean_trust[0], None);
     let m = cadent.manifest.as_ref().unwrap();
-    assert_eq!(m.method, Method::Cadent);
+    assert_eq!(m.method, "cadent");
     assert!(m.diagnostics.q_out_of_range);
     assert_eq!(m.diagnostics.q_allowed, (-30.0, 103.0));
     assert_eq!(m.diagnostics.teacher_dominated_share, 0.4);

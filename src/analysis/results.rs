@@ -501,7 +501,7 @@ fn check_manifest(m: &RunManifest, path: &Path, env: &str, method: &str, seed: u
     if m.seed != seed {
         return mismatch("seed", m.seed.to_string(), format!("seed-{seed}"));
     }
-    if m.method.name() != method {
+    if m.method != method {
         return mismatch(
             "method",
             format!("`{}`", m.method),

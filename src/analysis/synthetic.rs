@@ -182,7 +182,7 @@ fn manifest(
         format: "cadent-run/1".into(),
         crate_version: env!("CARGO_PKG_VERSION").into(),
         env: spec.env.clone(),
-        method,
+        method: method.name().to_string(),
         seed,
         episodes: rows.len() as u64,
         run_hash: hash_json(&(&config_hash, method, seed)),
@@ -208,6 +208,7 @@ fn manifest(
             counterfactual_updates: 0,
         },
         config: config.clone(),
+        external: None,
     }
 }
 

@@ -517,7 +517,7 @@ fn run_job(job: &Job, trace: Option<PathBuf>, pb: &ProgressBar) -> Result<RunRep
         format: "cadent-run/1".into(),
         crate_version: env!("CARGO_PKG_VERSION").into(),
         env: env.clone(),
-        method: job.method,
+        method: job.method.name().to_string(),
         seed: job.seed,
         episodes,
         run_hash: job.hash.clone(),
@@ -528,6 +528,7 @@ fn run_job(job: &Job, trace: Option<PathBuf>, pb: &ProgressBar) -> Result<RunRep
         wall_time_s: start.elapsed().as_secs_f64(),
         diagnostics: out.diagnostics,
         config: cfg.file.clone(),
+        external: None,
     };
     let layout = &job.layout;
     atomic_write(&layout.run_csv(&env, job.method, job.seed), csv.as_bytes())?;
