@@ -186,6 +186,7 @@ fn run(method: &str, seed: u64, returns: &[f64], steps: &[u64]) -> RunData {
         intrinsic_return: vec![0.0; returns.len()],
         mean_trust: vec![None; returns.len()],
         manifest: None,
+        eval: None,
     }
 }
 

@@ -184,7 +184,28 @@ pub struct MethodSummary {
     pub mean_return: MeanSe,
     /// Gate telemetry over the seeds whose manifests carry it (gated methods).
     pub gate: Option<GateSummary>,
+    /// The greedy evaluations (runs with `learning.eval_every > 0`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub greedy: Option<GreedySummary>,
     pub curves: MethodCurves,
+}
+
+/// A method's greedy evaluations (ε = 0, no updates, not training samples):
+/// mean ± SE over seeds at the evaluation points every seed has.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GreedySummary {
+    /// Seeds with evaluations.
+    pub seeds: usize,
+    /// Training episodes before each evaluation.
+    pub episodes: Vec<u64>,
+    /// Training steps before each evaluation, mean over seeds.
+    pub cumulative_steps: Vec<f64>,
+    pub return_mean: Vec<f64>,
+    pub return_se: Vec<f64>,
+    pub success_mean: Vec<f64>,
+    /// Greedy return before any training (`None` without an evaluation at
+    /// episode 0): the basis of the jumpstart when present.
+    pub initial_return: Option<MeanSe>,
 }
 
 /// The trust gate's telemetry of one method, mean ± SE over seeds
@@ -291,6 +312,9 @@ pub(super) struct Prepared {
     pub(super) final_return: Vec<f64>,
     pub(super) final_steps: Vec<f64>,
     pub(super) segment: usize,
+    /// Greedy return before any training per seed, when every seed was
+    /// evaluated at episode 0 (the jumpstart's basis, [`super::compare`]).
+    pub(super) greedy_initial: Option<Vec<f64>>,
 }
 
 impl Prepared {
@@ -349,7 +373,18 @@ pub(super) fn prepare(
         })
         .collect();
     let steps_f = |r: &RunData| r.steps.iter().map(|&s| s as f64).collect::<Vec<_>>();
+    let greedy_initial = runs
+        .iter()
+        .map(|r| {
+            r.eval
+                .as_ref()
+                .and_then(|e| e.first())
+                .filter(|e| e.episode == 0)
+                .map(|e| e.ret)
+        })
+        .collect::<Option<Vec<f64>>>();
     Prepared {
+        greedy_initial,
         initial: runs
             .iter()
             .map(|r| stats::initial_mean(&r.returns, cfg.segment_fraction))
@@ -578,6 +613,46 @@ fn grid_curve(p: &Prepared, grid: &[u64]) -> (Vec<Option<f64>>, Vec<Option<f64>>
     (grid_mean, grid_se)
 }
 
+/// The greedy evaluations of a method at the points every evaluated seed has.
+fn greedy_summary(p: &Prepared) -> Option<GreedySummary> {
+    let evals: Vec<&Vec<crate::learn::student::EvalRow>> =
+        p.runs.iter().filter_map(|r| r.eval.as_ref()).collect();
+    let first = evals.first()?;
+    let episodes: Vec<u64> = first
+        .iter()
+        .map(|e| e.episode)
+        .filter(|ep| evals.iter().all(|e| e.iter().any(|r| r.episode == *ep)))
+        .collect();
+    if episodes.is_empty() {
+        return None;
+    }
+    let at = |ep: u64, f: fn(&crate::learn::student::EvalRow) -> f64| -> Vec<f64> {
+        evals
+            .iter()
+            .map(|e| f(e.iter().find(|r| r.episode == ep).expect("common point")))
+            .collect()
+    };
+    let mut out = GreedySummary {
+        seeds: evals.len(),
+        episodes: episodes.clone(),
+        cumulative_steps: Vec::new(),
+        return_mean: Vec::new(),
+        return_se: Vec::new(),
+        success_mean: Vec::new(),
+        initial_return: p.greedy_initial.as_ref().map(|g| MeanSe::of(g)),
+    };
+    for &ep in &episodes {
+        let r = MeanSe::of(&at(ep, |e| e.ret));
+        out.cumulative_steps
+            .push(stats::mean(&at(ep, |e| e.cumulative_steps as f64)));
+        out.return_mean.push(r.mean);
+        out.return_se.push(r.se);
+        out.success_mean
+            .push(stats::mean(&at(ep, |e| e.success_rate)));
+    }
+    Some(out)
+}
+
 /// What the manifests of a method's runs say about its Q-tables and gate.
 struct ManifestFacts {
     q_max_abs: Option<f64>,
@@ -683,6 +758,7 @@ pub(super) fn summarize_method(
                 .collect::<Vec<_>>(),
         ),
         gate: facts.gate,
+        greedy: greedy_summary(p),
         curves,
     }
 }

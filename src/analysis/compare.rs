@@ -9,7 +9,9 @@
 //!   and crossings recomputed, and a censored curve counts at its end (the
 //!   number of resamples where M, B or both were censored is reported;
 //!   resamples where both are censored have no ratio and are left out).
-//! - **Jumpstart** = initial(M) − initial(B); **asymptotic gain** =
+//! - **Jumpstart** = initial(M) − initial(B), of the greedy return before
+//!   any training when both were evaluated greedily (`learning.eval_every`),
+//!   else of the training return's initial segment; **asymptotic gain** =
 //!   final(M) − final(B); **steps-per-episode reduction** =
 //!   `1 − final_steps(M) / final_steps(B)`; all with intervals from the same
 //!   resamples. The transfer metrics are reported for every method against
@@ -49,8 +51,14 @@ pub struct Comparison {
     pub resamples_both_censored: usize,
     /// `1 − final_steps(M) / final_steps(B)`.
     pub steps_per_episode_reduction: Option<Interval>,
-    /// `initial(M) − initial(B)`.
+    /// `initial(M) − initial(B)`: of the greedy return before any training
+    /// when both methods were evaluated greedily ([`Comparison::jumpstart_greedy`]),
+    /// else of the mean training return over the first episodes.
     pub jumpstart: Option<Interval>,
+    /// The jumpstart compares greedy evaluations before training (the
+    /// training return cannot show one while ε ≈ 1).
+    #[serde(default)]
+    pub jumpstart_greedy: bool,
     /// `final(M) − final(B)`.
     pub asymptotic_gain: Option<Interval>,
 }
@@ -153,7 +161,7 @@ fn ratio_stats(
 }
 
 /// All metrics of M against B with one shared set of bootstrap resamples.
-fn compare(
+pub(super) fn compare(
     env: &str,
     m: &Prepared,
     b: &Prepared,
@@ -184,7 +192,11 @@ fn compare(
         let d = mean_of(&b.final_steps, ib);
         (d > 0.0).then(|| 1.0 - mean_of(&m.final_steps, im) / d)
     });
-    let jumpstart = interval(&|im, ib| Some(mean_of(&m.initial, im) - mean_of(&b.initial, ib)));
+    let greedy = m.greedy_initial.as_ref().zip(b.greedy_initial.as_ref());
+    let jumpstart = match greedy {
+        Some((gm, gb)) => interval(&|im, ib| Some(mean_of(gm, im) - mean_of(gb, ib))),
+        None => interval(&|im, ib| Some(mean_of(&m.initial, im) - mean_of(&b.initial, ib))),
+    };
     let asymptotic_gain =
         interval(&|im, ib| Some(mean_of(&m.final_return, im) - mean_of(&b.final_return, ib)));
 
@@ -201,6 +213,7 @@ fn compare(
         resamples_both_censored: r.censored_both,
         steps_per_episode_reduction,
         jumpstart,
+        jumpstart_greedy: greedy.is_some(),
         asymptotic_gain,
     }
 }

@@ -5,7 +5,7 @@
 //! `summary.json` and the figures, is [`crate::orchestrate::report`].
 
 use super::stats::{Crossing, Interval, MeanSe};
-use super::summary::{seeds_text, ClaimUnit, EnvSummary, StatsConfig};
+use super::summary::{seeds_text, ClaimUnit, Comparison, EnvSummary, StatsConfig};
 use crate::method::table::{self as methods, is_ablation};
 use std::fmt::Write as _;
 
@@ -74,13 +74,14 @@ fn crossing(c: &Option<Crossing>) -> String {
     }
 }
 
-const FIGURES: [(&str, &str); 6] = [
+const FIGURES: [(&str, &str); 7] = [
     ("reward_per_episode", "Reward per episode"),
     ("steps_per_episode", "Steps per episode"),
     ("reward_per_cumulative_steps", "Reward per cumulative steps"),
     ("ablation", "Ablation"),
     ("trust_per_episode", "Mean trust per episode"),
     ("trust_by_td_error", "Trust against TD error"),
+    ("greedy_return", "Greedy return against training samples"),
 ];
 
 /// The text of `summary.md`; `dfa` has one entry per summary (`None`
@@ -94,6 +95,7 @@ pub fn markdown(summaries: &[EnvSummary], dfa: &[Option<DfaStatus>], figures: bo
         "Computed by cadent {version} from the run CSVs alone; `cadent plot DIR` recomputes this file, every `<env>/summary.json` and every figure. Definitions are at the end.\n"
     );
     claims_section(&mut s, summaries);
+    strongest_section(&mut s, summaries);
     flagged_section(&mut s, summaries);
     if figures && summaries.len() >= 2 {
         let _ = writeln!(
@@ -163,6 +165,62 @@ fn claims_section(s: &mut String, summaries: &[EnvSummary]) {
     let _ = writeln!(s);
 }
 
+/// The best transfer method against the strongest baseline, per environment.
+fn strongest_section(s: &mut String, summaries: &[EnvSummary]) {
+    if summaries.iter().all(|e| e.strongest_baseline.is_none()) {
+        return;
+    }
+    let _ = writeln!(
+        s,
+        "## The best transfer method against the strongest baseline
+"
+    );
+    let _ = writeln!(
+        s,
+        "Per environment, the baseline (`no_transfer`, `crm`, `ad`, `ad_blend`, `ad_potential`, `pd`) with the fewest steps to threshold against the transfer method (`cadent`, its extensions and the mapped methods) with the fewest: the comparison behind \"40–60% fewer samples than the strongest baseline\". Ratio < 1: fewer samples; ≤ / ≥ mark a bound (the baseline / the method never reached the threshold on the full data); 95% bootstrap intervals over seeds.\n"
+    );
+    let _ = writeln!(
+        s,
+        "| Environment | Best transfer method | Strongest baseline | Steps to thr. (method / baseline) | Sample-efficiency ratio | Fewer samples | Jumpstart | Asymptotic gain |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
+    for e in summaries {
+        let Some(b) = &e.strongest_baseline else {
+            let _ = writeln!(s, "| {} | — | — | — | — | — | — | — |", e.env);
+            continue;
+        };
+        let c = &b.comparison;
+        let steps = |name: &str| crossing(&e.method(name).and_then(|m| m.steps_to_threshold));
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} / {} | {} | {} | {} | {} |",
+            e.env,
+            methods::display_name(&b.best_transfer),
+            methods::display_name(&b.strongest_baseline),
+            steps(&b.best_transfer),
+            steps(&b.strongest_baseline),
+            ratio_text(c),
+            interval(&c.fewer_samples, pct),
+            interval(&c.jumpstart, signed),
+            interval(&c.asymptotic_gain, signed),
+        );
+    }
+    let _ = writeln!(s);
+}
+
+/// A sample-efficiency ratio with its bound marker.
+fn ratio_text(c: &Comparison) -> String {
+    match (
+        &c.sample_efficiency_ratio,
+        c.method_censored,
+        c.baseline_censored,
+    ) {
+        (Some(_), true, false) => format!("≥ {}", interval(&c.sample_efficiency_ratio, num)),
+        (Some(_), false, true) => format!("≤ {}", interval(&c.sample_efficiency_ratio, num)),
+        _ => interval(&c.sample_efficiency_ratio, num),
+    }
+}
+
 /// Q-tables out of range, up front: they must not go unnoticed.
 fn flagged_section(s: &mut String, summaries: &[EnvSummary]) {
     let flagged: Vec<(&str, &str, &[u64], usize)> = summaries
@@ -220,6 +278,7 @@ fn env_section(s: &mut String, e: &EnvSummary, dfa: Option<&DfaStatus>, figures:
     }
     methods_table(s, e);
     gate_table(s, e);
+    greedy_table(s, e);
     comparisons_table(s, e);
     if figures {
         figure_links(s, e, dfa);
@@ -377,6 +436,48 @@ fn gate_table(s: &mut String, e: &EnvSummary) {
     let _ = writeln!(s);
 }
 
+/// The greedy evaluations per method (runs with `learning.eval_every`).
+fn greedy_table(s: &mut String, e: &EnvSummary) {
+    if e.methods.iter().all(|m| m.greedy.is_none()) {
+        return;
+    }
+    let reference = methods::role_name(methods::Role::Reference);
+    let _ = writeln!(
+        s,
+        "Greedy evaluations (ε = 0, no updates, their own episode starts; not training samples). Jumpstart: greedy return before any training minus `{reference}`'s, 95% interval.\n"
+    );
+    let _ = writeln!(
+        s,
+        "| Method | Greedy return before training | Jumpstart vs {} | Greedy return, last evaluation | Greedy success, last evaluation | Evaluations |",
+        methods::display_name(reference)
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|");
+    for m in &e.methods {
+        let Some(g) = &m.greedy else { continue };
+        let last = g.return_mean.len() - 1;
+        let js = if m.method == reference {
+            "—".to_string()
+        } else {
+            e.comparison(&m.method, reference)
+                .filter(|c| c.jumpstart_greedy)
+                .map_or("—".to_string(), |c| interval(&c.jumpstart, signed))
+        };
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} ± {} | {} | {} × {} seeds |",
+            m.display,
+            g.initial_return.as_ref().map_or("—".to_string(), mean_se),
+            js,
+            num(g.return_mean[last]),
+            num(g.return_se[last]),
+            pct(g.success_mean[last]),
+            g.episodes.len(),
+            g.seeds
+        );
+    }
+    let _ = writeln!(s);
+}
+
 /// The table of comparisons (none without a reference or proposed method).
 fn comparisons_table(s: &mut String, e: &EnvSummary) {
     if e.comparisons.is_empty() {
@@ -388,20 +489,11 @@ fn comparisons_table(s: &mut String, e: &EnvSummary) {
     );
     let _ = writeln!(s, "|---|---|---|---|---|---|---|");
     for c in &e.comparisons {
-        let ratio = match (
-            &c.sample_efficiency_ratio,
-            c.method_censored,
-            c.baseline_censored,
-        ) {
-            (Some(_), true, false) => format!(
-                "≥ {} (method never reached)",
-                interval(&c.sample_efficiency_ratio, num)
-            ),
-            (Some(_), false, true) => format!(
-                "≤ {} (baseline never reached)",
-                interval(&c.sample_efficiency_ratio, num)
-            ),
-            _ => interval(&c.sample_efficiency_ratio, num),
+        let ratio = match (c.method_censored, c.baseline_censored) {
+            _ if c.sample_efficiency_ratio.is_none() => ratio_text(c),
+            (true, false) => format!("{} (method never reached)", ratio_text(c)),
+            (false, true) => format!("{} (baseline never reached)", ratio_text(c)),
+            _ => ratio_text(c),
         };
         let _ = writeln!(
             s,
@@ -486,7 +578,7 @@ fn definitions(s: &mut String, cfg: Option<&StatsConfig>) {
         ),
         "**Steps to threshold**: first cumulative environment step at which the mean over seeds of the smoothed return (value of the last finished episode) reaches T, on the steps every seed has run; a curve that never does is censored at its end. **Episodes to threshold**: first episode at which the mean smoothed return reaches T (Taylor & Stone's time to threshold).".to_string(),
         "**Sample-efficiency ratio** of M vs B: steps_to_threshold(M) / steps_to_threshold(B); below 1 means M needs fewer samples; **fewer samples** = 1 − ratio. A censored curve counts at its total steps (the ratio is then a bound); resamples where both are censored have no ratio.".to_string(),
-        "**Steps/episode reduction**: 1 − final steps per episode of M / of B. **Jumpstart**: initial(M) − initial(B). **Asymptotic gain**: final(M) − final(B).".to_string(),
+        "**Steps/episode reduction**: 1 − final steps per episode of M / of B. **Jumpstart**: initial(M) − initial(B), of the greedy return before any training when both were evaluated greedily (`learning.eval_every`; the training return cannot show a jumpstart while ε ≈ 1), else of the initial training segment. **Asymptotic gain**: final(M) − final(B).".to_string(),
         format!(
             "**Intervals**: {:.0}% percentile bootstrap over seeds: the seeds of M and of B are resampled with replacement ({} resamples, ChaCha8 seeded with {} XOR FNV-1a(\"env/M/B\")), all curves and statistics recomputed per resample. With few seeds (the paper uses 5) a percentile interval is narrower than the true uncertainty: read it as a lower bound on the spread.",
             c.confidence_level * 100.0,

@@ -8,6 +8,7 @@
 //! ```text
 //! DIR/<env>/<method>/seed-<n>.csv    one row per episode (header below)
 //! DIR/<env>/<method>/seed-<n>.json   the run's manifest (store::RunManifest), optional
+//! DIR/<env>/<method>/seed-<n>.eval.csv  greedy evaluations (learning.eval_every > 0), optional
 //! DIR/<env>/teacher.json             the teacher artifact (opaque; a few fields reported)
 //! DIR/<env>/dfa.dot                  the task automaton as Graphviz DOT
 //! ```
@@ -34,6 +35,11 @@
 //! manifests the report is still built from the CSVs alone; what only a
 //! manifest knows (the Q-range) is then reported as unknown.
 //!
+//! An evaluation CSV (`episode,cumulative_steps,return,success_rate,steps`,
+//! one row per greedy evaluation, [`crate::learn::student::EvalRow`]) must
+//! have increasing episodes, finite returns and rates in [0, 1]; rows past
+//! the episodes the statistics use are dropped.
+//!
 //! From `teacher.json`: `greedy_success`, `target_success`, `solved`,
 //! `episodes_trained` (all optional; the rest is opaque).
 //!
@@ -43,7 +49,7 @@
 //! averaged into a figure.
 
 use crate::error::{Error, Result};
-pub use crate::learn::student::{EpisodeRow, CSV_HEADER};
+pub use crate::learn::student::{EpisodeRow, EvalRow, CSV_HEADER};
 pub use crate::store::RunManifest;
 use std::collections::BTreeMap;
 use std::fs;
@@ -81,6 +87,8 @@ pub struct RunData {
     pub mean_trust: Vec<Option<f64>>,
     /// The manifest beside the CSV, if there is one.
     pub manifest: Option<RunManifest>,
+    /// The greedy evaluations beside it (`seed-<n>.eval.csv`), if any.
+    pub eval: Option<Vec<EvalRow>>,
 }
 
 impl RunData {
@@ -113,6 +121,12 @@ impl RunData {
             intrinsic_return: self.intrinsic_return[..n].to_vec(),
             mean_trust: self.mean_trust[..n].to_vec(),
             manifest: self.manifest.clone(),
+            eval: self.eval.as_ref().map(|e| {
+                e.iter()
+                    .filter(|r| r.episode as usize <= n)
+                    .cloned()
+                    .collect()
+            }),
         }
     }
 
@@ -136,6 +150,7 @@ impl RunData {
             intrinsic_return: Vec::with_capacity(rows.len()),
             mean_trust: Vec::with_capacity(rows.len()),
             manifest: None,
+            eval: None,
         };
         for r in rows {
             run.returns.push(r.ret);
@@ -221,6 +236,10 @@ pub fn load_env(dir: &Path) -> Result<EnvResults> {
         let mut runs = Vec::new();
         for (seed, csv) in seed_files(&mdir)? {
             let mut run = read_run_csv(&csv, &method, seed)?;
+            let eval_path = csv.with_extension("eval.csv");
+            if eval_path.is_file() {
+                run.eval = Some(read_eval_csv(&eval_path)?);
+            }
             let manifest_path = csv.with_extension("json");
             if manifest_path.is_file() {
                 let m = read_manifest(&manifest_path)?;
@@ -307,6 +326,32 @@ fn has_runs(env_dir: &Path) -> Result<bool> {
         }
     }
     Ok(false)
+}
+
+/// Reads a run's greedy-evaluation CSV (see the module doc).
+pub fn read_eval_csv(path: &Path) -> Result<Vec<EvalRow>> {
+    let file = path.display().to_string();
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_path(path)
+        .map_err(|e| csv_error(&file, e))?;
+    let mut rows: Vec<EvalRow> = Vec::new();
+    for (i, r) in reader.deserialize::<EvalRow>().enumerate() {
+        let r = r.map_err(|e| csv_error(&file, e))?;
+        let line = i + 2;
+        let bad = |what: &str| Error::Input(format!("{file}:{line}: {what}"));
+        if !r.ret.is_finite() || !r.steps.is_finite() || r.steps < 0.0 {
+            return Err(bad("return and steps must be finite (steps >= 0)"));
+        }
+        if !(0.0..=1.0).contains(&r.success_rate) {
+            return Err(bad("success_rate must be in [0, 1]"));
+        }
+        if rows.last().is_some_and(|p| p.episode >= r.episode) {
+            return Err(bad("episodes must increase from row to row"));
+        }
+        rows.push(r);
+    }
+    Ok(rows)
 }
 
 /// Reads one run CSV (see the module doc for the columns and checks).

@@ -42,8 +42,26 @@ pub struct EnvSummary {
     pub claims: Vec<ClaimCheck>,
     pub comparisons: Vec<Comparison>,
     pub methods: Vec<MethodSummary>,
+    /// The best transfer method against the strongest baseline, by steps
+    /// to threshold (`None` without the threshold or without either side).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub strongest_baseline: Option<StrongestBaseline>,
     /// Cumulative steps of the grid the `grid_*` curves are sampled on.
     pub grid: Vec<u64>,
+}
+
+/// The comparison a reader needs to judge "fewer samples than the strongest
+/// baseline": among the baselines (the reference and every `Baseline` row of
+/// the method table: `no_transfer`, `crm`, `ad`, `ad_blend`, `ad_potential`,
+/// `pd`) the one with the fewest steps to threshold, against the transfer
+/// method (`cadent`, its extensions and the mapped methods) with the fewest.
+/// A method that never reached the threshold ranks after every one that did.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StrongestBaseline {
+    pub best_transfer: String,
+    pub strongest_baseline: String,
+    /// `best_transfer` against `strongest_baseline`.
+    pub comparison: Comparison,
 }
 
 impl EnvSummary {
@@ -83,6 +101,14 @@ pub fn summarize_env(env: &EnvResults, cfg: &StatsConfig) -> Result<EnvSummary> 
         .collect();
     aggregate::method_warnings(&methods, &mut warnings);
     let comparisons = compare_all(&env.env, &prepared, threshold.value, cfg);
+    let strongest_baseline = strongest(
+        &env.env,
+        &prepared,
+        &methods,
+        &comparisons,
+        threshold.value,
+        cfg,
+    );
     let claims = check_claims(&methods, &comparisons, &threshold);
     let teacher = env.teacher.as_ref().map(TeacherInfo::from_json);
     if let Some(t) = teacher.as_ref().filter(|t| t.solved == Some(false)) {
@@ -110,6 +136,53 @@ pub fn summarize_env(env: &EnvResults, cfg: &StatsConfig) -> Result<EnvSummary> 
         claims,
         comparisons,
         methods,
+        strongest_baseline,
         grid,
+    })
+}
+
+/// [`StrongestBaseline`] of one environment.
+fn strongest(
+    env: &str,
+    prepared: &[Prepared],
+    methods: &[MethodSummary],
+    comparisons: &[Comparison],
+    threshold: Option<f64>,
+    cfg: &StatsConfig,
+) -> Option<StrongestBaseline> {
+    threshold?;
+    let rank = |m: &MethodSummary| {
+        m.steps_to_threshold
+            .map(|c| (c.is_censored(), c.steps()))
+            .unwrap_or((true, u64::MAX))
+    };
+    let best_of = |keep: fn(&methods::MethodInfo) -> bool| {
+        methods
+            .iter()
+            .filter(|m| methods::info(&m.method).is_some_and(keep))
+            .min_by_key(|m| rank(m))
+    };
+    let baseline = best_of(|i| i.is_comparison_baseline())?;
+    let transfer = best_of(|i| matches!(i.role, Role::Proposed | Role::Extension | Role::Mapped))?;
+    let comparison = match comparisons
+        .iter()
+        .find(|c| c.method == transfer.method && c.baseline == baseline.method)
+    {
+        Some(c) => c.clone(),
+        None => {
+            let find = |n: &str| prepared.iter().find(|p| p.name == n);
+            super::compare::compare(
+                env,
+                find(&transfer.method)?,
+                find(&baseline.method)?,
+                threshold,
+                cfg,
+            )
+        }
+    };
+    Some(StrongestBaseline {
+        best_transfer: transfer.method.clone(),
+        strongest_baseline: baseline.method.clone(),
+        comparison,
     })
 }

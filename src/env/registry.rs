@@ -48,6 +48,8 @@ pub const ENVIRONMENTS: &[Environment] = &[
         maps: &[
             map!("blind_craftsman_source.txt"),
             map!("blind_craftsman_target.txt"),
+            // The misleading-teacher study's source (docs/METHODS.md §12).
+            map!("blind_craftsman_source_swapped.txt"),
         ],
         parse: |ctx| factory(super::blind_craftsman::parse(ctx)),
         step_cost_ns: 60.0,
@@ -59,6 +61,8 @@ pub const ENVIRONMENTS: &[Environment] = &[
         maps: &[
             map!("dungeon_quest_source.txt"),
             map!("dungeon_quest_target.txt"),
+            // The misleading-teacher study's source (docs/METHODS.md §12).
+            map!("dungeon_quest_source_moved.txt"),
         ],
         parse: |ctx| factory(super::dungeon_quest::parse(ctx)),
         step_cost_ns: 60.0,
@@ -75,7 +79,12 @@ pub const ENVIRONMENTS: &[Environment] = &[
     Environment {
         name: "warehouse_robotics",
         file: include_str!("../../envs/warehouse_robotics.toml"),
-        maps: &[map!("warehouse_source.txt"), map!("warehouse_target.txt")],
+        maps: &[
+            map!("warehouse_source.txt"),
+            map!("warehouse_target.txt"),
+            // The misleading-teacher study's source (docs/METHODS.md §12).
+            map!("warehouse_source_mirrored.txt"),
+        ],
         parse: |ctx| factory(super::warehouse_robotics::parse(ctx)),
         step_cost_ns: 20000.0,
     },

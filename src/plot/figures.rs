@@ -9,6 +9,7 @@
 //! | `ablation` | CADENT and its three ablations: the three panels above, stacked |
 //! | `trust_per_episode` | smoothed mean trust ω per episode, methods that log it |
 //! | `trust_by_td_error` | mean trust ω (± SE over seeds) in half-decade bins of the TD error `\|δ\|`, gated methods: where the gate locks (docs/METHODS.md §8) |
+//! | `greedy_return` | greedy return (ε = 0, no updates) against the training steps taken before each evaluation, methods evaluated with `learning.eval_every`: where a jumpstart shows |
 //!
 //! With two or more environments, [`suite_figures`] also gives the paper's
 //! layout (Figures 5–7): `DIR/figures/{reward_per_episode, steps_per_episode,
@@ -41,6 +42,7 @@ enum Quantity {
     StepsPerEpisode,
     RewardPerCumulativeSteps,
     TrustPerEpisode,
+    GreedyReturn,
 }
 
 impl Quantity {
@@ -50,12 +52,14 @@ impl Quantity {
             Quantity::StepsPerEpisode => "Steps per episode",
             Quantity::RewardPerCumulativeSteps => "Reward per cumulative steps",
             Quantity::TrustPerEpisode => "Mean trust ω per episode",
+            Quantity::GreedyReturn => "Greedy return against training samples",
         }
     }
 
     fn x_label(self) -> &'static str {
         match self {
             Quantity::RewardPerCumulativeSteps => "Cumulative environment steps",
+            Quantity::GreedyReturn => "Training steps before the evaluation (mean over seeds)",
             _ => "Episode",
         }
     }
@@ -67,6 +71,7 @@ impl Quantity {
             }
             Quantity::StepsPerEpisode => "Steps per episode (smoothed)",
             Quantity::TrustPerEpisode => "Mean trust ω (smoothed)",
+            Quantity::GreedyReturn => "Greedy extrinsic return (not smoothed)",
         }
     }
 }
@@ -93,6 +98,15 @@ fn series(m: &MethodSummary, q: Quantity, grid: &[u64]) -> Option<Series> {
             .zip(&c.grid_return_smoothed_se)
             .filter_map(|((&x, m), s)| Some((x as f64, (*m)?, (*s)?)))
             .collect(),
+        Quantity::GreedyReturn => {
+            let g = m.greedy.as_ref()?;
+            g.cumulative_steps
+                .iter()
+                .zip(&g.return_mean)
+                .zip(&g.return_se)
+                .map(|((&x, &m), &s)| (x, m, s))
+                .collect()
+        }
     };
     method_series(m, points)
 }
@@ -111,7 +125,12 @@ fn method_series(m: &MethodSummary, points: Vec<(f64, f64, f64)>) -> Option<Seri
 
 fn panel(summary: &EnvSummary, methods: &[&MethodSummary], q: Quantity, title: &str) -> Panel {
     let hlines = match (q, summary.threshold.value) {
-        (Quantity::RewardPerEpisode | Quantity::RewardPerCumulativeSteps, Some(t)) => {
+        (
+            Quantity::RewardPerEpisode
+            | Quantity::RewardPerCumulativeSteps
+            | Quantity::GreedyReturn,
+            Some(t),
+        ) => {
             vec![HLine {
                 label: format!(
                     "threshold {:.0}% = {}",
@@ -227,6 +246,23 @@ pub fn env_figures(summary: &EnvSummary) -> Vec<(String, Figure)> {
         Quantity::TrustPerEpisode,
     ));
     out.extend(trust_by_td_error(summary));
+    let greedy: Vec<&MethodSummary> = main
+        .iter()
+        .copied()
+        .filter(|m| m.greedy.is_some())
+        .collect();
+    if let Some((stem, mut fig)) = single("greedy_return", &greedy, Quantity::GreedyReturn) {
+        let n = greedy
+            .iter()
+            .filter_map(|m| m.greedy.as_ref().map(|g| g.seeds))
+            .max()
+            .unwrap_or(0);
+        fig.subtitle = format!(
+            "{} · greedy episodes (ε = 0, no updates, not training samples) at every evaluation · line: mean over up to {n} seeds, band: ±1 standard error",
+            summary.env
+        );
+        out.push((stem, fig));
+    }
     out
 }
 
