@@ -207,6 +207,23 @@ impl EnvConfig {
         Ok(m.table(&*t, &*s))
     }
 
+    /// The same file (re-read from where it came from) with `overrides`
+    /// applied instead of this configuration's: a cell of a study, a value
+    /// of a sweep.
+    pub fn reload(base: &EnvConfig, overrides: &[String]) -> Result<EnvConfig> {
+        let text = match &base.origin {
+            Origin::Builtin(n) => registry::env_file(n).map(|x| x.1.to_string()),
+            Origin::Path(p) => std::fs::read_to_string(p).ok(),
+        }
+        .ok_or_else(|| {
+            Error::Input(format!(
+                "cannot re-read the environment file {}",
+                base.origin.label()
+            ))
+        })?;
+        EnvConfig::from_text(&text, base.origin.clone(), overrides)
+    }
+
     pub fn name(&self) -> &str {
         &self.file.env.name
     }

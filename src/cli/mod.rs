@@ -51,8 +51,12 @@ pub enum Command {
     Merge(experiment::MergeArgs),
     /// Search transfer hyperparameters with the same budget for every method.
     Tune(tune::TuneArgs),
-    /// Domain-shift study: transfer gain against one target parameter.
+    /// Domain-shift study: transfer gain against one to three parameters of
+    /// the teacher's or the student's world (grid, zipped or sampled contexts).
     Sweep(sweep::SweepArgs),
+    /// Misleading-teacher study: every method's transfer gain with the
+    /// file's teacher and with one whose source was changed by --source-set.
+    Misleading(sweep::MisleadingArgs),
 }
 
 /// Parses the process's command line and runs it.
@@ -113,6 +117,7 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Render(a) => rollout::render(a),
         Command::Tune(a) => tune::run(a),
         Command::Sweep(a) => sweep::run(a),
+        Command::Misleading(a) => sweep::misleading(a),
         Command::Experiment(a) => experiment::experiment(a),
         Command::Ablation(a) => experiment::ablation(a),
         Command::Plot(a) => experiment::plot(a),

@@ -1,5 +1,8 @@
 //! Orchestration: obtaining teachers and running (method × seed) students in
-//! parallel with resume ([`runner`]), the domain-shift sweep ([`sweep`]), the
+//! parallel with resume ([`runner`]), the domain-shift sweep over one target
+//! key ([`sweep`]) and the studies over several keys, either side of the
+//! transfer, sampled contexts and the misleading teacher ([`study`],
+//! figures in [`study_figures`]), the
 //! equal-budget hyperparameter search ([`tune`]), and writing the report of a
 //! results directory ([`report`]: summaries, figures, `summary.md`).
 
@@ -7,5 +10,7 @@ pub mod merge;
 pub mod report;
 pub mod runner;
 pub mod shard;
+pub mod study;
+pub mod study_figures;
 pub mod sweep;
 pub mod tune;

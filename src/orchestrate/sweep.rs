@@ -201,19 +201,11 @@ fn value_configs(
     plan: &SweepPlan,
 ) -> Result<Vec<Arc<EnvConfig>>> {
     let key = plan.key.as_str();
-    let source = base.origin.clone();
     let mut cfgs = Vec::new();
     for &v in &plan.values {
         let mut o = base_overrides.to_vec();
         o.push(format!("{key}={v}"));
-        let text = match &source {
-            crate::config::Origin::Builtin(n) => {
-                crate::env::registry::env_file(n).map(|x| x.1.to_string())
-            }
-            crate::config::Origin::Path(p) => std::fs::read_to_string(p).ok(),
-        }
-        .ok_or_else(|| Error::Input("cannot re-read the environment file".into()))?;
-        let cfg = EnvConfig::from_text(&text, source.clone(), &o)?;
+        let cfg = EnvConfig::reload(base, &o)?;
         if cfg.teacher_hash() != base.teacher_hash() {
             return Err(Error::Input(format!(
                 "--param `{key}` changes the source task; sweep target keys only"

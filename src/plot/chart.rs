@@ -86,43 +86,82 @@ impl Figure {
 
     /// The figure as SVG text.
     pub fn to_svg(&self) -> Result<String> {
-        let mut out = String::new();
-        {
-            let root = SVGBackend::with_string(&mut out, self.size()).into_drawing_area();
-            draw(self, &root).map_err(|e| draw_error(&self.title, "SVG", e))?;
-            root.present()
-                .map_err(|e| draw_error(&self.title, "SVG", e))?;
-        }
-        Ok(out)
+        svg_text(self)
     }
 
     /// Writes the figure as SVG to `path` (atomically).
     pub fn write_svg(&self, path: &Path) -> Result<()> {
-        atomic_write(path, self.to_svg()?.as_bytes())
+        write_svg(self, path)
     }
 
     /// Writes the figure as PNG to `path` (through a temporary file).
     pub fn write_png(&self, path: &Path) -> Result<()> {
-        if let Some(parent) = path.parent() {
-            std::fs::create_dir_all(parent)
-                .map_err(|e| Error::io(format!("creating {}", parent.display()), e))?;
-        }
-        let tmp = temp_path_for(path);
-        let drawn = (|| {
-            let root = BitMapBackend::new(&tmp, self.size()).into_drawing_area();
-            draw(self, &root).map_err(|e| draw_error(&self.title, "PNG", e))?;
-            root.present()
-                .map_err(|e| draw_error(&self.title, "PNG", e))
-        })();
-        if let Err(e) = drawn {
-            let _ = std::fs::remove_file(&tmp);
-            return Err(e);
-        }
-        std::fs::rename(&tmp, path).map_err(|e| {
-            let _ = std::fs::remove_file(&tmp);
-            Error::io(format!("writing {}", path.display()), e)
-        })
+        write_png(self, path)
     }
+}
+
+/// A picture that can be drawn on either plotters backend: a [`Figure`] of
+/// line panels, a heatmap figure ([`super::heatmap`]), ...
+pub trait Drawing {
+    /// Pixel size.
+    fn size(&self) -> (u32, u32);
+    /// Its title (named in drawing errors).
+    fn title(&self) -> &str;
+    /// Draws it on `root`.
+    fn draw_on<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB>;
+}
+
+impl Drawing for Figure {
+    fn size(&self) -> (u32, u32) {
+        Figure::size(self)
+    }
+    fn title(&self) -> &str {
+        &self.title
+    }
+    fn draw_on<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
+        draw(self, root)
+    }
+}
+
+/// `d` as SVG text (the same drawing gives the same bytes).
+pub fn svg_text<D: Drawing>(d: &D) -> Result<String> {
+    let mut out = String::new();
+    {
+        let root = SVGBackend::with_string(&mut out, d.size()).into_drawing_area();
+        d.draw_on(&root)
+            .map_err(|e| draw_error(d.title(), "SVG", e))?;
+        root.present()
+            .map_err(|e| draw_error(d.title(), "SVG", e))?;
+    }
+    Ok(out)
+}
+
+/// Writes `d` as SVG to `path` (atomically).
+pub fn write_svg<D: Drawing>(d: &D, path: &Path) -> Result<()> {
+    atomic_write(path, svg_text(d)?.as_bytes())
+}
+
+/// Writes `d` as PNG to `path` (through a temporary sibling, then renamed).
+pub fn write_png<D: Drawing>(d: &D, path: &Path) -> Result<()> {
+    if let Some(parent) = path.parent() {
+        std::fs::create_dir_all(parent)
+            .map_err(|e| Error::io(format!("creating {}", parent.display()), e))?;
+    }
+    let tmp = temp_path_for(path);
+    let drawn = (|| {
+        let root = BitMapBackend::new(&tmp, d.size()).into_drawing_area();
+        d.draw_on(&root)
+            .map_err(|e| draw_error(d.title(), "PNG", e))?;
+        root.present().map_err(|e| draw_error(d.title(), "PNG", e))
+    })();
+    if let Err(e) = drawn {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e);
+    }
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        Error::io(format!("writing {}", path.display()), e)
+    })
 }
 
 fn draw_error(title: &str, what: &str, e: impl std::fmt::Display) -> Error {
@@ -135,7 +174,8 @@ fn draw_error(title: &str, what: &str, e: impl std::fmt::Display) -> Error {
     Error::Other(format!("drawing {what} figure `{title}`: {msg}{hint}"))
 }
 
-type DrawResult<DB> =
+/// What drawing on a backend returns.
+pub type DrawResult<DB> =
     std::result::Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
 
 fn draw<DB: DrawingBackend>(fig: &Figure, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {

@@ -13,6 +13,7 @@
 pub mod chart;
 pub mod dfa;
 pub mod figures;
+pub mod heatmap;
 pub mod render;
 pub mod style;
 

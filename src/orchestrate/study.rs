@@ -1,0 +1,619 @@
+//! Domain-shift studies over several parameters, on the teacher's side and
+//! the student's (`docs/METHODS.md` §7, §12): a set of **cells**, each a set
+//! of `KEY=VALUE` overrides of the environment file, where every method runs
+//! on the same seeds and is measured against the reference (`no_transfer`,
+//! the method table's reference row), paired by seed.
+//!
+//! - **Grid**: the cartesian product of up to three keys' values (the first
+//!   key varies slowest). **Zip**: the values paired element-wise, one axis
+//!   along which several parameters move together. **Sample**: `N` contexts
+//!   drawn uniformly from each key's `[lo, hi]` by a seeded ChaCha8 stream
+//!   (CARL-style context sets). **Misleading teacher**: two cells, the file as
+//!   it is and the teacher's source changed by `source.…` overrides.
+//! - Keys may be `source.…` (the teacher's world) or `target.…` (the
+//!   student's). A cell whose source differs from the file's trains its own
+//!   teacher, once per distinct source (by [`EnvConfig::teacher_hash`]), kept
+//!   in `DIR/<env>/teachers/<hash>/` and reused on rerun; a cell with the
+//!   file's source uses `DIR/<env>/teacher.json`.
+//! - Each cell's runs are ordinary runs in their own tree (`DIR/<env>/sweep/
+//!   <cell>/`, the misleading study's `DIR` itself for the unchanged file and
+//!   `DIR/<env>/misleading/` for the other), so they resume, shard and merge
+//!   like any other. The plan is saved before any run, so the report can be
+//!   rebuilt from the files alone.
+//!
+//! Per cell and method, against the reference with the same seeds:
+//! **transfer gain** (mean extrinsic return over all episodes minus the
+//! reference's, per seed; mean ± SE and a 95% percentile-bootstrap interval
+//! over the paired seeds), the **steps-to-threshold ratio** with its 95%
+//! interval ([`crate::analysis::compare`], on the cell's own threshold over
+//! the study's methods), and the **final success rate**. For sampled
+//! contexts, each cell's **normalized distance** from the origin:
+//! `sqrt(mean_k ((v_k − o_k)/(hi_k − lo_k))²)`, where `o_k` is the value of
+//! the key's counterpart on the other side of the transfer (`target.x` ↔
+//! `source.x`), or the file's own value of the key when it has none.
+
+use crate::analysis::results::load_env;
+use crate::analysis::stats::{self, fnv1a, Interval, MeanSe};
+use crate::analysis::summary::{summarize_env, StatsConfig};
+use crate::config::EnvConfig;
+use crate::error::{Error, Result};
+use crate::method::table::{self as methods, Role};
+use crate::method::Method;
+use crate::orchestrate::runner::{self, ObtainedTeacher, RunRequest, TeacherRequest};
+use crate::store::{atomic_write, Layout};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+use std::sync::Arc;
+
+/// The plan format.
+pub const STUDY_FORMAT: &str = "cadent-study/1";
+
+/// How the cells of a study were made.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StudyKind {
+    Grid,
+    Zip,
+    Sample,
+    Misleading,
+}
+
+/// One cell: its name (also its directory) and its overrides.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StudyCell {
+    /// `key=value,key=value` (`good` / `misleading` for that study).
+    pub label: String,
+    /// `KEY=VALUE` overrides applied on top of the command's own.
+    pub overrides: Vec<String>,
+    /// The value of each key, in the plan's key order (empty for a
+    /// misleading study, whose overrides need not be numbers).
+    pub values: Vec<f64>,
+}
+
+/// A study as planned (`DIR/<env>/sweep/plan-<name>.json`, or
+/// `DIR/<env>/misleading/plan.json`), saved before any run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StudyPlan {
+    /// [`STUDY_FORMAT`].
+    pub format: String,
+    pub env: String,
+    /// File name part: `sweep-<name>.json`.
+    pub name: String,
+    pub kind: StudyKind,
+    pub keys: Vec<String>,
+    /// Each key's value in the unmodified file.
+    pub defaults: Vec<Option<f64>>,
+    /// What distances are measured from (see the module documentation).
+    pub origin: Vec<Option<f64>>,
+    /// Sampled contexts: each key's `[lo, hi]`, and the stream's seed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ranges: Option<Vec<(f64, f64)>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sample_seed: Option<u64>,
+    pub cells: Vec<StudyCell>,
+    pub methods: Vec<Method>,
+    /// The method every gain is measured against (the table's reference).
+    pub reference: Method,
+    pub seeds: Vec<u64>,
+}
+
+/// A value as written in a cell label and an override (the shortest exact form).
+pub fn value_text(v: f64) -> String {
+    format!("{v}")
+}
+
+/// The cells of a grid over `axes` (`(key, values)`), the first key slowest.
+pub fn grid_cells(axes: &[(String, Vec<f64>)]) -> Vec<StudyCell> {
+    let mut cells = vec![Vec::<f64>::new()];
+    for (_, values) in axes {
+        cells = cells
+            .into_iter()
+            .flat_map(|c| {
+                values.iter().map(move |&v| {
+                    let mut c = c.clone();
+                    c.push(v);
+                    c
+                })
+            })
+            .collect();
+    }
+    let keys: Vec<&str> = axes.iter().map(|(k, _)| k.as_str()).collect();
+    cells.into_iter().map(|v| cell(&keys, v)).collect()
+}
+
+/// The cells of `axes` paired element by element (equal lengths checked by the caller).
+pub fn zip_cells(axes: &[(String, Vec<f64>)]) -> Vec<StudyCell> {
+    let keys: Vec<&str> = axes.iter().map(|(k, _)| k.as_str()).collect();
+    let n = axes.first().map_or(0, |a| a.1.len());
+    (0..n)
+        .map(|i| cell(&keys, axes.iter().map(|a| a.1[i]).collect()))
+        .collect()
+}
+
+/// `n` contexts drawn uniformly from each key's `[lo, hi)` (keys in order,
+/// one draw each per context) from ChaCha8 seeded with `seed`.
+pub fn sample_cells(ranges: &[(String, (f64, f64))], n: usize, seed: u64) -> Vec<StudyCell> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let keys: Vec<&str> = ranges.iter().map(|(k, _)| k.as_str()).collect();
+    (0..n)
+        .map(|_| {
+            let values = ranges
+                .iter()
+                .map(|(_, (lo, hi))| lo + rng.random::<f64>() * (hi - lo))
+                .collect();
+            cell(&keys, values)
+        })
+        .collect()
+}
+
+fn cell(keys: &[&str], values: Vec<f64>) -> StudyCell {
+    let parts: Vec<String> = keys
+        .iter()
+        .zip(&values)
+        .map(|(k, v)| format!("{k}={}", value_text(*v)))
+        .collect();
+    StudyCell {
+        label: parts.join(","),
+        overrides: parts,
+        values,
+    }
+}
+
+/// The two cells of a misleading-teacher study.
+pub fn misleading_cells(source_overrides: &[String]) -> Vec<StudyCell> {
+    vec![
+        StudyCell {
+            label: "good".into(),
+            overrides: vec![],
+            values: vec![],
+        },
+        StudyCell {
+            label: "misleading".into(),
+            overrides: source_overrides.to_vec(),
+            values: vec![],
+        },
+    ]
+}
+
+/// The name of a sweep over `keys`: the keys joined by `+`, prefixed by
+/// `zip-` or `sample-` for those kinds.
+pub fn study_name(kind: StudyKind, keys: &[String]) -> String {
+    let joined = keys.join("+");
+    match kind {
+        StudyKind::Grid => joined,
+        StudyKind::Zip => format!("zip-{joined}"),
+        StudyKind::Sample => format!("sample-{joined}"),
+        StudyKind::Misleading => "misleading".into(),
+    }
+}
+
+impl StudyPlan {
+    /// The results tree of `cell`'s runs.
+    pub fn cell_layout(&self, layout: &Layout, cell: &StudyCell) -> Layout {
+        match self.kind {
+            StudyKind::Misleading if cell.overrides.is_empty() => layout.clone(),
+            StudyKind::Misleading => Layout::new(layout.env_dir(&self.env).join("misleading")),
+            _ => Layout::new(layout.env_dir(&self.env).join("sweep").join(&cell.label)),
+        }
+    }
+
+    /// Where the plan is saved.
+    pub fn path(&self, layout: &Layout) -> PathBuf {
+        match self.kind {
+            StudyKind::Misleading => layout
+                .env_dir(&self.env)
+                .join("misleading")
+                .join("plan.json"),
+            _ => layout
+                .env_dir(&self.env)
+                .join("sweep")
+                .join(format!("plan-{}.json", self.name)),
+        }
+    }
+
+    /// Where the report is written.
+    pub fn report_path(&self, layout: &Layout) -> PathBuf {
+        match self.kind {
+            StudyKind::Misleading => layout.env_dir(&self.env).join("misleading.json"),
+            _ => layout
+                .env_dir(&self.env)
+                .join(format!("sweep-{}.json", self.name)),
+        }
+    }
+}
+
+/// The counterpart of a key on the other side of the transfer.
+fn counterpart(key: &str) -> Option<String> {
+    if let Some(rest) = key.strip_prefix("target.") {
+        Some(format!("source.{rest}"))
+    } else {
+        key.strip_prefix("source.").map(|r| format!("target.{r}"))
+    }
+}
+
+/// Plans a study of `cells` on `base` (loaded with `base_overrides`):
+/// checks every key and every cell's configuration (an error names the key
+/// and the allowed values, and nothing is written), and where distances are
+/// measured from.
+#[allow(clippy::too_many_arguments)]
+pub fn plan_study(
+    base: &EnvConfig,
+    base_overrides: &[String],
+    kind: StudyKind,
+    keys: &[String],
+    cells: Vec<StudyCell>,
+    ranges: Option<Vec<(f64, f64)>>,
+    sample_seed: Option<u64>,
+    methods: &[Method],
+    seeds: &[u64],
+) -> Result<(StudyPlan, Vec<Arc<EnvConfig>>)> {
+    let reference = Method::from_name(methods::role_name(Role::Reference)).expect("a row");
+    let mut methods = methods.to_vec();
+    if !methods.contains(&reference) {
+        methods.push(reference);
+    }
+    methods.sort();
+    for k in keys {
+        if !(k.starts_with("source.") || k.starts_with("target.")) {
+            return Err(Error::Input(format!(
+                "--param `{k}`: a domain-shift study varies the teacher's world (`source.…`) or the student's (`target.…`), e.g. target.physics.gravity"
+            )));
+        }
+        if super::sweep::current_value(base, k).is_none() {
+            return Err(Error::Input(format!(
+                "--param `{k}`: not a number in {}'s file; see `cadent envs {}` and the file's [source]/[target] tables for the keys",
+                base.name(),
+                base.name()
+            )));
+        }
+    }
+    if cells.is_empty() {
+        return Err(Error::Input("the study has no cells".into()));
+    }
+    let cfgs = cells
+        .iter()
+        .map(|c| {
+            let mut o = base_overrides.to_vec();
+            o.extend(c.overrides.iter().cloned());
+            EnvConfig::reload(base, &o)
+                .map(Arc::new)
+                .map_err(|e| Error::Input(format!("cell `{}`: {e}", c.label)))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let defaults = keys
+        .iter()
+        .map(|k| super::sweep::current_value(base, k))
+        .collect();
+    let origin = keys
+        .iter()
+        .map(|k| {
+            counterpart(k)
+                .and_then(|c| super::sweep::current_value(base, &c))
+                .or_else(|| super::sweep::current_value(base, k))
+        })
+        .collect();
+    let plan = StudyPlan {
+        format: STUDY_FORMAT.into(),
+        env: base.name().to_string(),
+        name: study_name(kind, keys),
+        kind,
+        keys: keys.to_vec(),
+        defaults,
+        origin,
+        ranges,
+        sample_seed,
+        cells,
+        methods,
+        reference,
+        seeds: seeds.to_vec(),
+    };
+    Ok((plan, cfgs))
+}
+
+/// Where the teacher of `cfg` lives in a study: the environment's own
+/// `teacher.json` for the file's source, else `DIR/<env>/teachers/<hash>/`.
+pub fn teacher_layout(layout: &Layout, base: &EnvConfig, cfg: &EnvConfig) -> Layout {
+    let h = cfg.teacher_hash();
+    if h == base.teacher_hash() {
+        layout.clone()
+    } else {
+        Layout::new(layout.env_dir(base.name()).join("teachers").join(&h[..16]))
+    }
+}
+
+/// Runs a planned study: obtains one teacher per distinct source (trained
+/// in parallel where new), plans every cell's runs (so a refused command
+/// writes nothing), saves the plan and the new teachers, runs everything in
+/// one pool (this shard's part with `req.shard`) and, unless sharded,
+/// builds the report from the files.
+pub fn run_study(
+    base: &EnvConfig,
+    plan: &StudyPlan,
+    cfgs: &[Arc<EnvConfig>],
+    layout: &Layout,
+    teacher_req: TeacherRequest,
+    req: &RunRequest,
+) -> Result<Option<StudyReport>> {
+    use rayon::prelude::*;
+    let needs_teacher = plan.methods.iter().any(|m| m.needs_teacher());
+    // One configuration per distinct source.
+    let mut sources: Vec<(String, Arc<EnvConfig>)> = Vec::new();
+    for c in cfgs {
+        let h = c.teacher_hash();
+        if !sources.iter().any(|(x, _)| *x == h) {
+            sources.push((h, c.clone()));
+        }
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(req.threads.unwrap_or(0))
+        .build()
+        .map_err(|e| Error::Other(format!("thread pool: {e}")))?;
+    let teachers: Vec<(String, ObtainedTeacher)> = if needs_teacher {
+        pool.install(|| {
+            sources
+                .par_iter()
+                .map(|(h, c)| {
+                    let tl = teacher_layout(layout, base, c);
+                    runner::obtain_teacher(c, &tl, teacher_req, req.quiet).map(|t| (h.clone(), t))
+                })
+                .collect::<Result<Vec<_>>>()
+        })?
+    } else {
+        Vec::new()
+    };
+    let teacher_of = |c: &EnvConfig| {
+        let h = c.teacher_hash();
+        teachers.iter().find(|(x, _)| *x == h).map(|(_, t)| t)
+    };
+    let mut jobs = Vec::new();
+    for (cell, c) in plan.cells.iter().zip(cfgs) {
+        jobs.extend(runner::plan(
+            c,
+            &plan.cell_layout(layout, cell),
+            teacher_of(c),
+            &plan.methods,
+            &plan.seeds,
+            req.force,
+        )?);
+    }
+    let json = serde_json::to_string_pretty(plan).expect("serializable");
+    atomic_write(&plan.path(layout), json.as_bytes())?;
+    for (h, t) in &teachers {
+        let c = &sources.iter().find(|(x, _)| x == h).expect("a source").1;
+        t.save(c, &teacher_layout(layout, base, c))?;
+    }
+    for (cell, c) in plan.cells.iter().zip(cfgs) {
+        let l = plan.cell_layout(layout, cell);
+        let dot = c.dfa.to_dot(c.name());
+        let path = l.dfa_dot(c.name());
+        if std::fs::read(&path).ok().as_deref() != Some(dot.as_bytes()) {
+            atomic_write(&path, dot.as_bytes())?;
+        }
+    }
+    runner::execute(&jobs, req)?;
+    if req.shard.is_some() {
+        return Ok(None);
+    }
+    report_from_disk(layout, plan).map(Some)
+}
+
+/// What a cell's teacher was.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CellTeacher {
+    pub teacher_hash: String,
+    pub greedy_success: f64,
+    pub solved: bool,
+}
+
+/// A transfer gain: per seed, its mean ± SE, and its 95% interval.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Gain {
+    /// Method minus reference, mean return over all episodes, per seed.
+    pub per_seed: Vec<f64>,
+    pub mean: f64,
+    pub standard_error: f64,
+    /// Percentile bootstrap over the paired seeds.
+    pub interval: Option<Interval>,
+}
+
+impl Gain {
+    /// Whether the interval includes 0 (no interval: it does).
+    pub fn includes_zero(&self) -> bool {
+        self.interval
+            .as_ref()
+            .is_none_or(|i| i.low <= 0.0 && i.high >= 0.0)
+    }
+}
+
+/// One method in one cell.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CellPoint {
+    pub method: Method,
+    pub gain: Gain,
+    /// Steps to threshold, method / reference, with its 95% interval.
+    pub steps_ratio: Option<Interval>,
+    /// The method / the reference never reached the threshold (the ratio is a bound).
+    pub method_censored: bool,
+    pub reference_censored: bool,
+    /// Success rate over the last 10% of episodes, mean ± SE over seeds.
+    pub final_success: MeanSe,
+}
+
+/// One cell's results.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CellResult {
+    pub label: String,
+    pub overrides: Vec<String>,
+    pub values: Vec<f64>,
+    /// Sampled contexts: the normalized distance from the origin.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub distance: Option<f64>,
+    pub teacher: Option<CellTeacher>,
+    /// The reference's mean return over all episodes.
+    pub reference_return: MeanSe,
+    pub points: Vec<CellPoint>,
+}
+
+/// The whole study (`sweep-<name>.json`, `misleading.json`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StudyReport {
+    pub plan: StudyPlan,
+    pub cells: Vec<CellResult>,
+}
+
+/// The paired gain of `m` over the reference with a bootstrap interval.
+fn gain(per_seed: Vec<f64>, tag: &str, cfg: &StatsConfig) -> Gain {
+    let n = per_seed.len();
+    let ms = MeanSe::of(&per_seed);
+    let mut rng = ChaCha8Rng::seed_from_u64(cfg.bootstrap_seed ^ fnv1a(tag));
+    let values: Vec<Option<f64>> = (0..cfg.bootstrap_resamples)
+        .map(|_| {
+            let s: f64 = (0..n).map(|_| per_seed[rng.random_range(0..n)]).sum();
+            Some(s / n as f64)
+        })
+        .collect();
+    let interval = (n > 0)
+        .then(|| stats::percentile_interval(ms.mean, &values, cfg.confidence_level))
+        .flatten();
+    Gain {
+        per_seed,
+        mean: ms.mean,
+        standard_error: ms.se,
+        interval,
+    }
+}
+
+/// The study's report from its plan and the runs on disk.
+pub fn report_from_disk(layout: &Layout, plan: &StudyPlan) -> Result<StudyReport> {
+    let cfg = StatsConfig::default();
+    let mut cells = Vec::with_capacity(plan.cells.len());
+    for c in &plan.cells {
+        let l = plan.cell_layout(layout, c);
+        let mut env = load_env(&l.env_dir(&plan.env))?;
+        // Only the study's methods: the threshold is over them.
+        let names: Vec<&str> = plan.methods.iter().map(|m| m.name()).collect();
+        env.methods.retain(|k, _| names.contains(&k.as_str()));
+        for m in &plan.methods {
+            let have: Vec<u64> = env
+                .methods
+                .get(m.name())
+                .map(|r| r.iter().map(|r| r.seed).collect())
+                .unwrap_or_default();
+            if let Some(s) = plan.seeds.iter().find(|s| !have.contains(s)) {
+                return Err(Error::Input(format!(
+                    "cell `{}`: no finished run of {m} seed {s} in {}",
+                    c.label,
+                    l.env_dir(&plan.env).display()
+                )));
+            }
+        }
+        let summary = summarize_env(&env, &cfg)?;
+        let mean_return = |m: Method, s: u64| -> f64 {
+            let runs = &env.methods[m.name()];
+            let r = runs.iter().find(|r| r.seed == s).expect("checked above");
+            stats::mean(&r.returns)
+        };
+        let reference = plan.reference;
+        let ref_returns: Vec<f64> = plan
+            .seeds
+            .iter()
+            .map(|&s| mean_return(reference, s))
+            .collect();
+        let mut points = Vec::new();
+        for &m in plan.methods.iter().filter(|&&m| m != reference) {
+            let per_seed = plan
+                .seeds
+                .iter()
+                .zip(&ref_returns)
+                .map(|(&s, r)| mean_return(m, s) - r)
+                .collect();
+            let cmp = summary.comparison(m.name(), reference.name());
+            let ms = summary.method(m.name()).expect("a summary per method");
+            points.push(CellPoint {
+                method: m,
+                gain: gain(per_seed, &format!("{}/{}/{}", plan.env, c.label, m), &cfg),
+                steps_ratio: cmp.and_then(|c| c.sample_efficiency_ratio),
+                method_censored: cmp.is_some_and(|c| c.method_censored),
+                reference_censored: cmp.is_some_and(|c| c.baseline_censored),
+                final_success: ms.final_success,
+            });
+        }
+        let teacher = cell_teacher(layout, plan, c);
+        cells.push(CellResult {
+            label: c.label.clone(),
+            overrides: c.overrides.clone(),
+            values: c.values.clone(),
+            distance: distance(plan, &c.values),
+            teacher,
+            reference_return: MeanSe::of(&ref_returns),
+            points,
+        });
+    }
+    Ok(StudyReport {
+        plan: plan.clone(),
+        cells,
+    })
+}
+
+/// The teacher a cell's runs used, from their manifests' teacher reference.
+fn cell_teacher(layout: &Layout, plan: &StudyPlan, c: &StudyCell) -> Option<CellTeacher> {
+    let l = plan.cell_layout(layout, c);
+    let m = plan.methods.iter().find(|m| m.needs_teacher())?;
+    let man =
+        crate::analysis::results::read_manifest(&l.run_manifest(&plan.env, *m, plan.seeds[0]))
+            .ok()?;
+    let t = man.teacher?;
+    Some(CellTeacher {
+        teacher_hash: t.teacher_hash,
+        greedy_success: t.greedy_success,
+        solved: t.solved,
+    })
+}
+
+/// A sampled context's normalized distance from the origin.
+fn distance(plan: &StudyPlan, values: &[f64]) -> Option<f64> {
+    let ranges = plan.ranges.as_ref()?;
+    let mut sum = 0.0;
+    for ((v, o), (lo, hi)) in values.iter().zip(&plan.origin).zip(ranges) {
+        let o = (*o)?;
+        sum += ((v - o) / (hi - lo)).powi(2);
+    }
+    Some((sum / values.len().max(1) as f64).sqrt())
+}
+
+/// A plain table of the study.
+pub fn table(r: &StudyReport) -> String {
+    let mut s = format!(
+        "{:<40} {:<24} {:>9} {:>20} {:>22} {:>9}\n",
+        "CELL", "METHOD", "GAIN", "95% CI", "STEPS RATIO [95% CI]", "FINAL_SR"
+    );
+    for c in &r.cells {
+        for p in &c.points {
+            let ci = p
+                .gain
+                .interval
+                .as_ref()
+                .map_or("—".into(), |i| format!("[{:.2}, {:.2}]", i.low, i.high));
+            let ratio = p.steps_ratio.as_ref().map_or("—".into(), |i| {
+                let b = match (p.method_censored, p.reference_censored) {
+                    (true, false) => "≥",
+                    (false, true) => "≤",
+                    _ => "",
+                };
+                format!("{b}{:.2} [{:.2}, {:.2}]", i.estimate, i.low, i.high)
+            });
+            s.push_str(&format!(
+                "{:<40} {:<24} {:>9.2} {:>20} {:>22} {:>9.2}\n",
+                c.label,
+                p.method.name(),
+                p.gain.mean,
+                ci,
+                ratio,
+                p.final_success.mean
+            ));
+        }
+    }
+    s
+}

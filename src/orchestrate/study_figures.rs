@@ -1,0 +1,390 @@
+//! The figures of a domain-shift study ([`super::study`]), SVG and PNG in
+//! `DIR/<env>/figures/`:
+//!
+//! | study | file | content |
+//! |---|---|---|
+//! | one key, or zipped keys | `sweep-<name>` | transfer gain (mean ± 1 SE over the paired seeds) against the (first) key, one line per method |
+//! | two keys | `sweep-<name>-<method>` | one heatmap per method: the gain per cell, struck through where its 95% interval includes 0 |
+//! | three keys | `sweep-<name>-<method>` | the same heatmaps as small multiples, one per value of the third key |
+//! | sampled contexts | `sweep-<name>` | gain against the normalized distance from the origin, one panel per method, with the least-squares line |
+//! | misleading teacher | `misleading` | gain with the good and with the misleading teacher, every method, with its 95% interval |
+
+use super::study::{CellResult, StudyKind, StudyReport};
+use crate::error::Result;
+use crate::method::Method;
+use crate::plot::chart::{self, DrawResult, Drawing};
+use crate::plot::heatmap::{HeatCell, HeatPanel, Heatmap};
+use crate::plot::style::{method_color, tick_label, THRESHOLD_COLOR};
+use crate::plot::{Figure, HLine, Panel, Series};
+use crate::store::{atomic_write, Layout};
+use plotters::coord::Shift;
+use plotters::prelude::{DrawingArea, DrawingBackend};
+use std::path::PathBuf;
+
+/// A figure of either kind.
+pub enum StudyFigure {
+    Lines(Figure),
+    Heat(Heatmap),
+}
+
+impl Drawing for StudyFigure {
+    fn size(&self) -> (u32, u32) {
+        match self {
+            StudyFigure::Lines(f) => f.size(),
+            StudyFigure::Heat(h) => h.size(),
+        }
+    }
+    fn title(&self) -> &str {
+        match self {
+            StudyFigure::Lines(f) => &f.title,
+            StudyFigure::Heat(h) => &h.title,
+        }
+    }
+    fn draw_on<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
+        match self {
+            StudyFigure::Lines(f) => f.draw_on(root),
+            StudyFigure::Heat(h) => h.draw_on(root),
+        }
+    }
+}
+
+const GAIN: &str = "transfer gain (return)";
+
+fn gain_line() -> HLine {
+    HLine {
+        label: "no gain".into(),
+        y: 0.0,
+        color: THRESHOLD_COLOR,
+    }
+}
+
+/// The methods of the study other than the reference, in table order.
+fn methods(r: &StudyReport) -> Vec<Method> {
+    r.plan
+        .methods
+        .iter()
+        .copied()
+        .filter(|&m| m != r.plan.reference)
+        .collect()
+}
+
+fn point(c: &CellResult, m: Method) -> Option<&super::study::CellPoint> {
+    c.points.iter().find(|p| p.method == m)
+}
+
+fn subtitle(r: &StudyReport) -> String {
+    format!(
+        "gain = mean return over all episodes minus {}'s, paired by seed · {} seeds · 95% percentile-bootstrap intervals in {}",
+        r.plan.reference,
+        r.plan.seeds.len(),
+        match r.plan.kind {
+            StudyKind::Misleading => "misleading.json",
+            _ => "the sweep's JSON",
+        }
+    )
+}
+
+/// The figures of `r`: `(file stem, figure)`.
+pub fn figures(r: &StudyReport) -> Vec<(String, StudyFigure)> {
+    let p = &r.plan;
+    match (p.kind, p.keys.len()) {
+        (StudyKind::Misleading, _) => vec![("misleading".into(), misleading(r))],
+        (StudyKind::Sample, _) => vec![(format!("sweep-{}", p.name), sampled(r))],
+        (StudyKind::Zip, _) | (StudyKind::Grid, 1) => {
+            vec![(format!("sweep-{}", p.name), lines(r))]
+        }
+        _ => methods(r)
+            .into_iter()
+            .map(|m| (format!("sweep-{}-{}", p.name, m.name()), heatmap(r, m)))
+            .collect(),
+    }
+}
+
+/// Gain against the first key, one line per method.
+fn lines(r: &StudyReport) -> StudyFigure {
+    let series = methods(r)
+        .into_iter()
+        .map(|m| Series {
+            label: m.info().display.to_string(),
+            color: method_color(m.name()),
+            points: r
+                .cells
+                .iter()
+                .filter_map(|c| {
+                    let p = point(c, m)?;
+                    Some((c.values[0], p.gain.mean, p.gain.standard_error))
+                })
+                .collect(),
+            dashed: false,
+            markers: false,
+        })
+        .collect();
+    let keys = r.plan.keys.join(" with ");
+    StudyFigure::Lines(Figure::stacked(
+        format!("{}: transfer gain against {keys}", r.plan.env),
+        subtitle(r),
+        vec![Panel {
+            title: String::new(),
+            x_label: r.plan.keys[0].clone(),
+            y_label: GAIN.into(),
+            series,
+            hlines: vec![gain_line()],
+            log_x: false,
+        }],
+    ))
+}
+
+/// The distinct values of key `k` over the cells, in first-seen order.
+fn axis(r: &StudyReport, k: usize) -> Vec<f64> {
+    let mut v: Vec<f64> = Vec::new();
+    for c in &r.cells {
+        if !v.contains(&c.values[k]) {
+            v.push(c.values[k]);
+        }
+    }
+    v
+}
+
+/// One heatmap panel of method `m` over keys 0 (x) and 1 (y), for the
+/// cells `keep` selects.
+fn heat_panel(
+    r: &StudyReport,
+    m: Method,
+    title: String,
+    keep: impl Fn(&CellResult) -> bool,
+) -> HeatPanel {
+    let (xs, ys) = (axis(r, 0), axis(r, 1));
+    let cells = ys
+        .iter()
+        .map(|&y| {
+            xs.iter()
+                .map(|&x| {
+                    let c = r
+                        .cells
+                        .iter()
+                        .find(|c| keep(c) && c.values[0] == x && c.values[1] == y)?;
+                    let p = point(c, m)?;
+                    Some(HeatCell {
+                        value: p.gain.mean,
+                        label: format!("{:+.1}", p.gain.mean),
+                        uncertain: p.gain.includes_zero(),
+                    })
+                })
+                .collect()
+        })
+        .collect();
+    HeatPanel {
+        title,
+        x_label: r.plan.keys[0].clone(),
+        y_label: r.plan.keys[1].clone(),
+        x_ticks: xs.iter().map(|v| tick_label(*v)).collect(),
+        y_ticks: ys.iter().map(|v| tick_label(*v)).collect(),
+        cells,
+    }
+}
+
+/// Two keys: one heatmap; three: small multiples over the third.
+fn heatmap(r: &StudyReport, m: Method) -> StudyFigure {
+    let keys = &r.plan.keys;
+    let panels = if keys.len() == 2 {
+        vec![heat_panel(r, m, String::new(), |_| true)]
+    } else {
+        axis(r, 2)
+            .into_iter()
+            .map(|z| {
+                heat_panel(
+                    r,
+                    m,
+                    format!("{} = {}", keys[2], tick_label(z)),
+                    move |c: &CellResult| c.values[2] == z,
+                )
+            })
+            .collect()
+    };
+    let n = panels.len();
+    StudyFigure::Heat(Heatmap {
+        title: format!(
+            "{}: {} — transfer gain over {}",
+            r.plan.env,
+            m.info().display,
+            keys.join(" × ")
+        ),
+        subtitle: subtitle(r),
+        scale_label: GAIN.into(),
+        panels,
+        columns: n.min(3),
+    })
+}
+
+/// Sampled contexts: gain against the normalized distance, one panel per
+/// method, with its least-squares line.
+fn sampled(r: &StudyReport) -> StudyFigure {
+    let panels: Vec<Panel> = methods(r)
+        .into_iter()
+        .map(|m| {
+            let pts: Vec<(f64, f64, f64)> = r
+                .cells
+                .iter()
+                .filter_map(|c| {
+                    let p = point(c, m)?;
+                    Some((c.distance?, p.gain.mean, p.gain.standard_error))
+                })
+                .collect();
+            let mut series = vec![Series {
+                label: "contexts".into(),
+                color: method_color(m.name()),
+                points: pts.clone(),
+                dashed: false,
+                markers: true,
+            }];
+            if let Some((a, b)) = least_squares(&pts) {
+                let (x0, x1) = pts
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                        (lo.min(p.0), hi.max(p.0))
+                    });
+                series.push(Series {
+                    label: format!("trend {:+.2} per unit distance", b),
+                    color: method_color(m.name()),
+                    points: vec![(x0, a + b * x0, 0.0), (x1, a + b * x1, 0.0)],
+                    dashed: true,
+                    markers: false,
+                });
+            }
+            Panel {
+                title: m.info().display.to_string(),
+                x_label: "normalized distance from the origin".into(),
+                y_label: GAIN.into(),
+                series,
+                hlines: vec![gain_line()],
+                log_x: false,
+            }
+        })
+        .collect();
+    StudyFigure::Lines(Figure {
+        title: format!(
+            "{}: transfer gain against the distance of {} sampled contexts",
+            r.plan.env,
+            r.cells.len()
+        ),
+        subtitle: format!(
+            "{} · distance = RMS over {} of (value − origin)/(hi − lo), origin = the other side's value",
+            subtitle(r),
+            r.plan.keys.join(", ")
+        ),
+        columns: 2.min(panels.len().max(1)),
+        panels,
+    })
+}
+
+/// The least-squares line `y = a + b·x` through the points (`None` for
+/// fewer than two distinct x).
+pub fn least_squares(pts: &[(f64, f64, f64)]) -> Option<(f64, f64)> {
+    let n = pts.len() as f64;
+    let mx = pts.iter().map(|p| p.0).sum::<f64>() / n;
+    let my = pts.iter().map(|p| p.1).sum::<f64>() / n;
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    if pts.len() < 2 || sxx <= 0.0 {
+        return None;
+    }
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let b = sxy / sxx;
+    Some((my - b * mx, b))
+}
+
+/// Every method's gain with the good and with the misleading teacher.
+fn misleading(r: &StudyReport) -> StudyFigure {
+    let ms = methods(r);
+    let cells = ms
+        .iter()
+        .rev()
+        .map(|&m| {
+            r.cells
+                .iter()
+                .map(|c| {
+                    let p = point(c, m)?;
+                    let ci = p.gain.interval.as_ref().map_or(String::new(), |i| {
+                        format!(" [{:+.1}, {:+.1}]", i.low, i.high)
+                    });
+                    Some(HeatCell {
+                        value: p.gain.mean,
+                        label: format!("{:+.1}{ci}", p.gain.mean),
+                        uncertain: p.gain.includes_zero(),
+                    })
+                })
+                .collect()
+        })
+        .collect();
+    let misleading = r
+        .cells
+        .iter()
+        .find(|c| !c.overrides.is_empty())
+        .map_or(String::new(), |c| c.overrides.join(", "));
+    StudyFigure::Heat(Heatmap {
+        title: format!(
+            "{}: transfer gain with a good and a misleading teacher",
+            r.plan.env
+        ),
+        subtitle: format!("{} · misleading: {misleading}", subtitle(r)),
+        scale_label: GAIN.into(),
+        panels: vec![HeatPanel {
+            title: String::new(),
+            x_label: "teacher".into(),
+            y_label: String::new(),
+            x_ticks: r
+                .cells
+                .iter()
+                .map(|c| {
+                    if c.overrides.is_empty() {
+                        "good (the file's source)".to_string()
+                    } else {
+                        "misleading".to_string()
+                    }
+                })
+                .collect(),
+            y_ticks: ms
+                .iter()
+                .rev()
+                .map(|m| m.info().display.to_string())
+                .collect(),
+            cells,
+        }],
+        columns: 1,
+    })
+}
+
+/// Writes the report's JSON and its figures; returns the files.
+pub fn write_outputs(r: &StudyReport, layout: &Layout) -> Result<Vec<PathBuf>> {
+    let json = r.plan.report_path(layout);
+    atomic_write(
+        &json,
+        serde_json::to_string_pretty(r)
+            .expect("serializable")
+            .as_bytes(),
+    )?;
+    let mut files = vec![json];
+    let dir = layout.env_dir(&r.plan.env).join("figures");
+    for (stem, fig) in figures(r) {
+        let svg = dir.join(format!("{stem}.svg"));
+        chart::write_svg(&fig, &svg)?;
+        let png = dir.join(format!("{stem}.png"));
+        chart::write_png(&fig, &png)?;
+        files.push(svg);
+        files.push(png);
+    }
+    Ok(files)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn least_squares_recovers_a_line() {
+        let pts = [(0.0, 1.0, 0.0), (1.0, 3.0, 0.0), (2.0, 5.0, 0.0)];
+        let (a, b) = least_squares(&pts).unwrap();
+        assert!((a - 1.0).abs() < 1e-12 && (b - 2.0).abs() < 1e-12);
+        assert!(least_squares(&[(1.0, 2.0, 0.0)]).is_none());
+        assert!(least_squares(&[(1.0, 2.0, 0.0), (1.0, 3.0, 0.0)]).is_none());
+    }
+}
