@@ -41,7 +41,9 @@ pub fn temp_path_for(path: &Path) -> PathBuf {
     path.with_file_name(name)
 }
 
-/// Writes `bytes` to `path` atomically: a temporary sibling, synced, then renamed.
+/// Writes `bytes` to `path` atomically: a temporary sibling, synced, then
+/// renamed, and then the directory synced, so the rename itself survives a
+/// crash (a file that is there after a restart is whole).
 pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<()> {
     use std::io::Write;
     if let Some(dir) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
@@ -53,7 +55,12 @@ pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<()> {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;
         f.sync_all()?;
-        std::fs::rename(&tmp, path)
+        std::fs::rename(&tmp, path)?;
+        let dir = match path.parent().filter(|p| !p.as_os_str().is_empty()) {
+            Some(d) => d,
+            None => Path::new("."),
+        };
+        std::fs::File::open(dir)?.sync_all()
     })();
     result.map_err(|e| {
         let _ = std::fs::remove_file(&tmp);

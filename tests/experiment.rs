@@ -299,3 +299,36 @@ fn sweep_measures_paired_gain_against_a_target_parameter() {
         assert!(err.contains(needle), "{bad:?}: {err}");
     }
 }
+
+/// `experiment --set` applies to every named environment; a key one of the
+/// files lacks is exit 2 naming that environment, with nothing written.
+#[test]
+fn experiment_set_applies_to_every_environment_and_names_a_bad_one() {
+    let d = tempfile::tempdir().unwrap();
+    let o = cadent(d.path())
+        .args([
+            "experiment", "dungeon_quest", "blind_craftsman", "--set", "target.no_such_key=1",
+            "--seeds", "1", "--episodes", "5", "--out", "bad",
+        ])
+        .output()
+        .unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("dungeon_quest") && e.contains("no_such_key"), "{e}");
+    assert!(!d.path().join("bad").exists());
+    cadent(d.path())
+        .args([
+            "experiment", "dungeon_quest", "blind_craftsman", "--set", "learning.alpha=0.2",
+            "--method", "no_transfer", "--no-ablation", "--no-figures", "--seeds", "1",
+            "--episodes", "5", "--out", "good",
+        ])
+        .assert()
+        .success();
+    for env in ["dungeon_quest", "blind_craftsman"] {
+        let m: serde_json::Value = serde_json::from_slice(
+            &std::fs::read(d.path().join(format!("good/{env}/no_transfer/seed-0.json"))).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(m["config"]["learning"]["alpha"], 0.2, "{env}");
+    }
+}

@@ -34,7 +34,8 @@ fn compared(dir: &Path) -> BTreeMap<String, String> {
             let p = e.path();
             let name = p.file_name().unwrap().to_str().unwrap().to_string();
             if p.is_dir() {
-                if name != "figures" {
+                // The merged tree also keeps the parts' records.
+                if name != "figures" && name != "parts" {
                     walk(root, &p, out);
                 }
                 continue;
@@ -204,7 +205,12 @@ fn conflicting_shards_are_refused_naming_both_files() {
     std::fs::write(&csv, text).unwrap();
     let o = cadent(d.path(), &["merge", "--out", "m", "a", "c"]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("different results"));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("does not match its manifest") && e.contains("c/dungeon_quest"),
+        "{e}"
+    );
+    assert!(!d.path().join("m").exists(), "nothing written");
     // Bad --shard values are input errors.
     for bad in ["0/3", "4/3", "x"] {
         let o = cadent(
@@ -213,5 +219,149 @@ fn conflicting_shards_are_refused_naming_both_files() {
         );
         assert_eq!(o.status.code(), Some(2), "{bad}");
         assert!(String::from_utf8_lossy(&o.stderr).contains("--shard"));
+    }
+}
+
+/// `run dungeon_quest --method no_transfer,ad --seeds 4 --episodes 20` in
+/// two parts, with extra options for the second.
+fn two_parts(d: &Path, second: &[&str]) {
+    for (i, extra) in [(1, &[][..]), (2, second)] {
+        let out = format!("p{i}");
+        let shard = format!("{i}/2");
+        let mut a = vec![
+            "run",
+            "dungeon_quest",
+            "--method",
+            "no_transfer,ad",
+            "--seeds",
+            "4",
+            "--episodes",
+            "20",
+            "--shard",
+            &shard,
+            "--out",
+            &out,
+        ];
+        a.extend(extra);
+        ok(d, &a);
+    }
+}
+
+fn refused(d: &Path, args: &[&str], what: &[&str]) {
+    let o = cadent(d, args);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {e}");
+    for w in what {
+        assert!(e.contains(w), "{args:?}: `{w}` not in: {e}");
+    }
+    assert!(!d.join("m").exists(), "{args:?}: nothing written");
+}
+
+#[test]
+fn parts_with_different_plans_are_refused_naming_the_key() {
+    let d = tempfile::tempdir().unwrap();
+    two_parts(d.path(), &["--set", "transfer.ad.lambda_ad=0.5"]);
+    refused(
+        d.path(),
+        &["merge", "--out", "m", "p1", "p2"],
+        &[
+            "p1/parts/part-1-of-2.json",
+            "p2/parts/part-2-of-2.json",
+            "transfer.ad.lambda_ad",
+            "different plans",
+        ],
+    );
+}
+
+#[test]
+fn a_missing_unfinished_or_doubly_claimed_part_is_refused() {
+    let d = tempfile::tempdir().unwrap();
+    two_parts(d.path(), &[]);
+    refused(
+        d.path(),
+        &["merge", "--out", "m", "p1"],
+        &["part 2 of 2 is missing", "--allow-partial"],
+    );
+    // With --allow-partial the parts at hand are merged.
+    ok(
+        d.path(),
+        &["merge", "--out", "partial", "p1", "--allow-partial"],
+    );
+    assert!(d.path().join("partial/summary.md").is_file());
+    // Another part 1 (here: the same command with another --out) claims shard 1/2 again.
+    ok(
+        d.path(),
+        &[
+            "run",
+            "dungeon_quest",
+            "--method",
+            "no_transfer,ad",
+            "--seeds",
+            "4",
+            "--episodes",
+            "20",
+            "--shard",
+            "1/2",
+            "--out",
+            "q1",
+        ],
+    );
+    refused(
+        d.path(),
+        &["merge", "--out", "m", "p1", "p2", "q1"],
+        &["both claim shard 1/2", "p1/parts", "q1/parts"],
+    );
+    // A part whose run lost its manifest is unfinished.
+    let gone = d.path().join("p2/dungeon_quest/ad/seed-1.json");
+    std::fs::remove_file(&gone).unwrap();
+    refused(
+        d.path(),
+        &["merge", "--out", "m", "p1", "p2"],
+        &["part 2/2", "unfinished", "ad/seed-1.json"],
+    );
+}
+
+#[test]
+fn unreadable_parts_are_errors_naming_the_file() {
+    let d = tempfile::tempdir().unwrap();
+    two_parts(d.path(), &[]);
+    let m = d.path().join("p2/dungeon_quest/ad/seed-1.json");
+    std::fs::write(&m, "{ not json").unwrap();
+    refused(
+        d.path(),
+        &["merge", "--out", "m", "p1", "p2"],
+        &["p2/dungeon_quest/ad/seed-1.json", "not a run manifest"],
+    );
+    let rec = d.path().join("p2/parts/part-2-of-2.json");
+    std::fs::write(&rec, "[]").unwrap();
+    refused(
+        d.path(),
+        &["merge", "--out", "m", "p1", "p2"],
+        &["p2/parts/part-2-of-2.json", "not a part record"],
+    );
+}
+
+#[test]
+fn merged_experiment_parts_hold_the_layout_pictures() {
+    let d = tempfile::tempdir().unwrap();
+    let args = [
+        "experiment",
+        "dungeon_quest",
+        "--seeds",
+        "1",
+        "--episodes",
+        "10",
+        "--no-ablation",
+    ];
+    let parts = sharded(d.path(), &args, "e");
+    let mut merge = vec!["merge", "--out", "merged"];
+    merge.extend(parts.iter().map(String::as_str));
+    ok(d.path(), &merge);
+    let figs = d.path().join("merged/dungeon_quest/figures");
+    for v in ["source", "target"] {
+        for ext in ["svg", "png"] {
+            let f = figs.join(format!("layout-{v}.{ext}"));
+            assert!(f.is_file(), "{} missing", f.display());
+        }
     }
 }

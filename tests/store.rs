@@ -572,3 +572,39 @@ fn a_run_killed_after_saving_the_teacher_still_writes_dfa_dot() {
         "the resumed run did not write dfa.dot"
     );
 }
+
+/// Run CSVs are written by the csv crate: a DFA state named with a comma, a
+/// quote or a line break is quoted and reads back unchanged, and a plain row
+/// is written exactly as before (`1,-0.5,3,3,0,q0,0,` with no quoting).
+#[test]
+fn run_csv_fields_with_commas_and_quotes_round_trip() {
+    use cadent::analysis::results::read_rows;
+    use cadent::learn::student::{csv_text, EpisodeRow};
+    let row = |i: u64, state: &str| EpisodeRow {
+        episode: i,
+        ret: -0.5,
+        steps: 3,
+        cumulative_steps: 3 * i,
+        success: 0,
+        final_dfa_state: state.to_string(),
+        intrinsic_return: 0.0,
+        mean_trust: if i == 2 { Some(0.25) } else { None },
+    };
+    let plain = csv_text(&[row(1, "q0")]);
+    assert_eq!(
+        plain,
+        "episode,return,steps,cumulative_steps,success,final_dfa_state,intrinsic_return,mean_trust\n1,-0.5,3,3,0,q0,0,\n"
+    );
+    let rows = vec![
+        row(1, "has,comma"),
+        row(2, "say \"hi\""),
+        row(3, "two\nlines"),
+    ];
+    let text = csv_text(&rows);
+    assert!(
+        text.contains("\"has,comma\"") && text.contains("\"say \"\"hi\"\"\""),
+        "{text}"
+    );
+    let back = read_rows(text.as_bytes(), "mem.csv").unwrap();
+    assert_eq!(back, rows);
+}

@@ -29,6 +29,16 @@ pub struct ExperimentArgs {
     /// Environments (built-in names or files) [default: the paper's four].
     #[arg(value_name = "ENV")]
     pub envs: Vec<String>,
+    /// Override a key of every named environment's file: dotted path = TOML
+    /// value (e.g. `learning.alpha=0.2`); a key one of the files lacks is an
+    /// error naming that environment. Repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Methods to run, comma-separated or repeated, or `all` for every
+    /// method of the table [default: the experiment set: every baseline,
+    /// `crm`, `cadent`, `cadent_additive` and the mapped methods].
+    #[arg(long = "method", value_name = "METHOD[,METHOD…]|all", value_delimiter = ',', value_parser = super::options::method_or_all_parser())]
+    pub methods: Vec<String>,
     #[command(flatten)]
     pub run: RunOpts,
     /// Environment that also gets the ablation (cadent_fixed_trust, cadent_ad_only, cadent_pd_only).
@@ -65,6 +75,10 @@ pub struct MergeArgs {
     /// Write summaries only, no figures.
     #[arg(long)]
     pub no_figures: bool,
+    /// Merge even if a part is missing or unfinished (the report then has
+    /// fewer seeds, cells or trials than planned).
+    #[arg(long)]
+    pub allow_partial: bool,
 }
 
 #[derive(Args, Debug)]
@@ -153,10 +167,11 @@ pub fn experiment(a: ExperimentArgs) -> Result<()> {
     } else {
         a.envs.clone()
     };
-    let extra = a.run.episodes_override();
+    let mut extra = a.set.clone();
+    extra.extend(a.run.episodes_override());
     let mut cfgs = Vec::new();
     for n in &names {
-        let c = EnvConfig::load(n, &extra)?;
+        let c = EnvConfig::load(n, &extra).with_context(|| format!("environment `{n}`"))?;
         if cfgs.iter().any(|x: &Arc<EnvConfig>| x.name() == c.name()) {
             return Err(input_error(format!(
                 "environment `{}` is listed twice",
@@ -175,8 +190,20 @@ pub fn experiment(a: ExperimentArgs) -> Result<()> {
     let ts = teachers(&cfgs, &layout, &a.run)?;
     let seeds = a.run.seed_list();
     let mut jobs = Vec::new();
+    let chosen: Vec<Method> = if a.methods.is_empty() {
+        Method::experiment_set()
+    } else if a.methods.iter().any(|m| m == "all") {
+        Method::ALL.to_vec()
+    } else {
+        super::options::dedup(
+            a.methods
+                .iter()
+                .map(|m| Method::from_name(m).expect("a listed name"))
+                .collect(),
+        )
+    };
     for (c, t) in cfgs.iter().zip(&ts) {
-        let mut methods = Method::experiment_set();
+        let mut methods = chosen.clone();
         if !a.no_ablation && c.name() == a.ablation_env {
             for m in Method::ablation_set() {
                 if !methods.contains(&m) {
@@ -205,14 +232,15 @@ pub fn experiment(a: ExperimentArgs) -> Result<()> {
         computed,
         reports.len() - computed
     );
-    if let Some(note) = a.run.shard_note() {
-        println!("{note}");
-        return Ok(());
-    }
+    // Layouts also in a part, so a merge has them.
     if !a.no_figures {
         for c in &cfgs {
             write_layouts(c, &layout)?;
         }
+    }
+    if let Some(note) = a.run.shard_note() {
+        println!("{note}");
+        return Ok(());
     }
     report(&a.run.out, !a.no_figures)?;
     println!(
@@ -233,12 +261,12 @@ pub fn ablation(a: AblationArgs) -> Result<()> {
     };
     let reports = runner::run_methods(&cfg, &layout, Some(&t), &req)?;
     println!("{} ablation runs on {}", reports.len(), cfg.name());
+    if !a.no_figures {
+        write_layouts(&cfg, &layout)?;
+    }
     if let Some(note) = a.run.shard_note() {
         println!("{note}");
         return Ok(());
-    }
-    if !a.no_figures {
-        write_layouts(&cfg, &layout)?;
     }
     report(&a.run.out, !a.no_figures)
 }
@@ -255,7 +283,7 @@ pub fn plot(a: PlotArgs) -> Result<()> {
 
 pub fn merge(a: MergeArgs) -> Result<()> {
     super::options::check_out_dir("--out", &a.out)?;
-    let m = crate::orchestrate::merge::merge(&a.out, &a.shards, !a.no_figures)?;
+    let m = crate::orchestrate::merge::merge(&a.out, &a.shards, !a.no_figures, a.allow_partial)?;
     println!(
         "merged {} shard(s) into {}: {} files copied, {} found in several shards (identical); {} report files written",
         a.shards.len(),

@@ -92,6 +92,7 @@ impl RunOpts {
             force: self.force,
             threads: self.threads,
             shard: self.shard,
+            part_root: self.shard.map(|_| self.out.clone()),
             ..Default::default()
         }
     }
@@ -239,6 +240,13 @@ fn episodes(s: &str) -> std::result::Result<u64, String> {
 /// with `value_delimiter = ','` a flag takes `--method ad,pd` as well as repeats.
 pub fn method_parser() -> impl TypedValueParser<Value = Method> {
     PossibleValuesParser::new(table::names()).map(|s| Method::from_name(&s).expect("listed"))
+}
+
+/// A method name or `all` (every method of the table).
+pub fn method_or_all_parser() -> impl TypedValueParser<Value = String> {
+    let mut names = table::names();
+    names.push("all");
+    PossibleValuesParser::new(names)
 }
 
 /// Removes repeats, keeping the first occurrence's order.

@@ -162,8 +162,8 @@ pub fn run(a: SweepArgs) -> Result<()> {
         }
     };
     let seed = (kind == StudyKind::Sample).then_some(a.sample_seed);
-    if !methods.contains(&Method::NoTransfer) {
-        methods.push(Method::NoTransfer);
+    if !methods.contains(&Method::reference()) {
+        methods.push(Method::reference());
     }
     let (plan, cfgs) = study::plan_study(
         &cfg,
@@ -217,8 +217,8 @@ fn legacy(
             "--param `{key}` with --values: give the key alone (--param KEY --values v1,v2), or the values in the key (--param KEY=v1,v2)"
         )));
     }
-    if !methods.contains(&Method::NoTransfer) {
-        methods.push(Method::NoTransfer);
+    if !methods.contains(&Method::reference()) {
+        methods.push(Method::reference());
     }
     if a.values.iter().any(|v| !v.is_finite()) {
         return Err(input_error("--values: every value must be a finite number"));
@@ -286,8 +286,8 @@ pub fn misleading(a: MisleadingArgs) -> Result<()> {
     } else {
         dedup(a.methods.clone())
     };
-    if !methods.contains(&Method::NoTransfer) {
-        methods.push(Method::NoTransfer);
+    if !methods.contains(&Method::reference()) {
+        methods.push(Method::reference());
     }
     let (plan, cfgs) = study::plan_study(
         &cfg,

@@ -40,19 +40,19 @@ pub const CSV_HEADER: &str =
     "episode,return,steps,cumulative_steps,success,final_dfa_state,intrinsic_return,mean_trust";
 
 impl EpisodeRow {
-    /// The CSV line (no newline). Floats use the shortest exact representation.
-    pub fn csv(&self) -> String {
-        format!(
-            "{},{},{},{},{},{},{},{}",
-            self.episode,
-            self.ret,
-            self.steps,
-            self.cumulative_steps,
-            self.success,
-            self.final_dfa_state,
-            self.intrinsic_return,
-            self.mean_trust.map(|t| t.to_string()).unwrap_or_default()
-        )
+    /// The CSV fields, in [`CSV_HEADER`]'s order. Floats use the shortest
+    /// exact representation.
+    pub fn fields(&self) -> [String; 8] {
+        [
+            self.episode.to_string(),
+            self.ret.to_string(),
+            self.steps.to_string(),
+            self.cumulative_steps.to_string(),
+            self.success.to_string(),
+            self.final_dfa_state.clone(),
+            self.intrinsic_return.to_string(),
+            self.mean_trust.map(|t| t.to_string()).unwrap_or_default(),
+        ]
     }
 }
 
@@ -589,13 +589,18 @@ impl RunLog {
 }
 
 /// The whole CSV text of a run.
+///
+/// Written by the `csv` crate, so a field holding a comma, a quote or a line
+/// break (a DFA state's name) is quoted and reads back as it was; every
+/// other field is written as is.
 pub fn csv_text(rows: &[EpisodeRow]) -> String {
-    let mut s = String::with_capacity(rows.len() * 48 + 100);
-    s.push_str(CSV_HEADER);
-    s.push('\n');
+    let mut w = csv::WriterBuilder::new()
+        .terminator(csv::Terminator::Any(b'\n'))
+        .from_writer(Vec::with_capacity(rows.len() * 48 + 100));
+    let io = "writing CSV text to memory cannot fail";
+    w.write_record(CSV_HEADER.split(',')).expect(io);
     for r in rows {
-        s.push_str(&r.csv());
-        s.push('\n');
+        w.write_record(r.fields()).expect(io);
     }
-    s
+    String::from_utf8(w.into_inner().expect(io)).expect("UTF-8 fields")
 }

@@ -546,6 +546,16 @@ impl Method {
             .collect()
     }
 
+    /// The method every gain and ratio is measured against: the table's
+    /// row with [`Role::Reference`] (learning from scratch).
+    pub fn reference() -> Method {
+        Method::ALL
+            .iter()
+            .copied()
+            .find(|m| m.info().role == Role::Reference)
+            .expect("the method table has a reference")
+    }
+
     /// The methods of the default experiment.
     pub fn experiment_set() -> Vec<Method> {
         Method::ALL

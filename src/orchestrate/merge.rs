@@ -4,17 +4,25 @@
 //! `summary.json` and figure, as `cadent plot` does), and the report of every
 //! search (`tune.json`) and sweep (`sweep-<key>.json`) from their plan files.
 //!
-//! Copied: finished runs (a manifest with its CSV), teachers (teacher.json
-//! with its Q-table), `dfa.dot`, and the plan files of searches and sweeps.
-//! Everything else (summaries, figures, temporaries of interrupted writes,
-//! a CSV without a manifest) is left behind and rebuilt. Two files for one
-//! path must agree: runs by their identity (configuration, method, seed,
-//! teacher) and their CSV, teachers by their configuration hash, seed, budget
-//! and Q-table, other files byte for byte; a disagreement is refused naming
-//! both files, before anything is written.
+//! Copied: finished runs (a manifest with its CSV and greedy-evaluation
+//! CSV), teachers (teacher.json with its Q-table), `dfa.dot`, the plan
+//! files of searches, sweeps and studies, the parts' records
+//! (`parts/part-<I>-of-<N>.json`) and the environments' layout pictures.
+//! Everything else (summaries, other figures, temporaries of interrupted
+//! writes, a CSV without a manifest) is left behind and rebuilt.
+//!
+//! Refused, naming the files, before anything is written (exit 2):
+//! parts whose recorded plans differ (the first configuration key or run
+//! that differs), parts of different shard counts, two parts claiming one
+//! shard, a missing or unfinished part (unless `allow_partial`), a run whose
+//! CSV does not match its manifest, and two files for one path that
+//! disagree: runs by their identity (configuration, method, seed, teacher)
+//! and their CSVs, teachers by their configuration hash, seed, budget and
+//! Q-table, other files byte for byte.
 
+use super::part::{self, PartRecord};
 use super::report::{write_report_with, ReportOptions};
-use super::{sweep, tune};
+use super::{study, study_figures, sweep, tune};
 use crate::analysis::results::parse_seed_file_name;
 use crate::error::{Error, Result};
 use crate::store::{self, atomic_write, sha256_hex, Layout, RunManifest};
@@ -35,16 +43,24 @@ pub struct Merged {
 /// One file to place at `rel` in the merged tree.
 #[derive(Clone, Debug)]
 enum Item {
-    /// A finished run: its manifest and CSV.
-    Run { manifest: PathBuf, csv: PathBuf },
+    /// A finished run: its manifest, CSV and greedy-evaluation CSV.
+    Run {
+        manifest: PathBuf,
+        csv: PathBuf,
+        eval: Option<PathBuf>,
+    },
     /// A teacher: teacher.json and teacher-q.bin.
     Teacher { json: PathBuf, q: PathBuf },
     /// Any other kept file, compared byte for byte.
     File(PathBuf),
+    /// A picture drawn from the configuration (an environment's layout):
+    /// the first copy found is kept.
+    Picture(PathBuf),
 }
 
-/// Joins `shards` into `out` and writes the reports.
-pub fn merge(out: &Path, shards: &[PathBuf], figures: bool) -> Result<Merged> {
+/// Joins `shards` into `out` and writes the reports. `allow_partial` lets
+/// a merge go ahead with parts missing or unfinished.
+pub fn merge(out: &Path, shards: &[PathBuf], figures: bool, allow_partial: bool) -> Result<Merged> {
     if shards.is_empty() {
         return Err(Error::Input(
             "merge: name at least one shard directory".into(),
@@ -62,8 +78,21 @@ pub fn merge(out: &Path, shards: &[PathBuf], figures: bool) -> Result<Merged> {
                 s.display()
             )));
         }
-        sources.push(s.clone());
+        let same = |a: &Path| {
+            let c = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
+            c(a) == c(s)
+        };
+        if !sources.iter().any(|x| same(x)) {
+            sources.push(s.clone());
+        }
     }
+    let mut parts = Vec::new();
+    for root in &sources {
+        for (f, r) in PartRecord::read_all(root)? {
+            parts.push((f, root.clone(), r));
+        }
+    }
+    part::check(&parts, allow_partial)?;
     let mut plan: BTreeMap<PathBuf, Item> = BTreeMap::new();
     let mut merged = Merged::default();
     for root in &sources {
@@ -82,7 +111,12 @@ pub fn merge(out: &Path, shards: &[PathBuf], figures: bool) -> Result<Merged> {
     for (rel, item) in &plan {
         merged.copied += place(out, rel, item)?;
     }
-    merged.written = rebuild(out, figures)?;
+    // Runs of the report itself (`<env>/<method>/seed-<n>.json`), not of a
+    // search's trials or a study's cells, which have their own reports.
+    let has_runs = plan
+        .iter()
+        .any(|(rel, i)| matches!(i, Item::Run { .. }) && rel.components().count() == 3);
+    merged.written = rebuild(out, figures, has_runs)?;
     Ok(merged)
 }
 
@@ -91,14 +125,20 @@ fn items(root: &Path) -> Result<Vec<(PathBuf, Item)>> {
     let mut out = Vec::new();
     let mut stack = vec![root.to_path_buf()];
     while let Some(dir) = stack.pop() {
-        let rd = std::fs::read_dir(&dir)
-            .map_err(|e| Error::io(format!("listing {}", dir.display()), e))?;
-        let mut names: Vec<PathBuf> = rd.flatten().map(|e| e.path()).collect();
-        names.sort();
-        for p in names {
+        for p in list(&dir)? {
             let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
             if p.is_dir() {
-                if name != "figures" {
+                if name == "figures" {
+                    // Only the layouts: the rest is rebuilt.
+                    for f in list(&p)? {
+                        let n = f.file_name().and_then(|n| n.to_str()).unwrap_or("");
+                        if n.starts_with("layout-") && (n.ends_with(".svg") || n.ends_with(".png"))
+                        {
+                            let rel = f.strip_prefix(root).expect("under root").to_path_buf();
+                            out.push((rel, Item::Picture(f)));
+                        }
+                    }
+                } else {
                     stack.push(p);
                 }
                 continue;
@@ -110,9 +150,33 @@ fn items(root: &Path) -> Result<Vec<(PathBuf, Item)>> {
                     if !csv.is_file() {
                         continue;
                     }
+                    let m = manifest(&p)?;
+                    if sha256_hex(&read(&csv)?) != m.csv_sha256 {
+                        return Err(Error::Input(format!(
+                            "merge: {} does not match its manifest {} (a corrupted or rewritten CSV); rerun that part with --force, or remove the run",
+                            csv.display(),
+                            p.display()
+                        )));
+                    }
+                    let eval = match &m.eval_csv_sha256 {
+                        None => None,
+                        Some(want) => {
+                            let e = p.with_file_name(format!("{stem}.eval.csv"));
+                            let ok = std::fs::read(&e).is_ok_and(|b| sha256_hex(&b) == *want);
+                            if !ok {
+                                return Err(Error::Input(format!(
+                                    "merge: {} is missing or does not match its manifest {}; rerun that part with --force, or remove the run",
+                                    e.display(),
+                                    p.display()
+                                )));
+                            }
+                            Some(e)
+                        }
+                    };
                     Item::Run {
                         manifest: p.clone(),
                         csv,
+                        eval,
                     }
                 } else if name == "teacher.json" {
                     Item::Teacher {
@@ -135,15 +199,33 @@ fn items(root: &Path) -> Result<Vec<(PathBuf, Item)>> {
     Ok(out)
 }
 
-/// A search's or sweep's plan file (`<env>/tune/plan.json`, `<env>/sweep/plan-<key>.json`).
+/// The entries of a directory, sorted.
+fn list(dir: &Path) -> Result<Vec<PathBuf>> {
+    let rd =
+        std::fs::read_dir(dir).map_err(|e| Error::io(format!("listing {}", dir.display()), e))?;
+    let mut names = Vec::new();
+    for e in rd {
+        names.push(
+            e.map_err(|e| Error::io(format!("listing {}", dir.display()), e))?
+                .path(),
+        );
+    }
+    names.sort();
+    Ok(names)
+}
+
+/// A search's, sweep's or study's plan file (`<env>/tune/plan.json`,
+/// `<env>/sweep/plan-<name>.json`, `<env>/misleading/plan.json`), or a
+/// part's record (`parts/part-<I>-of-<N>.json`).
 fn is_plan(rel: &Path) -> bool {
     let parent = rel
         .parent()
         .and_then(|p| p.file_name())
         .and_then(|n| n.to_str());
     let name = rel.file_name().and_then(|n| n.to_str()).unwrap_or("");
-    matches!(parent, Some("tune")) && name == "plan.json"
+    matches!(parent, Some("tune") | Some("misleading")) && name == "plan.json"
         || matches!(parent, Some("sweep")) && name.starts_with("plan-")
+        || matches!(parent, Some("parts")) && name.starts_with("part-")
 }
 
 fn read(p: &Path) -> Result<Vec<u8>> {
@@ -170,10 +252,12 @@ fn agree(kept: &Item, other: &Item) -> Result<()> {
             Item::Run {
                 manifest: a,
                 csv: ac,
+                ..
             },
             Item::Run {
                 manifest: b,
                 csv: bc,
+                ..
             },
         ) => {
             let (ma, mb) = (manifest(a)?, manifest(b)?);
@@ -195,6 +279,7 @@ fn agree(kept: &Item, other: &Item) -> Result<()> {
             }
             Ok(())
         }
+        (Item::Picture(_), Item::Picture(_)) => Ok(()),
         (Item::File(a), Item::File(b)) => {
             if read(a)? != read(b)? {
                 return Err(conflict(a, b, "differ"));
@@ -213,7 +298,7 @@ fn path_of(i: &Item) -> &Path {
     match i {
         Item::Run { manifest, .. } => manifest,
         Item::Teacher { json, .. } => json,
-        Item::File(p) => p,
+        Item::File(p) | Item::Picture(p) => p,
     }
 }
 
@@ -230,20 +315,27 @@ fn place(out: &Path, rel: &Path, item: &Item) -> Result<usize> {
     };
     Ok(match item {
         // The CSV first: a run counts as finished once its manifest exists.
-        Item::Run { manifest, csv } => {
-            copy(csv, &dest.with_extension("csv"))? + copy(manifest, &dest)?
+        Item::Run {
+            manifest,
+            csv,
+            eval,
+        } => {
+            let e = match eval {
+                Some(e) => copy(e, &dest.with_file_name(e.file_name().expect("a file")))?,
+                None => 0,
+            };
+            e + copy(csv, &dest.with_extension("csv"))? + copy(manifest, &dest)?
         }
         Item::Teacher { json, q } => {
             copy(q, &dest.with_file_name("teacher-q.bin"))? + copy(json, &dest)?
         }
-        Item::File(p) => copy(p, &dest)?,
+        Item::File(p) | Item::Picture(p) => copy(p, &dest)?,
     })
 }
 
 /// The report, and every search's and sweep's report, from the merged files.
-fn rebuild(out: &Path, figures: bool) -> Result<Vec<PathBuf>> {
+fn rebuild(out: &Path, figures: bool, has_runs: bool) -> Result<Vec<PathBuf>> {
     let mut written = Vec::new();
-    let has_runs = crate::analysis::results::load_results(out).is_ok();
     if has_runs {
         let opts = ReportOptions {
             figures,
@@ -260,17 +352,31 @@ fn rebuild(out: &Path, figures: bool) -> Result<Vec<PathBuf>> {
             let r = tune::report_from_disk(&layout, &plan)?;
             written.extend(tune::write_outputs(&r, &layout)?);
         }
+        let mut plans: Vec<PathBuf> = Vec::new();
         let sweep_dir = env_dir.join("sweep");
         if sweep_dir.is_dir() {
-            let mut plans: Vec<PathBuf> = std::fs::read_dir(&sweep_dir)
-                .map_err(|e| Error::io(format!("listing {}", sweep_dir.display()), e))?
-                .flatten()
-                .map(|e| e.path())
-                .filter(|p| p.is_file() && is_plan(p.strip_prefix(out).unwrap_or(p)))
-                .collect();
-            plans.sort();
-            for p in plans {
-                let plan: sweep::SweepPlanFile = serde_json::from_slice(&read(&p)?)
+            plans.extend(
+                list(&sweep_dir)?
+                    .into_iter()
+                    .filter(|p| p.is_file() && is_plan(p.strip_prefix(out).unwrap_or(p))),
+            );
+        }
+        let misleading = env_dir.join("misleading").join("plan.json");
+        if misleading.is_file() {
+            plans.push(misleading);
+        }
+        for p in plans {
+            let bytes = read(&p)?;
+            let format = serde_json::from_slice::<serde_json::Value>(&bytes)
+                .ok()
+                .and_then(|v| v.get("format").and_then(|f| f.as_str()).map(String::from));
+            if format.as_deref() == Some(study::STUDY_FORMAT) {
+                let plan: study::StudyPlan = serde_json::from_slice(&bytes)
+                    .map_err(|e| Error::Input(format!("{}: {e}", p.display())))?;
+                let r = study::report_from_disk(&layout, &plan)?;
+                written.extend(study_figures::write_outputs(&r, &layout)?);
+            } else {
+                let plan: sweep::SweepPlanFile = serde_json::from_slice(&bytes)
                     .map_err(|e| Error::Input(format!("{}: {e}", p.display())))?;
                 let r = sweep::report_from_disk(&layout, &plan)?;
                 written.extend(sweep::write_outputs(&r, &layout)?);

@@ -7,6 +7,7 @@
 //! results directory ([`report`]: summaries, figures, `summary.md`).
 
 pub mod merge;
+pub mod part;
 pub mod report;
 pub mod runner;
 pub mod shard;

@@ -15,13 +15,14 @@ use crate::learn::student::{csv_text, eval_csv_text, run_student, Teaching};
 use crate::learn::teacher::{train_teacher, TeacherArtifact, TeacherOptions, TEACHER_FORMAT};
 use crate::learn::QTable;
 use crate::method::{AutomatonTerm, Method};
+use crate::orchestrate::part;
 use crate::orchestrate::shard::Shard;
 use crate::store::{
     self, atomic_write, run_hash, sha256_hex, Layout, RunManifest, RunState, TeacherRef,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 /// How to obtain the teacher.
@@ -183,6 +184,9 @@ pub struct RunRequest {
     pub quiet: bool,
     /// Run only this part of the planned runs (`--shard I/N`).
     pub shard: Option<Shard>,
+    /// With `shard`: the `--out` directory whose `parts/` records the plan
+    /// (see [`crate::orchestrate::part`]).
+    pub part_root: Option<PathBuf>,
 }
 
 impl Job {
@@ -368,6 +372,9 @@ pub fn run_methods(
 /// recomputed for the trace only and checked against the files). The first
 /// error is returned after the other runs finish.
 pub fn execute(jobs: &[Job], req: &RunRequest) -> Result<Vec<RunReport>> {
+    if let (Some(shard), Some(root)) = (req.shard, &req.part_root) {
+        record_part(jobs, shard, root)?;
+    }
     let all: Vec<&Job> = jobs.iter().collect();
     let jobs: Vec<&Job> = match req.shard {
         Some(shard) => shard.select(all),
@@ -459,6 +466,31 @@ pub fn execute(jobs: &[Job], req: &RunRequest) -> Result<Vec<RunReport>> {
         Some(e) => Err(e),
         None => Ok(reports),
     }
+}
+
+/// Records the whole plan and this shard's runs in `root/parts/`.
+fn record_part(jobs: &[Job], shard: Shard, root: &Path) -> Result<()> {
+    let runs: Vec<part::PlannedRun<'_>> = jobs
+        .iter()
+        .enumerate()
+        .map(|(k, j)| {
+            let tree = j.layout.root.strip_prefix(root).unwrap_or(&j.layout.root);
+            let tree = match tree.to_string_lossy().into_owned() {
+                t if t.is_empty() => ".".to_string(),
+                t => t,
+            };
+            part::PlannedRun {
+                key: format!("{tree}/{}", j.cfg.name()),
+                config_hash: j.cfg.hash(),
+                config: &j.cfg.file,
+                run: format!("{}/seed-{}", j.method, j.seed),
+                run_hash: j.hash.clone(),
+                manifest: j.manifest_path(),
+                owned: shard.owns(k),
+            }
+        })
+        .collect();
+    part::record(root, shard, &runs)
 }
 
 fn run_job(job: &Job, trace: Option<PathBuf>, pb: &ProgressBar) -> Result<RunReport> {

@@ -37,7 +37,6 @@ use crate::analysis::stats::{self, fnv1a, Interval, MeanSe};
 use crate::analysis::summary::{summarize_env, StatsConfig};
 use crate::config::EnvConfig;
 use crate::error::{Error, Result};
-use crate::method::table::{self as methods, Role};
 use crate::method::Method;
 use crate::orchestrate::runner::{self, ObtainedTeacher, RunRequest, TeacherRequest};
 use crate::store::{atomic_write, Layout};
@@ -249,7 +248,7 @@ pub fn plan_study(
     methods: &[Method],
     seeds: &[u64],
 ) -> Result<(StudyPlan, Vec<Arc<EnvConfig>>)> {
-    let reference = Method::from_name(methods::role_name(Role::Reference)).expect("a row");
+    let reference = Method::reference();
     let mut methods = methods.to_vec();
     if !methods.contains(&reference) {
         methods.push(reference);
@@ -271,6 +270,22 @@ pub fn plan_study(
     }
     if cells.is_empty() {
         return Err(Error::Input("the study has no cells".into()));
+    }
+    // A sampled range must lie within what the key allows at both ends.
+    if let Some(rs) = &ranges {
+        for (k, (lo, hi)) in keys.iter().zip(rs) {
+            for v in [lo, hi] {
+                let mut o = base_overrides.to_vec();
+                o.push(format!("{k}={}", value_text(*v)));
+                EnvConfig::reload(base, &o).map_err(|e| {
+                    Error::Input(format!(
+                        "--param `{k}={}:{}`: {e}",
+                        value_text(*lo),
+                        value_text(*hi)
+                    ))
+                })?;
+            }
+        }
     }
     let cfgs = cells
         .iter()

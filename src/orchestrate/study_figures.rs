@@ -362,7 +362,9 @@ pub fn write_outputs(r: &StudyReport, layout: &Layout) -> Result<Vec<PathBuf>> {
             .expect("serializable")
             .as_bytes(),
     )?;
-    let mut files = vec![json];
+    let md = json.with_extension("md");
+    atomic_write(&md, markdown(r).as_bytes())?;
+    let mut files = vec![json, md];
     let dir = layout.env_dir(&r.plan.env).join("figures");
     for (stem, fig) in figures(r) {
         let svg = dir.join(format!("{stem}.svg"));
@@ -373,6 +375,102 @@ pub fn write_outputs(r: &StudyReport, layout: &Layout) -> Result<Vec<PathBuf>> {
         files.push(png);
     }
     Ok(files)
+}
+
+/// A gain as `mean [low, high]`, bold when its interval excludes 0.
+fn gain_cell(g: &crate::orchestrate::study::Gain) -> String {
+    match &g.interval {
+        Some(i) if !g.includes_zero() => {
+            format!("**{:+.2}** [{:+.2}, {:+.2}]", g.mean, i.low, i.high)
+        }
+        Some(i) => format!("{:+.2} [{:+.2}, {:+.2}]", g.mean, i.low, i.high),
+        None => format!("{:+.2}", g.mean),
+    }
+}
+
+/// The study as a Markdown table: for the misleading-teacher study one row
+/// per method with its gain under each teacher, otherwise one row per cell
+/// and method.
+pub fn markdown(r: &StudyReport) -> String {
+    let plan = &r.plan;
+    let reference = Method::reference();
+    let mut s = String::new();
+    let seeds = plan.seeds.len();
+    if plan.kind == StudyKind::Misleading {
+        s.push_str(&format!(
+            "Transfer gain on `{}`: mean return over all episodes minus `{reference}`'s, paired by seed ({seeds} seeds), 95% bootstrap CI; bold where the CI excludes 0.\n\n",
+            plan.env
+        ));
+        s.push_str("| method |");
+        for c in &r.cells {
+            s.push_str(&format!(" {} |", c.label));
+        }
+        s.push_str("\n|---|");
+        for _ in &r.cells {
+            s.push_str("---|");
+        }
+        s.push('\n');
+        for m in plan.methods.iter().filter(|&&m| m != reference) {
+            s.push_str(&format!("| `{m}` |"));
+            for c in &r.cells {
+                let g = c.points.iter().find(|p| p.method == *m);
+                s.push_str(&format!(
+                    " {} |",
+                    g.map_or("—".into(), |p| gain_cell(&p.gain))
+                ));
+            }
+            s.push('\n');
+        }
+        s.push_str(&format!("| `{reference}` return |"));
+        for c in &r.cells {
+            s.push_str(&format!(
+                " {:.2} ± {:.2} |",
+                c.reference_return.mean, c.reference_return.se
+            ));
+        }
+        s.push('\n');
+        for c in &r.cells {
+            if let Some(t) = &c.teacher {
+                s.push_str(&format!(
+                    "\n{}: teacher greedy success {:.2}{}.",
+                    c.label,
+                    t.greedy_success,
+                    if t.solved {
+                        ""
+                    } else {
+                        " (below its target: not solved)"
+                    }
+                ));
+            }
+        }
+        s.push('\n');
+        return s;
+    }
+    s.push_str(&format!(
+        "Study `{}` on `{}` ({seeds} seeds): transfer gain against `{reference}` (paired by seed, 95% bootstrap CI; bold where it excludes 0), steps-to-threshold ratio, final success rate.\n\n| cell | method | gain | steps ratio [95% CI] | final success |\n|---|---|---|---|---|\n",
+        plan.name, plan.env
+    ));
+    for c in &r.cells {
+        for p in &c.points {
+            let ratio = p.steps_ratio.as_ref().map_or("—".into(), |i| {
+                let b = match (p.method_censored, p.reference_censored) {
+                    (true, false) => "≥",
+                    (false, true) => "≤",
+                    _ => "",
+                };
+                format!("{b}{:.2} [{:.2}, {:.2}]", i.estimate, i.low, i.high)
+            });
+            s.push_str(&format!(
+                "| {} | `{}` | {} | {} | {:.2} |\n",
+                c.label,
+                p.method,
+                gain_cell(&p.gain),
+                ratio,
+                p.final_success.mean
+            ));
+        }
+    }
+    s
 }
 
 #[cfg(test)]

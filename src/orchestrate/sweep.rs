@@ -185,7 +185,7 @@ fn check_plan(plan: &SweepPlan) -> Result<()> {
             "--values: give one or more finite numbers".into(),
         ));
     }
-    if !plan.methods.contains(&Method::NoTransfer) {
+    if !plan.methods.contains(&Method::reference()) {
         return Err(Error::Input(
             "the sweep needs no_transfer as the reference of the gain".into(),
         ));
@@ -235,12 +235,12 @@ fn gain_points(
     };
     let seeds = &plan.seeds;
     let mut points = Vec::new();
-    for &m in plan.methods.iter().filter(|&&m| m != Method::NoTransfer) {
+    for &m in plan.methods.iter().filter(|&&m| m != Method::reference()) {
         let mut per_seed = Vec::new();
         let mut succ = 0.0;
         for &s in seeds {
             let (a, sr) = ret(m, s)?;
-            let (b, _) = ret(Method::NoTransfer, s)?;
+            let (b, _) = ret(Method::reference(), s)?;
             per_seed.push(a - b);
             succ += sr / seeds.len() as f64;
         }

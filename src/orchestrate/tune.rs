@@ -113,7 +113,7 @@ pub struct Candidate {
 /// generator.
 pub fn candidates(cfg: &EnvConfig, opts: &TuneOptions) -> Vec<Candidate> {
     let mut out = vec![Candidate {
-        method: Method::NoTransfer,
+        method: Method::reference(),
         trial: 0,
         values: vec![],
         table: None,
@@ -154,7 +154,7 @@ pub fn candidates(cfg: &EnvConfig, opts: &TuneOptions) -> Vec<Candidate> {
 /// The results tree of one candidate's runs.
 pub fn trial_dir(layout: &Layout, env: &str, c: &Candidate) -> PathBuf {
     let base = layout.env_dir(env).join("tune").join(c.method.name());
-    if c.method == Method::NoTransfer {
+    if c.method == Method::reference() {
         base
     } else {
         base.join(format!("trial-{}", c.trial))
@@ -374,7 +374,7 @@ pub fn sensitivity_figures(r: &TuneReport) -> Vec<(String, Figure)> {
                             color: crate::plot::style::method_color(m.name()),
                         },
                         HLine {
-                            label: "no_transfer".into(),
+                            label: Method::reference().name().into(),
                             y: r.no_transfer.mean,
                             color: crate::plot::style::THRESHOLD_COLOR,
                         },
@@ -434,11 +434,26 @@ pub fn toml_snippet(r: &TuneReport) -> String {
             m.name()
         ));
         for (k, v) in &t.values {
-            s.push_str(&format!("{k} = {}\n", round_sig(*v)));
+            s.push_str(&format!("{k} = {}\n", round_value(*v)));
         }
         s.push('\n');
     }
     s
+}
+
+/// A tuned value as pasted: 3 significant digits, and for a decay in
+/// (0.9, 1) 3 significant digits of `1 − v` (so 0.99964 stays 0.99964, not 1).
+pub fn round_value(v: f64) -> f64 {
+    if v > 0.9 && v < 1.0 {
+        let c = round_sig(1.0 - v);
+        // Printed through the shortest decimal of the complement's digits.
+        format!("{}", 1.0 - c)
+            .parse::<f64>()
+            .map(|x| (x * 1e12).round() / 1e12)
+            .unwrap_or(v)
+    } else {
+        round_sig(v)
+    }
 }
 
 /// Rounds to 3 significant digits (tuned values are not meaningful beyond that).
