@@ -90,6 +90,11 @@ impl Layout {
         self.env_dir(env).join("dfa.dot")
     }
 
+    /// `DIR/<env>/<method>`, for a method of any name (an external run's too).
+    pub fn method_dir(&self, env: &str, method: &str) -> PathBuf {
+        self.env_dir(env).join(method)
+    }
+
     pub fn run_csv(&self, env: &str, method: Method, seed: u64) -> PathBuf {
         self.env_dir(env)
             .join(method.name())

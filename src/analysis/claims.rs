@@ -143,6 +143,9 @@ struct ClaimSpec {
     against: fn(&MethodInfo) -> bool,
     /// About CADENT's own ablations: checked for the proposed method only.
     ablation: bool,
+    /// Also against the methods outside the method table (an external
+    /// method, recorded with `cadent.Recorder`, counts as a baseline).
+    outside: bool,
 }
 
 /// The claims checked in every environment (the paper's abstract and §5).
@@ -154,6 +157,7 @@ const CLAIMS: [ClaimSpec; 4] = [
         claimed: Some((0.4, 0.6)),
         against: MethodInfo::is_comparison_baseline,
         ablation: false,
+        outside: true,
     },
     ClaimSpec {
         claim: "20–40% fewer steps per episode than No Transfer",
@@ -162,6 +166,7 @@ const CLAIMS: [ClaimSpec; 4] = [
         claimed: Some((0.2, 0.4)),
         against: |m| m.role == Role::Reference,
         ablation: false,
+        outside: false,
     },
     ClaimSpec {
         claim: "superior asymptotic performance",
@@ -170,6 +175,7 @@ const CLAIMS: [ClaimSpec; 4] = [
         claimed: None,
         against: MethodInfo::is_comparison_baseline,
         ablation: false,
+        outside: true,
     },
     ClaimSpec {
         claim: "AD Only and PD Only learn slower than full CADENT",
@@ -183,6 +189,7 @@ const CLAIMS: [ClaimSpec; 4] = [
             )
         },
         ablation: true,
+        outside: false,
     },
 ];
 
@@ -194,6 +201,7 @@ const FIXED_TRUST_CLAIM: ClaimSpec = ClaimSpec {
     claimed: None,
     against: |m| m.role == Role::Ablation(Ablates::Gate),
     ablation: true,
+    outside: false,
 };
 
 /// Every claim against every method of the environment it applies to, for
@@ -212,7 +220,12 @@ pub(super) fn check_claims(
         .collect();
     let mut out = Vec::new();
     for spec in CLAIMS.iter().chain(std::iter::once(&FIXED_TRUST_CLAIM)) {
-        for base in METHODS.iter().filter(|m| (spec.against)(m)).map(|m| m.name) {
+        let outside = methods
+            .iter()
+            .filter(|m| spec.outside && methods::info(&m.method).is_none())
+            .map(|m| m.method.as_str());
+        let table = METHODS.iter().filter(|m| (spec.against)(m)).map(|m| m.name);
+        for base in table.chain(outside) {
             let Some(bm) = methods.iter().find(|m| m.method == base) else {
                 continue;
             };

@@ -74,6 +74,16 @@ fn crossing(c: &Option<Crossing>) -> String {
     }
 }
 
+/// A method's label in `e`: its legend label (which marks an external
+/// method), else the method table's display name.
+fn label(e: &EnvSummary, name: &str) -> String {
+    e.method(name)
+        .map_or_else(|| methods::display_name(name).to_string(), |m| m.display.clone())
+}
+
+/// What an external run's manifest cannot know (its Q-table).
+const NOT_RECORDED: &str = "not recorded (external)";
+
 const FIGURES: [(&str, &str); 7] = [
     ("reward_per_episode", "Reward per episode"),
     ("steps_per_episode", "Steps per episode"),
@@ -153,8 +163,8 @@ fn claims_section(s: &mut String, summaries: &[EnvSummary]) {
                 e.env,
                 c.claim,
                 c.source,
-                methods::display_name(&c.method),
-                methods::display_name(&c.baseline),
+                label(e, &c.method),
+                label(e, &c.baseline),
                 claimed,
                 interval(&c.measured, f),
                 c.verdict.text(),
@@ -294,16 +304,16 @@ fn threshold_text(e: &EnvSummary) -> String {
             num(v),
             t.fraction,
             num(t.low),
-            methods::display_name(&t.low_method),
+            label(e, &t.low_method),
             num(t.high),
-            methods::display_name(&t.high_method)
+            label(e, &t.high_method)
         ),
         None => format!(
             "undefined: no method's final return ({}, {}) is above the worst initial return ({}, {})",
             num(t.high),
-            methods::display_name(&t.high_method),
+            label(e, &t.high_method),
             num(t.low),
-            methods::display_name(&t.low_method)
+            label(e, &t.low_method)
         ),
     }
 }
@@ -348,7 +358,10 @@ fn methods_table(s: &mut String, e: &EnvSummary) {
             .iter()
             .filter(|c| !c.is_censored())
             .count();
-        let oor = if m.q_out_of_range_seeds.is_empty() {
+        let external = e.external.contains_key(&m.method);
+        let oor = if external {
+            NOT_RECORDED.to_string()
+        } else if m.q_out_of_range_seeds.is_empty() {
             if m.seeds_without_manifest.len() == m.seeds.len() {
                 "unknown (no manifests)".to_string()
             } else {
@@ -385,6 +398,13 @@ fn methods_table(s: &mut String, e: &EnvSummary) {
         );
     }
     let _ = writeln!(s);
+    for (name, recorder) in &e.external {
+        let _ = writeln!(
+            s,
+            "*{}*: an **external** method, recorded with {recorder} (its manifests are marked `external`): not run by cadent's learner, so its Q-table diagnostics are not known.\n",
+            label(e, name)
+        );
+    }
 }
 
 /// The Q-table and trust-gate diagnostics per method (docs/METHODS.md §8).
@@ -416,18 +436,27 @@ fn gate_table(s: &mut String, e: &EnvSummary) {
             },
             None => "—".to_string(),
         };
+        let external = e.external.contains_key(&m.method);
         let _ = writeln!(
             s,
             "| {} | {} | {} | {} | {} | {} | {} |",
             m.display,
             mean_se(&m.mean_return),
-            m.q_max_abs.map_or("unknown".to_string(), num),
-            m.q_allowed
-                .map_or("unknown".to_string(), |(lo, hi)| format!(
-                    "[{}, {}]",
-                    num(lo),
-                    num(hi)
-                )),
+            if external {
+                NOT_RECORDED.to_string()
+            } else {
+                m.q_max_abs.map_or("unknown".to_string(), num)
+            },
+            if external {
+                NOT_RECORDED.to_string()
+            } else {
+                m.q_allowed
+                    .map_or("unknown".to_string(), |(lo, hi)| format!(
+                        "[{}, {}]",
+                        num(lo),
+                        num(hi)
+                    ))
+            },
             opt(m.teacher_dominated_share.as_ref()),
             opt(gate.map(|g| &g.blocked_td_share)),
             reward_trust,
@@ -498,8 +527,8 @@ fn comparisons_table(s: &mut String, e: &EnvSummary) {
         let _ = writeln!(
             s,
             "| {} vs {} | {} | {} | {} / {} / {} of {} | {} | {} | {} |",
-            methods::display_name(&c.method),
-            methods::display_name(&c.baseline),
+            label(e, &c.method),
+            label(e, &c.baseline),
             ratio,
             interval(&c.fewer_samples, pct),
             c.resamples_method_censored,

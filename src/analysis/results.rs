@@ -248,6 +248,7 @@ pub fn load_env(dir: &Path) -> Result<EnvResults> {
             }
             runs.push(run);
         }
+        check_external(&runs, &mdir, &method)?;
         if !runs.is_empty() {
             methods.insert(method, runs);
         }
@@ -273,6 +274,35 @@ pub fn load_env(dir: &Path) -> Result<EnvResults> {
         teacher,
         dfa_dot,
     })
+}
+
+/// An external run (manifest `external`, recorded outside cadent's learner)
+/// must never pass for a built-in method's: refused under a built-in
+/// method's name, and beside runs of cadent's own in one method directory.
+fn check_external(runs: &[RunData], dir: &Path, method: &str) -> Result<()> {
+    let external = |r: &&RunData| r.manifest.as_ref().is_some_and(|m| m.external.is_some());
+    let Some(x) = runs.iter().find(external) else {
+        return Ok(());
+    };
+    if crate::method::table::info(method).is_some() {
+        return Err(Error::Input(format!(
+            "{}: the run of seed {} is marked external (recorded outside cadent's learner) but lies under the built-in method `{method}`; move it to a directory of its own name",
+            dir.display(),
+            x.seed
+        )));
+    }
+    if let Some(own) = runs
+        .iter()
+        .find(|r| r.manifest.as_ref().is_some_and(|m| m.external.is_none()))
+    {
+        return Err(Error::Input(format!(
+            "{}: seed {} is an external run but seed {} is cadent's own: one method directory holds runs of one kind",
+            dir.display(),
+            x.seed,
+            own.seed
+        )));
+    }
+    Ok(())
 }
 
 fn read_text(path: &Path) -> Result<String> {

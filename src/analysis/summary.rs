@@ -23,6 +23,7 @@ pub use super::stats::fnv1a;
 use crate::error::{Error, Result};
 use crate::method::table::{self as methods, Role};
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 
 /// Everything measured in one environment: the content of `summary.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -48,6 +49,11 @@ pub struct EnvSummary {
     pub strongest_baseline: Option<StrongestBaseline>,
     /// Cumulative steps of the grid the `grid_*` curves are sampled on.
     pub grid: Vec<u64>,
+    /// Methods whose runs were recorded outside cadent's learner (manifest
+    /// `external`), with what recorded them; their legend labels end in
+    /// [`EXTERNAL_MARK`].
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub external: BTreeMap<String, String>,
 }
 
 /// The comparison a reader needs to judge "fewer samples than the strongest
@@ -63,6 +69,9 @@ pub struct StrongestBaseline {
     /// `best_transfer` against `strongest_baseline`.
     pub comparison: Comparison,
 }
+
+/// What the legend label of an external method ends with.
+pub const EXTERNAL_MARK: &str = " (external)";
 
 impl EnvSummary {
     pub fn method(&self, name: &str) -> Option<&MethodSummary> {
@@ -95,10 +104,14 @@ pub fn summarize_env(env: &EnvResults, cfg: &StatsConfig) -> Result<EnvSummary> 
         .collect();
     let threshold = aggregate::threshold(&prepared, cfg.threshold_fraction, &mut warnings);
     let grid = aggregate::grid(&prepared, cfg.grid_points);
-    let methods: Vec<MethodSummary> = prepared
+    let external = external_methods(env);
+    let mut methods: Vec<MethodSummary> = prepared
         .iter()
         .map(|p| aggregate::summarize_method(p, window, threshold.value, &grid, &mut warnings))
         .collect();
+    for m in methods.iter_mut().filter(|m| external.contains_key(&m.method)) {
+        m.display.push_str(EXTERNAL_MARK);
+    }
     aggregate::method_warnings(&methods, &mut warnings);
     let comparisons = compare_all(&env.env, &prepared, threshold.value, cfg);
     let strongest_baseline = strongest(
@@ -138,6 +151,7 @@ pub fn summarize_env(env: &EnvResults, cfg: &StatsConfig) -> Result<EnvSummary> 
         methods,
         strongest_baseline,
         grid,
+        external,
     })
 }
 
@@ -185,4 +199,16 @@ fn strongest(
         strongest_baseline: baseline.method.clone(),
         comparison,
     })
+}
+
+/// The methods whose manifests mark them external, with their recorder.
+fn external_methods(env: &EnvResults) -> BTreeMap<String, String> {
+    env.methods
+        .iter()
+        .filter_map(|(name, runs)| {
+            runs.iter()
+                .find_map(|r| r.manifest.as_ref()?.external.as_ref())
+                .map(|x| (name.clone(), x.recorder.clone()))
+        })
+        .collect()
 }

@@ -21,6 +21,9 @@ pub struct Environment {
     /// The maps the built-in file names, `(file name, text)`, embedded from
     /// `assets/maps/` (any file of any kind may use them by name).
     pub maps: &'static [(&'static str, &'static str)],
+    /// The Gymnasium id the Python package registers it under
+    /// (`cadent/<Name>-v<version>`).
+    pub gym_id: &'static str,
     /// Parses and validates both variants of a file of this kind.
     pub parse: Parse,
     /// Rough cost of one learning step (environment step and update), in
@@ -51,6 +54,7 @@ pub const ENVIRONMENTS: &[Environment] = &[
             // The misleading-teacher study's source (docs/METHODS.md §12).
             map!("blind_craftsman_source_swapped.txt"),
         ],
+        gym_id: "cadent/BlindCraftsman-v0",
         parse: |ctx| factory(super::blind_craftsman::parse(ctx)),
         step_cost_ns: 60.0,
     },
@@ -64,6 +68,7 @@ pub const ENVIRONMENTS: &[Environment] = &[
             // The misleading-teacher study's source (docs/METHODS.md §12).
             map!("dungeon_quest_source_moved.txt"),
         ],
+        gym_id: "cadent/DungeonQuest-v0",
         parse: |ctx| factory(super::dungeon_quest::parse(ctx)),
         step_cost_ns: 60.0,
     },
@@ -72,6 +77,7 @@ pub const ENVIRONMENTS: &[Environment] = &[
         name: "mountain_car_collection",
         file: include_str!("../../envs/mountain_car_collection.toml"),
         maps: &[],
+        gym_id: "cadent/MountainCarCollection-v0",
         parse: |ctx| factory(super::mountain_car_collection::parse(ctx)),
         step_cost_ns: 13000.0,
     },
@@ -85,6 +91,7 @@ pub const ENVIRONMENTS: &[Environment] = &[
             // The misleading-teacher study's source (docs/METHODS.md §12).
             map!("warehouse_source_mirrored.txt"),
         ],
+        gym_id: "cadent/WarehouseRobotics-v0",
         parse: |ctx| factory(super::warehouse_robotics::parse(ctx)),
         step_cost_ns: 20000.0,
     },
@@ -93,6 +100,7 @@ pub const ENVIRONMENTS: &[Environment] = &[
         name: "mountain_car",
         file: include_str!("../../envs/mountain_car.toml"),
         maps: &[],
+        gym_id: "cadent/MountainCar-v0",
         parse: |ctx| factory(super::mountain_car::parse(ctx)),
         step_cost_ns: 90.0,
     },
@@ -231,6 +239,12 @@ pub fn env_file(name: &str) -> Option<(&'static str, &'static str)> {
         .map(|e| (e.name, e.file))
 }
 
+/// The built-in environment registered under Gymnasium id `id`
+/// (`cadent/DungeonQuest-v0`).
+pub fn by_gym_id(id: &str) -> Option<&'static Environment> {
+    ENVIRONMENTS.iter().find(|e| e.gym_id == id)
+}
+
 /// The built-in environments' names, in alphabetical order.
 pub fn env_names() -> Vec<&'static str> {
     let mut names: Vec<&str> = ENVIRONMENTS.iter().map(|e| e.name).collect();
@@ -280,6 +294,25 @@ mod tests {
             maps.len(),
             ENVIRONMENTS.iter().map(|e| e.maps.len()).sum::<usize>()
         );
+    }
+
+    #[test]
+    fn gym_ids_are_distinct_and_versioned() {
+        for e in ENVIRONMENTS {
+            let name = e
+                .gym_id
+                .strip_prefix("cadent/")
+                .and_then(|n| n.rsplit_once("-v"))
+                .map(|(n, v)| (n, v.parse::<u32>().is_ok()));
+            assert!(
+                matches!(name, Some((n, true)) if !n.is_empty() && n.chars().all(|c| c.is_ascii_alphanumeric())),
+                "{}: {}",
+                e.name,
+                e.gym_id
+            );
+            assert_eq!(by_gym_id(e.gym_id).map(|r| r.name), Some(e.name));
+        }
+        assert!(by_gym_id("dungeon_quest").is_none());
     }
 
     #[test]

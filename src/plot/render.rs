@@ -1,5 +1,7 @@
 //! Pictures of an environment variant's world ([`Scene`]) with an optional
-//! rollout path, as SVG or PNG (by the output's extension), for `cadent render`.
+//! rollout path, as SVG or PNG (by the output's extension), for `cadent render`;
+//! and the same world with the agent as RGB pixels in memory
+//! ([`render_rgb`], the Python package's `rgb_array` frames).
 
 use crate::env::Scene;
 use crate::error::{Error, Result};
@@ -34,8 +36,7 @@ impl ImageFormat {
     }
 }
 
-/// The colour of a scene box of `kind` (`cadent render` and the Python
-/// package's `rgb_array` frames).
+/// The colour of a scene box of `kind`.
 pub fn color_of(kind: &str) -> RGBColor {
     match kind {
         "wall" => RGBColor(60, 60, 60),
@@ -177,8 +178,8 @@ fn size_for(scene: &Scene) -> (u32, u32) {
     (width as u32, height as u32 + 60)
 }
 
-/// Draws `scene` (and `path`, the agent's positions) to `out` (.svg or .png), atomically.
-pub fn render_scene(scene: &Scene, path: &[(f64, f64)], title: &str, out: &Path) -> Result<()> {
+/// An error unless the scene's bounds are a finite, non-empty rectangle.
+fn check_bounds(scene: &Scene) -> Result<()> {
     let (x0, y0, x1, y1) = scene.bounds;
     if !(x0.is_finite() && y0.is_finite() && x1.is_finite() && y1.is_finite() && x1 > x0 && y1 > y0)
     {
@@ -187,6 +188,54 @@ pub fn render_scene(scene: &Scene, path: &[(f64, f64)], title: &str, out: &Path)
             scene.bounds
         )));
     }
+    Ok(())
+}
+
+/// The colour of the agent's disc in [`render_rgb`].
+pub const AGENT_COLOR: RGBColor = RGBColor(255, 200, 0);
+
+/// The world of `scene` and the agent at `agent` (world coordinates; not
+/// drawn when `None` or not finite) as RGB pixels, row by row from the top:
+/// `(pixels, height, width)`, `width` clamped to 16–4096 and the height
+/// following the world's aspect ratio. The same boxes, terrain and markers
+/// as [`render_scene`], filling the whole frame (no title, axes or legend,
+/// so no fonts are needed); the agent is a gold disc with a black rim.
+pub fn render_rgb(
+    scene: &Scene,
+    agent: Option<(f64, f64)>,
+    width: u32,
+) -> Result<(Vec<u8>, u32, u32)> {
+    check_bounds(scene)?;
+    let (x0, y0, x1, y1) = scene.bounds;
+    let w = width.clamp(16, 4096);
+    let h = ((w as f64 * (y1 - y0) / (x1 - x0)).round() as u32).clamp(16, 4096);
+    let mut buf = vec![255u8; (w as usize) * (h as usize) * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        let e = |x: DrawingAreaErrorKind<_>| Error::Other(format!("drawing a frame: {x}"));
+        let mut chart = ChartBuilder::on(&root)
+            .margin(0)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(e)?;
+        draw_world(&mut chart, scene, &[]).map_err(e)?;
+        draw_markers(&mut chart, scene).map_err(e)?;
+        if let Some(p) = agent.filter(|(x, y)| x.is_finite() && y.is_finite()) {
+            let r = (w / 60).max(4);
+            chart
+                .draw_series([
+                    Circle::new(p, r, AGENT_COLOR.filled()),
+                    Circle::new(p, r, BLACK.stroke_width(1)),
+                ])
+                .map_err(e)?;
+        }
+        root.present().map_err(e)?;
+    }
+    Ok((buf, h, w))
+}
+
+/// Draws `scene` (and `path`, the agent's positions) to `out` (.svg or .png), atomically.
+pub fn render_scene(scene: &Scene, path: &[(f64, f64)], title: &str, out: &Path) -> Result<()> {
+    check_bounds(scene)?;
     let size = size_for(scene);
     match ImageFormat::from_path(out)? {
         ImageFormat::Svg => {
@@ -218,5 +267,50 @@ pub fn render_scene(scene: &Scene, path: &[(f64, f64)], title: &str, out: &Path)
             std::fs::rename(&tmp, out)
                 .map_err(|e| Error::io(format!("renaming to {}", out.display()), e))
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scene() -> Scene {
+        Scene {
+            bounds: (0.0, 0.0, 4.0, 2.0),
+            boxes: vec![(0.0, 0.0, 1.0, 2.0, "wall".into())],
+            polylines: Vec::new(),
+            markers: vec![(3.0, 1.0, "goal".into())],
+            position_dims: (0, 1),
+        }
+    }
+
+    fn pixel(buf: &[u8], w: u32, x: u32, y: u32) -> (u8, u8, u8) {
+        let i = ((y * w + x) * 3) as usize;
+        (buf[i], buf[i + 1], buf[i + 2])
+    }
+
+    #[test]
+    fn rgb_frames_draw_the_scene_and_the_agent() {
+        let (buf, h, w) = render_rgb(&scene(), Some((2.0, 1.0)), 200).unwrap();
+        assert_eq!((h, w), (100, 200), "the world's aspect ratio");
+        assert_eq!(buf.len(), 200 * 100 * 3);
+        let c = color_of("wall");
+        assert_eq!(pixel(&buf, w, 10, 50), (c.0, c.1, c.2), "the wall box");
+        assert_eq!(pixel(&buf, w, 100, 50), (255, 200, 0), "the agent");
+        let m = marker_color(0);
+        assert_eq!(pixel(&buf, w, 150, 50), (m.0, m.1, m.2), "the marker");
+        assert_eq!(pixel(&buf, w, 120, 10), (255, 255, 255), "background");
+        let (without, _, _) = render_rgb(&scene(), None, 200).unwrap();
+        assert_eq!(pixel(&without, w, 100, 50), (255, 255, 255));
+        let (nan, _, _) = render_rgb(&scene(), Some((f64::NAN, 1.0)), 200).unwrap();
+        assert_eq!(nan, without, "a non-finite position draws no agent");
+    }
+
+    #[test]
+    fn rgb_frames_refuse_a_degenerate_world() {
+        let mut s = scene();
+        s.bounds = (0.0, 0.0, 0.0, 1.0);
+        assert!(render_rgb(&s, None, 100).is_err());
+        assert_eq!(render_rgb(&scene(), None, 1).unwrap().2, 16);
     }
 }

@@ -19,14 +19,9 @@ from gymnasium import spaces
 
 from . import _cadent
 
-#: Gymnasium id -> cadent environment kind (``env.kind`` of its file).
-ENVIRONMENTS = {
-    "cadent/BlindCraftsman-v0": "blind_craftsman",
-    "cadent/DungeonQuest-v0": "dungeon_quest",
-    "cadent/MountainCarCollection-v0": "mountain_car_collection",
-    "cadent/WarehouseRobotics-v0": "warehouse_robotics",
-    "cadent/MountainCar-v0": "mountain_car",
-}
+#: Gymnasium id -> cadent environment kind (``env.kind`` of its file), in
+#: the order of cadent's environment registry (each registry row names its id).
+ENVIRONMENTS = dict(_cadent.GYM_IDS)
 
 ACTION_MODES = ("discrete", "continuous")
 OBSERVATION_MODES = ("vector", "tabular")
