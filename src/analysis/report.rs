@@ -77,8 +77,10 @@ fn crossing(c: &Option<Crossing>) -> String {
 /// A method's label in `e`: its legend label (which marks an external
 /// method), else the method table's display name.
 fn label(e: &EnvSummary, name: &str) -> String {
-    e.method(name)
-        .map_or_else(|| methods::display_name(name).to_string(), |m| m.display.clone())
+    e.method(name).map_or_else(
+        || methods::display_name(name).to_string(),
+        |m| m.display.clone(),
+    )
 }
 
 /// What an external run's manifest cannot know (its Q-table).
@@ -450,12 +452,9 @@ fn gate_table(s: &mut String, e: &EnvSummary) {
             if external {
                 NOT_RECORDED.to_string()
             } else {
-                m.q_allowed
-                    .map_or("unknown".to_string(), |(lo, hi)| format!(
-                        "[{}, {}]",
-                        num(lo),
-                        num(hi)
-                    ))
+                m.q_allowed.map_or("unknown".to_string(), |(lo, hi)| {
+                    format!("[{}, {}]", num(lo), num(hi))
+                })
             },
             opt(m.teacher_dominated_share.as_ref()),
             opt(gate.map(|g| &g.blocked_td_share)),

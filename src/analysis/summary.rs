@@ -109,7 +109,10 @@ pub fn summarize_env(env: &EnvResults, cfg: &StatsConfig) -> Result<EnvSummary> 
         .iter()
         .map(|p| aggregate::summarize_method(p, window, threshold.value, &grid, &mut warnings))
         .collect();
-    for m in methods.iter_mut().filter(|m| external.contains_key(&m.method)) {
+    for m in methods
+        .iter_mut()
+        .filter(|m| external.contains_key(&m.method))
+    {
         m.display.push_str(EXTERNAL_MARK);
     }
     aggregate::method_warnings(&methods, &mut warnings);
