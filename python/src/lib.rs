@@ -35,7 +35,11 @@ use std::path::PathBuf;
 /// (what a run's manifest records as `config`), as JSON.
 #[pyfunction]
 #[pyo3(signature = (kind, overrides=Vec::new(), env_file=None))]
-fn resolved_config(kind: &str, overrides: Vec<String>, env_file: Option<PathBuf>) -> PyResult<String> {
+fn resolved_config(
+    kind: &str,
+    overrides: Vec<String>,
+    env_file: Option<PathBuf>,
+) -> PyResult<String> {
     guard("resolved_config", || {
         let cfg = load(kind, env_file, &overrides)?;
         Ok(serde_json::to_string(&cfg.file).expect("serializable"))
