@@ -146,7 +146,7 @@ fn a_source_key_trains_one_teacher_per_value_and_reuses_them() {
 #[test]
 fn a_two_key_grid_reports_every_cell_and_draws_a_heatmap_per_method() {
     let d = tempfile::tempdir().unwrap();
-    let mut a = vec![
+    let a = vec![
         "sweep",
         "dungeon_quest",
         "--param",

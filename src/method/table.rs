@@ -416,7 +416,11 @@ method_table! {
         td_gated: false,
         table: Some("pd_mapped"),
         search: &["lambda_pd"],
-        experiment: true,
+        // Not in the default experiment (its time budget): the mapped policy
+        // channel without a gate, which cadent_mapped and
+        // cadent_additive_mapped carry gated; its search turned it off on
+        // both grids (λ_PD ≈ 0.003). `--method pd_mapped` or `all` runs it.
+        experiment: false,
         color: (0, 100, 0),
         describe: "pd with π_T(a | χ(s), q) = softmax(Q_T(χ(s),q,·)/τ) in place of π_T(a | q)",
     },
