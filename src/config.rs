@@ -159,14 +159,29 @@ impl EnvConfig {
         let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
             ConfigError::new(&label, "", format!("invalid TOML: {e}"))
         })?;
+        let mut dfa_file = None;
         for o in overrides {
             apply_override(&mut table, o, &label)?;
+            if let Some(f) = dfa_file_of(o) {
+                dfa_file = Some(f);
+            }
         }
-        let file: EnvFile = deserialize_table(&table, &label, "")?;
-        validate_common(&file, &label)?;
+        deserialize_table(&table, &label, "")
+            .map_err(Error::from)
+            .and_then(|file: EnvFile| Self::validated(file, origin, &label))
+            .map_err(|e| match dfa_file {
+                Some(f) => name_dfa_source(e, &f),
+                None => e,
+            })
+    }
+
+    /// Range checks, both variants and the DFA (including the game's own
+    /// check of it, for the grid worlds).
+    fn validated(file: EnvFile, origin: Origin, label: &str) -> Result<EnvConfig> {
+        validate_common(&file, label)?;
         let factory = registry::parse(file.env.kind, &context(&file, &origin))?;
-        let dfa = Dfa::from_spec(&file.dfa, &factory.labels(), &label)?;
-        let mapping = validate_mapping(&file.mapping, &*factory, &label);
+        let dfa = Dfa::from_spec(&file.dfa, &factory.labels(), label)?;
+        let mapping = validate_mapping(&file.mapping, &*factory, label);
         if !file.mapping.is_empty() {
             // A table that is written is checked on load.
             mapping.clone()?;
@@ -222,6 +237,15 @@ impl EnvConfig {
             ))
         })?;
         EnvConfig::from_text(&text, base.origin.clone(), overrides)
+    }
+
+    /// This configuration with the automaton `dfa` in place of its own,
+    /// validated as a file's `[dfa]` would be; errors about it name `source`.
+    pub fn with_dfa(&self, dfa: &DfaSpec, source: &str) -> Result<EnvConfig> {
+        let mut file = self.file.clone();
+        file.dfa = dfa.clone();
+        Self::validated(file, self.origin.clone(), &self.origin.label())
+            .map_err(|e| name_dfa_source(e, source))
     }
 
     pub fn name(&self) -> &str {
@@ -339,13 +363,75 @@ fn read_source(env: &str) -> Result<(String, Origin)> {
     )))
 }
 
+/// The override that replaces the `[dfa]` table with the one in `file`
+/// (what `--dfa FILE` adds): `dfa="FILE"`.
+pub fn dfa_file_override(file: &Path) -> String {
+    format!(
+        "dfa={}",
+        toml::Value::String(file.to_string_lossy().into_owned())
+    )
+}
+
+/// The file of a `dfa=FILE` override.
+fn dfa_file_of(o: &str) -> Option<String> {
+    let (key, raw) = o.split_once('=')?;
+    if key.trim() != "dfa" {
+        return None;
+    }
+    let raw = raw.trim();
+    match format!("v = {raw}").parse::<toml::Table>() {
+        Ok(t) => t.get("v").and_then(|v| v.as_str()).map(str::to_string),
+        Err(_) => Some(raw.to_string()),
+    }
+}
+
+/// An error about the `[dfa]` table names `source`, where that table came from.
+fn name_dfa_source(e: Error, source: &str) -> Error {
+    match e {
+        Error::Config(mut c) if c.key == "dfa" || c.key.starts_with("dfa.") => {
+            c.file = source.to_string();
+            Error::Config(c)
+        }
+        e => e,
+    }
+}
+
+/// The `[dfa]` table of a `--dfa FILE` (a file holding only that table).
+fn read_dfa_file(path: &str) -> Result<toml::Table, ConfigError> {
+    let err = |key: &str, msg: String| ConfigError::new(path, key, msg);
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| err("", format!("cannot read the --dfa file: {e}")))?;
+    let mut t: toml::Table = text
+        .parse()
+        .map_err(|e: toml::de::Error| err("", format!("invalid TOML: {e}")))?;
+    if let Some(k) = t.keys().find(|k| *k != "dfa") {
+        return Err(err(
+            k,
+            "unexpected: a --dfa file holds only a [dfa] table (as `cadent dfa ENV --infer` writes it)".into(),
+        ));
+    }
+    match t.remove("dfa") {
+        Some(toml::Value::Table(d)) => Ok(d),
+        Some(_) => Err(err("dfa", "must be a table: [dfa]".into())),
+        None => Err(err(
+            "",
+            "has no [dfa] table; a --dfa file holds an environment file's [dfa] table (states, initial, accepting, rejecting, transitions), as `cadent dfa ENV --infer` writes it".into(),
+        )),
+    }
+}
+
 /// Applies one `key.path=value` override to the raw table. The value is read
 /// as TOML (`0.2`, `true`, `"text"`, `[1, 2]`); anything that is not valid
 /// TOML is taken as a string. An integer given for a float key becomes a
 /// float. Missing tables are created (e.g. `transfer.cadent.theta=5` adds a
 /// `[transfer.cadent]` table); unknown keys at any level are then rejected by
 /// the typed parse that follows, which lists the valid keys at that level.
+/// `dfa=FILE` replaces the whole `[dfa]` table with the one in FILE.
 pub fn apply_override(table: &mut toml::Table, o: &str, file: &str) -> Result<(), ConfigError> {
+    if let Some(path) = dfa_file_of(o) {
+        table.insert("dfa".into(), toml::Value::Table(read_dfa_file(&path)?));
+        return Ok(());
+    }
     let (path, raw) = o.split_once('=').ok_or_else(|| {
         ConfigError::new(
             file,
@@ -509,6 +595,39 @@ mod tests {
         let mut t = table("");
         let e = apply_override(&mut t, "learning.alpha", "f").unwrap_err();
         assert!(e.message.contains("KEY=VALUE"));
+    }
+
+    #[test]
+    fn a_dfa_file_replaces_the_dfa_table_and_errors_name_it() {
+        let dir = tempfile::tempdir().unwrap();
+        let f = dir.path().join("a.toml");
+        std::fs::write(
+            &f,
+            "[dfa]\nstates = [\"a\", \"b\"]\ninitial = \"a\"\naccepting = [\"b\"]\ntransitions = [{ from = \"a\", label = \"goal\", to = \"b\" }]\n",
+        )
+        .unwrap();
+        let o = dfa_file_override(&f);
+        let cfg = EnvConfig::load("mountain_car", std::slice::from_ref(&o)).unwrap();
+        assert_eq!(cfg.dfa.state_names(), ["a", "b"]);
+        assert!(cfg.dfa.accepts(&["goal"]).unwrap());
+        // A bad automaton in the file: the error names the file, not the environment.
+        std::fs::write(
+            &f,
+            "[dfa]\nstates = [\"a\"]\ninitial = \"a\"\naccepting = [\"a\"]\ntransitions = [{ from = \"a\", label = \"wood\", to = \"a\" }]\n",
+        )
+        .unwrap();
+        let e = EnvConfig::load("mountain_car", std::slice::from_ref(&o)).unwrap_err();
+        let Error::Config(c) = e else { panic!("{e}") };
+        assert_eq!(c.file, f.display().to_string());
+        assert_eq!(c.key, "dfa.transitions[0].label");
+        assert!(c.message.contains("goal"), "{c}");
+        // Other tables are refused; so is a missing file.
+        std::fs::write(&f, "[learning]\nalpha = 0.1\n").unwrap();
+        let e = EnvConfig::load("mountain_car", std::slice::from_ref(&o)).unwrap_err();
+        assert!(e.to_string().contains("holds only a [dfa] table"), "{e}");
+        let gone = dfa_file_override(&dir.path().join("none.toml"));
+        let e = EnvConfig::load("mountain_car", &[gone]).unwrap_err();
+        assert!(e.to_string().contains("none.toml") && e.to_string().contains("cannot read"), "{e}");
     }
 
     #[test]

@@ -11,6 +11,7 @@ pub mod dfa;
 pub mod discretize;
 pub mod env;
 pub mod error;
+pub mod infer;
 pub mod learn;
 pub mod mapping;
 pub mod method;

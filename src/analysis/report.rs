@@ -15,7 +15,7 @@ use std::fmt::Write as _;
 pub enum DfaStatus {
     /// `dfa.dot`, `dfa.svg` and `dfa.png` are in the figures.
     Rendered,
-    /// Only `dfa.dot`, for this reason (Graphviz missing or failing).
+    /// Only `dfa.dot`, for this reason (its DOT could not be read back to draw it).
     DotOnly { reason: String },
 }
 

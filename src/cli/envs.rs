@@ -1,11 +1,11 @@
-//! `cadent envs` and `cadent dfa`: what the environments are.
+//! `cadent envs`: what the environments are.
 
 use super::options::EnvArgs;
 use crate::config::EnvConfig;
 use crate::env::{EnvKind, Variant};
 use crate::method::table;
 use anyhow::Result;
-use clap::{Args, ValueEnum};
+use clap::Args;
 
 #[derive(Args, Debug)]
 pub struct EnvsArgs {
@@ -21,26 +21,18 @@ pub struct EnvsArgs {
     pub mapping: bool,
 }
 
-#[derive(Clone, Copy, Debug, ValueEnum)]
-pub enum DfaFormat {
-    /// Graphviz DOT.
-    Dot,
-    /// A readable table.
-    Text,
-}
-
-#[derive(Args, Debug)]
-pub struct DfaArgs {
-    #[command(flatten)]
-    pub env: EnvArgs,
-    #[arg(long, value_enum, default_value = "text")]
-    pub format: DfaFormat,
-}
-
 pub fn envs(a: EnvsArgs) -> Result<()> {
     match a.env {
-        Some(env) if a.mapping => mapping(&EnvArgs { env, set: a.set }),
-        Some(env) => detail(&EnvArgs { env, set: a.set }),
+        Some(env) if a.mapping => mapping(&EnvArgs {
+            env,
+            set: a.set,
+            dfa: None,
+        }),
+        Some(env) => detail(&EnvArgs {
+            env,
+            set: a.set,
+            dfa: None,
+        }),
         None => list(),
     }
 }
@@ -80,15 +72,6 @@ fn mapping(a: &EnvArgs) -> Result<()> {
         hit.iter().filter(|&&h| h).count(),
         source_states
     );
-    Ok(())
-}
-
-pub fn dfa(a: DfaArgs) -> Result<()> {
-    let cfg = a.env.load(&[])?;
-    match a.format {
-        DfaFormat::Dot => print!("{}", cfg.dfa.to_dot(cfg.name())),
-        DfaFormat::Text => print!("{}", cfg.dfa.to_text()),
-    }
     Ok(())
 }
 

@@ -2,7 +2,7 @@
 
 use super::input_error;
 use super::options::{EnvArgs, RunOpts};
-use crate::config::EnvConfig;
+use crate::config::{dfa_file_override, EnvConfig};
 use crate::env::Variant;
 use crate::learn::Method;
 use crate::orchestrate::runner::{self, ObtainedTeacher, RunRequest, TeacherRequest};
@@ -40,6 +40,11 @@ pub struct ExperimentArgs {
     /// Write summaries only, no figures.
     #[arg(long)]
     pub no_figures: bool,
+    /// Replace an environment's [dfa] table with the one in FILE (as
+    /// `cadent dfa ENV --infer` writes it); `ENV=FILE` names the
+    /// environment, a bare FILE needs a single ENV. Repeatable.
+    #[arg(long = "dfa", value_name = "[ENV=]FILE")]
+    pub dfa: Vec<String>,
 }
 
 #[derive(Args, Debug)]
@@ -153,10 +158,13 @@ pub fn experiment(a: ExperimentArgs) -> Result<()> {
     } else {
         a.envs.clone()
     };
+    let dfa_files = dfa_files(&a.dfa, &names)?;
     let extra = a.run.episodes_override();
     let mut cfgs = Vec::new();
-    for n in &names {
-        let c = EnvConfig::load(n, &extra)?;
+    for (n, dfa) in names.iter().zip(&dfa_files) {
+        let mut overrides: Vec<String> = dfa.iter().map(|f| dfa_file_override(f)).collect();
+        overrides.extend_from_slice(&extra);
+        let c = EnvConfig::load(n, &overrides)?;
         if cfgs.iter().any(|x: &Arc<EnvConfig>| x.name() == c.name()) {
             return Err(input_error(format!(
                 "environment `{}` is listed twice",
@@ -220,6 +228,33 @@ pub fn experiment(a: ExperimentArgs) -> Result<()> {
         start.elapsed().as_secs_f64()
     );
     Ok(())
+}
+
+/// The `--dfa` file of each environment in `names` (same order).
+fn dfa_files(args: &[String], names: &[String]) -> Result<Vec<Option<PathBuf>>> {
+    let mut out: Vec<Option<PathBuf>> = vec![None; names.len()];
+    for arg in args {
+        let (i, file) = match arg.split_once('=') {
+            Some((env, file)) if names.iter().any(|n| n == env) => {
+                (names.iter().position(|n| n == env).expect("listed"), file)
+            }
+            _ if names.len() == 1 => (0, arg.as_str()),
+            _ => {
+                return Err(input_error(format!(
+                    "--dfa {arg}: with several environments, name the one it is for: --dfa ENV=FILE, ENV one of {}",
+                    names.join(", ")
+                )))
+            }
+        };
+        if out[i].is_some() {
+            return Err(input_error(format!(
+                "--dfa: two files for environment `{}`",
+                names[i]
+            )));
+        }
+        out[i] = Some(PathBuf::from(file));
+    }
+    Ok(out)
 }
 
 pub fn ablation(a: AblationArgs) -> Result<()> {

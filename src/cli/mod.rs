@@ -1,6 +1,7 @@
 //! The `cadent` command line (clap derive). Options are converted into the
 //! library's validated types here; CLI types stay out of the core.
 
+mod dfa;
 mod envs;
 mod experiment;
 mod options;
@@ -30,8 +31,9 @@ pub enum Command {
     /// List environments: variants, sizes, action and state counts; with ENV,
     /// its observation, action and label tables.
     Envs(envs::EnvsArgs),
-    /// Print an environment's task automaton (DFA).
-    Dfa(envs::DfaArgs),
+    /// Print or draw an environment's task automaton (DFA), or infer one
+    /// from traces (`--infer`).
+    Dfa(dfa::DfaArgs),
     /// Train a teacher on the source variant and save DIR/<env>/teacher.json.
     Teacher(run::TeacherArgs),
     /// Run student methods × seeds on the target variant (reusing or training the teacher).
@@ -110,7 +112,7 @@ pub fn input_error(msg: impl Into<String>) -> anyhow::Error {
 fn dispatch(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Envs(a) => envs::envs(a),
-        Command::Dfa(a) => envs::dfa(a),
+        Command::Dfa(a) => dfa::dfa(a),
         Command::Teacher(a) => run::teacher(a),
         Command::Run(a) => run::run(a),
         Command::Rollout(a) => rollout::rollout(a),

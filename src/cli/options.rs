@@ -1,7 +1,7 @@
 //! Option groups shared by several commands (flattened into each), so a flag
 //! means the same thing, with the same check, everywhere.
 
-use crate::config::EnvConfig;
+use crate::config::{dfa_file_override, EnvConfig};
 use crate::method::{table, Method};
 use crate::orchestrate::runner::{RunRequest, TeacherRequest};
 use crate::orchestrate::shard::Shard;
@@ -23,6 +23,11 @@ pub struct EnvArgs {
     /// (e.g. `learning.alpha=0.2`, `target.slip=0.1`). Repeatable.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
+    /// Replace the environment file's [dfa] table with the one in FILE (as
+    /// `cadent dfa ENV --infer` writes it): the automaton is FILE's, the
+    /// rewards still the environment's. Same as `--set dfa=FILE`.
+    #[arg(long, value_name = "FILE")]
+    pub dfa: Option<PathBuf>,
 }
 
 impl EnvArgs {
@@ -31,9 +36,10 @@ impl EnvArgs {
         Ok(EnvConfig::load(&self.env, &self.overrides(extra))?)
     }
 
-    /// `--set` followed by `extra`.
+    /// `--dfa`, then `--set`, then `extra`.
     pub fn overrides(&self, extra: &[String]) -> Vec<String> {
-        let mut all = self.set.clone();
+        let mut all: Vec<String> = self.dfa.iter().map(|f| dfa_file_override(f)).collect();
+        all.extend_from_slice(&self.set);
         all.extend_from_slice(extra);
         all
     }

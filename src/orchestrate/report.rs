@@ -5,7 +5,7 @@
 //! DIR/summary.md                      claims beside measurements, tables per environment, definitions
 //! DIR/<env>/summary.json              every statistic and curve (serde of EnvSummary)
 //! DIR/<env>/figures/*.svg, *.png      the figures of crate::plot::figures
-//! DIR/<env>/figures/dfa.dot (+ .svg, .png with Graphviz)
+//! DIR/<env>/figures/dfa.dot, dfa.svg, dfa.png   the task automaton (drawn by crate::plot::dfa)
 //! DIR/figures/*.svg, *.png            with two or more environments: one panel per environment
 //! ```
 //!
@@ -30,8 +30,6 @@ pub struct ReportOptions {
     pub stats: StatsConfig,
     /// Write figures (SVG and PNG); `false` writes only the summaries.
     pub figures: bool,
-    /// The Graphviz executable used for the DFA diagram (`dot`).
-    pub graphviz: PathBuf,
 }
 
 impl Default for ReportOptions {
@@ -39,7 +37,6 @@ impl Default for ReportOptions {
         ReportOptions {
             stats: StatsConfig::default(),
             figures: true,
-            graphviz: PathBuf::from("dot"),
         }
     }
 }
@@ -111,7 +108,7 @@ fn write_env(
         let fig_dir = env_dir.join("figures");
         report.files.extend(write_env_figures(&fig_dir, &summary)?);
         if let Some(dot) = &env.dfa_dot {
-            let d = write_dfa_figures(&fig_dir, dot, &opts.graphviz)?;
+            let d = write_dfa_figures(&fig_dir, dot)?;
             report.files.extend(d.files());
             dfa = Some(d);
         }

@@ -1,11 +1,11 @@
 //! Figures with plotters, as SVG and PNG: learning curves with a shaded
 //! standard-error band, the ablation figure, trust curves, and the task
-//! automaton (DOT, and SVG/PNG when Graphviz is installed).
+//! automaton (DOT, and SVG/PNG drawn here, no Graphviz needed).
 //!
 //! [`chart`] draws any [`Figure`] (titled panels of mean-and-band series with
 //! a legend beside each panel) to either backend; [`figures`] decides which
 //! figures an environment's [`crate::analysis::EnvSummary`] gets; [`dfa`]
-//! exports the automaton. Text is laid out with the system's sans-serif font
+//! draws the automaton. Text is laid out with the system's sans-serif font
 //! (plotters' `ttf` feature through font-kit/fontconfig), so a machine needs
 //! one installed font (DejaVu here); without one, drawing fails with an error
 //! that says so rather than producing an unreadable picture.
