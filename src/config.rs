@@ -627,7 +627,10 @@ mod tests {
         assert!(e.to_string().contains("holds only a [dfa] table"), "{e}");
         let gone = dfa_file_override(&dir.path().join("none.toml"));
         let e = EnvConfig::load("mountain_car", &[gone]).unwrap_err();
-        assert!(e.to_string().contains("none.toml") && e.to_string().contains("cannot read"), "{e}");
+        assert!(
+            e.to_string().contains("none.toml") && e.to_string().contains("cannot read"),
+            "{e}"
+        );
     }
 
     #[test]

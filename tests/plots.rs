@@ -1,6 +1,6 @@
 //! Figures: files are valid SVG/PNG with the expected series, titles state
 //! the smoothing window, flagged Q-tables show in legends, identical inputs
-//! give byte-identical SVGs, and the DFA is exported with or without Graphviz.
+//! give byte-identical SVGs, and the DFA is drawn by cadent itself (no Graphviz).
 
 use cadent::analysis::synthetic::{write_env, SyntheticEnv, SyntheticMethod};
 use cadent::analysis::StatsConfig;
@@ -9,7 +9,7 @@ use cadent::plot::chart::{Figure, Panel, Series};
 use cadent::plot::dfa::DfaFigures;
 use cadent::plot::env_figures;
 use plotters::style::RGBColor;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 const STEMS: [&str; 5] = [
     "reward_per_episode",
@@ -56,19 +56,14 @@ const ALL: [(&str, f64); 7] = [
     ("cadent_pd_only", 0.35),
 ];
 
-fn options(graphviz: &Path) -> ReportOptions {
+fn options() -> ReportOptions {
     ReportOptions {
         stats: StatsConfig {
             bootstrap_resamples: 100,
             ..StatsConfig::default()
         },
         figures: true,
-        graphviz: graphviz.to_path_buf(),
     }
-}
-
-fn no_graphviz() -> PathBuf {
-    PathBuf::from("/nonexistent/graphviz-dot")
 }
 
 /// Tag balance of an XML document (elements open and close in order).
@@ -126,7 +121,7 @@ fn has_pixel(img: &image::RgbImage, c: RGBColor) -> bool {
 fn figures_are_valid_svg_and_png_with_the_expected_series() {
     let dir = tempfile::tempdir().unwrap();
     synthetic(dir.path(), &ALL);
-    let report = write_report_with(dir.path(), &options(&no_graphviz())).unwrap();
+    let report = write_report_with(dir.path(), &options()).unwrap();
     let figs = dir.path().join("plot_env/figures");
     let main_names = ["No Transfer", "AD", "PD", "CADENT"];
     let ablation_names = ["CADENT", "No Trust Gate", "AD Only", "PD Only"];
@@ -195,8 +190,8 @@ fn svgs_are_byte_identical_for_identical_inputs() {
     let b = tempfile::tempdir().unwrap();
     synthetic(a.path(), &ALL);
     synthetic(b.path(), &ALL);
-    write_report_with(a.path(), &options(&no_graphviz())).unwrap();
-    write_report_with(b.path(), &options(&no_graphviz())).unwrap();
+    write_report_with(a.path(), &options()).unwrap();
+    write_report_with(b.path(), &options()).unwrap();
     for stem in STEMS {
         let f = format!("plot_env/figures/{stem}.svg");
         assert!(
@@ -214,7 +209,7 @@ fn svgs_are_byte_identical_for_identical_inputs() {
 fn figures_without_data_are_not_written() {
     let dir = tempfile::tempdir().unwrap();
     synthetic(dir.path(), &[("no_transfer", 0.5), ("pd", 0.4)]);
-    let report = write_report_with(dir.path(), &options(&no_graphviz())).unwrap();
+    let report = write_report_with(dir.path(), &options()).unwrap();
     let stems: Vec<String> = env_figures(&report.summaries[0])
         .into_iter()
         .map(|(s, _)| s)
@@ -235,44 +230,37 @@ fn figures_without_data_are_not_written() {
 }
 
 #[test]
-fn dfa_is_dot_only_without_graphviz_and_rendered_with_it() {
+fn dfa_is_drawn_by_cadent_without_graphviz() {
     let dir = tempfile::tempdir().unwrap();
     synthetic(dir.path(), &[("no_transfer", 0.5), ("cadent", 0.3)]);
     let figs = dir.path().join("plot_env/figures");
-
-    let report = write_report_with(dir.path(), &options(&no_graphviz())).unwrap();
-    assert!(matches!(report.dfa[0], Some(DfaFigures::DotOnly { .. })));
+    // Nothing is run: the drawing is cadent's own (plotters).
+    let report = write_report_with(dir.path(), &options()).unwrap();
+    assert!(matches!(report.dfa[0], Some(DfaFigures::Rendered { .. })));
     assert_eq!(
         std::fs::read_to_string(figs.join("dfa.dot")).unwrap(),
         std::fs::read_to_string(dir.path().join("plot_env/dfa.dot")).unwrap()
     );
+    let svg = std::fs::read_to_string(figs.join("dfa.svg")).unwrap();
+    assert_well_formed_xml(&svg, "dfa.svg");
+    assert!(std::fs::read(figs.join("dfa.png"))
+        .unwrap()
+        .starts_with(b"\x89PNG"));
     let md = std::fs::read_to_string(dir.path().join("summary.md")).unwrap();
-    assert!(md.contains("is not installed"), "{md}");
+    assert!(md.contains("plot_env/figures/dfa.svg"), "{md}");
+    assert!(!md.contains("DOT only") && !md.contains(") only."), "{md}");
 
-    // A stand-in for Graphviz that answers -Tsvg and -Tpng.
-    let fake = dir.path().join("fake-dot");
+    // A DOT that is not cadent's cannot be drawn: DOT only, stale drawings go.
     std::fs::write(
-        &fake,
-        "#!/bin/sh\ncat > /dev/null\ncase \"$1\" in\n  -Tsvg) echo '<svg xmlns=\"http://www.w3.org/2000/svg\"><text>dfa</text></svg>' ;;\n  -Tpng) printf 'PNGDATA' ;;\n  *) exit 3 ;;\nesac\n",
+        dir.path().join("plot_env/dfa.dot"),
+        "digraph \"x\" {\n  subgraph cluster { }\n}\n",
     )
     .unwrap();
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).unwrap();
-    }
-    let report = write_report_with(dir.path(), &options(&fake)).unwrap();
-    assert!(matches!(report.dfa[0], Some(DfaFigures::Rendered { .. })));
-    assert!(std::fs::read_to_string(figs.join("dfa.svg"))
-        .unwrap()
-        .contains("<text>dfa</text>"));
-    assert_eq!(std::fs::read(figs.join("dfa.png")).unwrap(), b"PNGDATA");
-    let md = std::fs::read_to_string(dir.path().join("summary.md")).unwrap();
-    assert!(md.contains("plot_env/figures/dfa.svg"));
-
-    // Without Graphviz again, the stale diagrams go.
-    write_report_with(dir.path(), &options(&no_graphviz())).unwrap();
+    let report = write_report_with(dir.path(), &options()).unwrap();
+    assert!(matches!(report.dfa[0], Some(DfaFigures::DotOnly { .. })));
     assert!(!figs.join("dfa.svg").exists() && !figs.join("dfa.png").exists());
+    let md = std::fs::read_to_string(dir.path().join("summary.md")).unwrap();
+    assert!(md.contains("could not be read back"), "{md}");
 }
 
 #[test]
@@ -324,7 +312,7 @@ fn several_environments_also_get_one_figure_per_quantity_with_a_panel_each() {
         "env_b",
         &[("no_transfer", 0.5), ("cadent", 0.3)],
     );
-    write_report_with(dir.path(), &options(&no_graphviz())).unwrap();
+    write_report_with(dir.path(), &options()).unwrap();
     for stem in &STEMS[..3] {
         let svg = std::fs::read_to_string(dir.path().join(format!("figures/{stem}.svg"))).unwrap();
         assert_well_formed_xml(&svg, stem);
@@ -349,6 +337,6 @@ fn several_environments_also_get_one_figure_per_quantity_with_a_panel_each() {
     // One environment: no cross-environment figures.
     let one = tempfile::tempdir().unwrap();
     synthetic(one.path(), &ALL);
-    write_report_with(one.path(), &options(&no_graphviz())).unwrap();
+    write_report_with(one.path(), &options()).unwrap();
     assert!(!one.path().join("figures").exists());
 }

@@ -3,7 +3,6 @@
 
 use super::input_error;
 use super::options::{check_out_dir, check_out_file, positive, EnvArgs};
-use anyhow::Result;
 use crate::config::EnvConfig;
 use crate::dfa::Dfa;
 use crate::infer::equivalence::{compare, Comparison};
@@ -14,6 +13,7 @@ use crate::orchestrate::runner::progress_bar;
 use crate::plot::dfa::Diagram;
 use crate::plot::render::ImageFormat;
 use crate::store::{atomic_write, Layout};
+use anyhow::Result;
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 
@@ -67,7 +67,12 @@ pub struct DfaArgs {
     #[arg(long, default_value_t = 0, requires = "infer")]
     pub seed: u64,
     /// Results directory holding (or receiving) the teacher, for --policy teacher.
-    #[arg(long, value_name = "DIR", default_value = "results", requires = "infer")]
+    #[arg(
+        long,
+        value_name = "DIR",
+        default_value = "results",
+        requires = "infer"
+    )]
     pub results: PathBuf,
     /// Write to FILE instead of standard output (with --infer, the
     /// inferred [dfa] table; the report then goes to standard output,
@@ -104,7 +109,9 @@ fn draw(a: &DfaArgs, cfg: &EnvConfig) -> Result<()> {
             print!("{}", diagram.to_svg()?);
             Ok(())
         }
-        None => Err(input_error("--format png: give the file to write with --out FILE.png")),
+        None => Err(input_error(
+            "--format png: give the file to write with --out FILE.png",
+        )),
         Some(p) => {
             if ImageFormat::from_path(p).ok() != Some(want) {
                 return Err(input_error(format!(
@@ -135,11 +142,7 @@ fn infer_cmd(a: &DfaArgs, cfg: &EnvConfig) -> Result<()> {
         PolicyArg::Explore => Policy::Explore,
         PolicyArg::Teacher => {
             check_out_dir("--results", &a.results)?;
-            Policy::Teacher(traces::teacher_table(
-                cfg,
-                &Layout::new(&a.results),
-                false,
-            )?)
+            Policy::Teacher(traces::teacher_table(cfg, &Layout::new(&a.results), false)?)
         }
     };
     let pb = progress_bar(a.episodes, "traces");
@@ -160,7 +163,15 @@ fn infer_cmd(a: &DfaArgs, cfg: &EnvConfig) -> Result<()> {
         .with_dfa(&inference.spec, "the inferred automaton")
         .err()
         .map(|e| e.to_string());
-    let lines = report(a, cfg, &policy, &sample, &inference, &cmp, refused.as_deref());
+    let lines = report(
+        a,
+        cfg,
+        &policy,
+        &sample,
+        &inference,
+        &cmp,
+        refused.as_deref(),
+    );
     let text = infer::to_toml(&inference.spec, &lines);
     match &a.out {
         Some(p) => {
@@ -211,7 +222,9 @@ fn report(
     let terminal: Vec<usize> = (0..labels.len()).filter(|&l| sample.terminal[l]).collect();
     let policy_text = match policy {
         Policy::Random => "uniformly random actions".to_string(),
-        Policy::Explore => "Go-Explore (return to an archived cell, then random actions)".to_string(),
+        Policy::Explore => {
+            "Go-Explore (return to an archived cell, then random actions)".to_string()
+        }
         Policy::Teacher(_) => format!(
             "the teacher and Go-Explore, one episode each in turn: {}",
             TEACHER_BEHAVIOURS

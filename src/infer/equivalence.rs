@@ -176,7 +176,12 @@ mod tests {
     #[test]
     fn a_non_minimal_automaton_is_equivalent_to_its_minimal_one() {
         // `a` then `b` accepts; a second copy of the middle state changes nothing.
-        let min = dfa(&["s", "m", "d"], &["d"], &[], &[("s", "a", "m"), ("m", "b", "d")]);
+        let min = dfa(
+            &["s", "m", "d"],
+            &["d"],
+            &[],
+            &[("s", "a", "m"), ("m", "b", "d")],
+        );
         let big = dfa(
             &["s", "m1", "m2", "d"],
             &["d"],
@@ -196,7 +201,12 @@ mod tests {
 
     #[test]
     fn the_counterexample_is_the_shortlex_least_shortest_one() {
-        let x = dfa(&["s", "m", "d"], &["d"], &[], &[("s", "a", "m"), ("m", "b", "d")]);
+        let x = dfa(
+            &["s", "m", "d"],
+            &["d"],
+            &[],
+            &[("s", "a", "m"), ("m", "b", "d")],
+        );
         // Also accepts `c b` and rejects after `b` first.
         let y = dfa(
             &["s", "m", "d", "x"],

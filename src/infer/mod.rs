@@ -265,12 +265,7 @@ fn quote(s: &str) -> String {
 /// `spec` as an environment file's `[dfa]` table, after `comments` (one
 /// `# ` line each).
 pub fn to_toml(spec: &DfaSpec, comments: &[String]) -> String {
-    let list = |v: &[String]| {
-        v.iter()
-            .map(|s| quote(s))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
+    let list = |v: &[String]| v.iter().map(|s| quote(s)).collect::<Vec<_>>().join(", ");
     let mut s = String::new();
     for c in comments {
         for line in c.lines() {
@@ -433,14 +428,7 @@ mod tests {
         // paid per tool, two tools then home (h). Carrying up to two
         // pieces, three schedules.
         let labels = ["w", "f", "h"];
-        let words = [
-            "w f w f h+",
-            "w w f f h+",
-            "w f w",
-            "w w f",
-            "w",
-            "w w",
-        ];
+        let words = ["w f w f h+", "w w f f h+", "w f w", "w w f", "w", "w w"];
         let (inf, d) = infer(&words, &labels, &[true, true, false]);
         assert_eq!(inf.repeated, vec![0, 1]);
         assert_eq!(inf.noop, vec![0], "wood is a resource, factory a milestone");
@@ -477,7 +465,10 @@ mod tests {
         let eps = episodes(&["a x", "x"], &labels, &[true, false, false]);
         let s = sample::decode(&eps, &R, 3).unwrap();
         let e = learn(&s, &names(&labels)).unwrap_err();
-        assert!(e.to_string().contains("no episode completed the task"), "{e}");
+        assert!(
+            e.to_string().contains("no episode completed the task"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -485,7 +476,10 @@ mod tests {
         let labels = ["a", "b", "c"];
         let (inf, _) = infer(&["a b c+", "c!"], &labels, &[true, true, false]);
         let text = to_toml(&inf.spec, &["inferred\nby a test".into()]);
-        assert!(text.starts_with("# inferred\n# by a test\n[dfa]\n"), "{text}");
+        assert!(
+            text.starts_with("# inferred\n# by a test\n[dfa]\n"),
+            "{text}"
+        );
         #[derive(serde::Deserialize)]
         struct File {
             dfa: DfaSpec,

@@ -185,7 +185,11 @@ impl Pta {
     pub fn add(&mut self, word: &[Symbol], prefix: Class, end: Class) -> Result<(), Contradiction> {
         let mut u = 0;
         for s in word {
-            self.set_class(u, prefix, "the word goes on after this prefix, which makes it")?;
+            self.set_class(
+                u,
+                prefix,
+                "the word goes on after this prefix, which makes it",
+            )?;
             let slot = u * self.n_labels + s.label;
             let contradiction = |pta: &Pta, what: String| Contradiction {
                 prefix: pta.access(u),
@@ -270,8 +274,7 @@ impl Pta {
         };
         for &u in &order {
             out.class.push(self.class[u]);
-            out.parent
-                .push(self.parent[u].map(|(p, l)| (new_id[p], l)));
+            out.parent.push(self.parent[u].map(|(p, l)| (new_id[p], l)));
             out.counts.push(self.counts[u].clone());
             for l in 0..self.n_labels {
                 out.next.push(self.edge(u, l).map(|e| Edge {
@@ -550,7 +553,10 @@ mod tests {
             assert_eq!(learnt.states[s].class == Class::Accept, mod3(&w), "{w:?}");
         }
         // Every transition is defined and the initial state accepts ε.
-        assert!(learnt.states.iter().all(|s| s.next.iter().all(Option::is_some)));
+        assert!(learnt
+            .states
+            .iter()
+            .all(|s| s.next.iter().all(Option::is_some)));
         assert_eq!(learnt.states[0].class, Class::Accept);
     }
 
@@ -612,7 +618,9 @@ mod tests {
             output: Output::None,
             advance: false,
         };
-        let e = pta.add(&[stay], Class::Neutral, Class::Neutral).unwrap_err();
+        let e = pta
+            .add(&[stay], Class::Neutral, Class::Neutral)
+            .unwrap_err();
         assert_eq!((e.prefix, e.label), (vec![], Some(0)));
     }
 

@@ -440,7 +440,11 @@ mod tests {
         assert_eq!(s.words[2].events, vec![ev(1, Output::Unrewarded)]);
         assert_eq!(s.terminal, vec![false, false, true, true]);
         assert_eq!(
-            (s.stats.completed, s.stats.failed, s.stats.failed_unattributed),
+            (
+                s.stats.completed,
+                s.stats.failed,
+                s.stats.failed_unattributed
+            ),
             (1, 1, 1)
         );
         assert_eq!((s.stats.paid_events, s.stats.unpaid_events), (4, 3));

@@ -36,7 +36,7 @@ use crate::error::{Error, Result};
 use crate::learn::episode::{derive_seed, product_reset, product_step};
 use crate::learn::QTable;
 use crate::orchestrate::runner::{ensure_teacher, TeacherRequest};
-use crate::store::{self, Layout, QTableFile};
+use crate::store::Layout;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::collections::HashMap;
@@ -88,18 +88,8 @@ impl Policy {
 /// configuration, else one trained now and saved there (the teacher the
 /// other commands use, through [`ensure_teacher`]).
 pub fn teacher_table(cfg: &EnvConfig, results: &Layout, quiet: bool) -> Result<QTable> {
-    let (artifact, _) = ensure_teacher(cfg, results, TeacherRequest::default(), quiet)?;
-    let path = results.teacher_q(cfg.name());
-    let bytes =
-        std::fs::read(&path).map_err(|e| Error::io(format!("reading {}", path.display()), e))?;
-    if store::sha256_hex(&bytes) != artifact.q_sha256 {
-        return Err(Error::Input(format!(
-            "{} does not belong to {} (an interrupted save?); train the teacher again with `cadent teacher --out ...`",
-            path.display(),
-            results.teacher(cfg.name()).display()
-        )));
-    }
-    QTableFile::decode(&bytes).map_err(|e| Error::Input(format!("{}: {e}", path.display())))
+    let t = ensure_teacher(cfg, results, TeacherRequest::default(), quiet)?;
+    Ok((*t.q).clone())
 }
 
 /// A cell of the archive: how to get there again.
@@ -210,12 +200,17 @@ pub fn collect(
         let behaviour = match policy {
             Policy::Random => Behaviour::Teacher(1.0),
             Policy::Explore => Behaviour::Explore,
-            Policy::Teacher(_) => TEACHER_BEHAVIOURS[(i % TEACHER_BEHAVIOURS.len() as u64) as usize],
+            Policy::Teacher(_) => {
+                TEACHER_BEHAVIOURS[(i % TEACHER_BEHAVIOURS.len() as u64) as usize]
+            }
         };
         // Where to start, and which actions to replay first.
         let (reset_seed, replay) = match behaviour {
             Behaviour::Explore => match archive.pick(&mut rng) {
-                Some(c) => (archive.cells[c].reset_seed, archive.cells[c].actions.clone()),
+                Some(c) => (
+                    archive.cells[c].reset_seed,
+                    archive.cells[c].actions.clone(),
+                ),
                 None => (derive_seed(seed, STREAM_RESET, i), Vec::new()),
             },
             Behaviour::Teacher(_) => (derive_seed(seed, STREAM_RESET, i), Vec::new()),

@@ -16,9 +16,10 @@
 use crate::analysis::report::DfaStatus;
 use crate::dfa::Dfa;
 use crate::error::{Error, Result};
+use crate::plot::chart::{svg_text, write_png, write_svg, DrawResult, Drawing};
 use crate::plot::render::ImageFormat;
 use crate::plot::style::FONT;
-use crate::store::{atomic_write, temp_path_for};
+use crate::store::atomic_write;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -144,7 +145,10 @@ impl Diagram {
             let (head, attrs) = match line.find('[') {
                 Some(p) => {
                     let close = line.rfind(']').ok_or_else(|| bad("unclosed `[`"))?;
-                    (line[..p].trim(), parse_attrs(&line[p + 1..close]).ok_or_else(|| bad("bad attributes"))?)
+                    (
+                        line[..p].trim(),
+                        parse_attrs(&line[p + 1..close]).ok_or_else(|| bad("bad attributes"))?,
+                    )
                 }
                 None => (line.trim_end_matches(';').trim(), Vec::new()),
             };
@@ -231,7 +235,10 @@ fn unquote(s: &str) -> Option<String> {
             }
         }
         Some(out)
-    } else if !s.is_empty() && s.chars().all(|c| c.is_alphanumeric() || c == '_' || c == '.') {
+    } else if !s.is_empty()
+        && s.chars()
+            .all(|c| c.is_alphanumeric() || c == '_' || c == '.')
+    {
         Some(s.to_string())
     } else {
         None
@@ -342,8 +349,11 @@ fn layout(d: &Diagram) -> Layout {
                     preds.iter().sum::<f64>() / preds.len() as f64
                 }
             };
-            let mut keyed: Vec<(f64, usize, usize)> =
-                col.iter().enumerate().map(|(i, &q)| (key(q), i, q)).collect();
+            let mut keyed: Vec<(f64, usize, usize)> = col
+                .iter()
+                .enumerate()
+                .map(|(i, &q)| (key(q), i, q))
+                .collect();
             keyed.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
             *col = keyed.into_iter().map(|k| k.2).collect();
         }
@@ -381,9 +391,6 @@ fn layout(d: &Diagram) -> Layout {
         legend_y,
     }
 }
-
-type DrawResult<DB> =
-    std::result::Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
 
 fn px(p: (f64, f64)) -> (i32, i32) {
     (p.0.round() as i32, p.1.round() as i32)
@@ -432,7 +439,11 @@ fn boxed_text<DB: DrawingBackend>(
     ))
 }
 
-fn draw_diagram<DB: DrawingBackend>(d: &Diagram, l: &Layout, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
+fn draw_diagram<DB: DrawingBackend>(
+    d: &Diagram,
+    l: &Layout,
+    root: &DrawingArea<DB, Shift>,
+) -> DrawResult<DB> {
     root.fill(&WHITE)?;
     let r = l.radius;
     let title = (FONT, TITLE_SIZE).into_font().style(FontStyle::Bold);
@@ -461,7 +472,10 @@ fn draw_diagram<DB: DrawingBackend>(d: &Diagram, l: &Layout, root: &DrawingArea<
             let u0 = unit((ctrl.0 - a.0, ctrl.1 - a.1));
             let u2 = unit((ctrl.0 - b.0, ctrl.1 - b.1));
             let p0 = (a.0 + u0.0 * end_r(e.from), a.1 + u0.1 * end_r(e.from));
-            let p2 = (b.0 + u2.0 * (end_r(e.to) + 1.0), b.1 + u2.1 * (end_r(e.to) + 1.0));
+            let p2 = (
+                b.0 + u2.0 * (end_r(e.to) + 1.0),
+                b.1 + u2.1 * (end_r(e.to) + 1.0),
+            );
             let pts: Vec<(f64, f64)> = (0..=24)
                 .map(|i| {
                     let t = i as f64 / 24.0;
@@ -485,7 +499,14 @@ fn draw_diagram<DB: DrawingBackend>(d: &Diagram, l: &Layout, root: &DrawingArea<
                 })
         };
         let first = if twin { 28.0 } else { 0.0 };
-        let candidates = [first, 0.2 * len, -0.2 * len, 0.35 * len, -0.35 * len, 0.5 * len];
+        let candidates = [
+            first,
+            0.2 * len,
+            -0.2 * len,
+            0.35 * len,
+            -0.35 * len,
+            0.5 * len,
+        ];
         let bulge = candidates
             .iter()
             .copied()
@@ -499,9 +520,16 @@ fn draw_diagram<DB: DrawingBackend>(d: &Diagram, l: &Layout, root: &DrawingArea<
         // box would cover a label already placed or a state; straight
         // arrows carry it just above the line.
         let text = e.labels.join(", ");
-        let (hw, hh) = (text_width(&text, LABEL_SIZE) / 2.0 + 3.0, LABEL_SIZE / 2.0 + 2.0);
+        let (hw, hh) = (
+            text_width(&text, LABEL_SIZE) / 2.0 + 3.0,
+            LABEL_SIZE / 2.0 + 2.0,
+        );
         let lift = if bulge == 0.0 { 12.0 } else { 0.0 };
-        let side = if normal.1 <= 0.0 { normal } else { (-normal.0, -normal.1) };
+        let side = if normal.1 <= 0.0 {
+            normal
+        } else {
+            (-normal.0, -normal.1)
+        };
         let at = |t: f64| {
             let w = [(1.0 - t) * (1.0 - t), 2.0 * t * (1.0 - t), t * t];
             (
@@ -510,16 +538,13 @@ fn draw_diagram<DB: DrawingBackend>(d: &Diagram, l: &Layout, root: &DrawingArea<
             )
         };
         let free = |c: (f64, f64)| {
-            boxes
-                .iter()
-                .all(|b: &(f64, f64, f64, f64)| {
-                    (c.0 - b.0).abs() > hw + b.2 || (c.1 - b.1).abs() > hh + b.3
-                })
-                && l.centre.iter().all(|n| {
-                    let dx = ((c.0 - n.0).abs() - hw).max(0.0);
-                    let dy = ((c.1 - n.1).abs() - hh).max(0.0);
-                    (dx * dx + dy * dy).sqrt() > r + 2.0
-                })
+            boxes.iter().all(|b: &(f64, f64, f64, f64)| {
+                (c.0 - b.0).abs() > hw + b.2 || (c.1 - b.1).abs() > hh + b.3
+            }) && l.centre.iter().all(|n| {
+                let dx = ((c.0 - n.0).abs() - hw).max(0.0);
+                let dy = ((c.1 - n.1).abs() - hh).max(0.0);
+                (dx * dx + dy * dy).sqrt() > r + 2.0
+            })
         };
         let place = [0.5, 0.38, 0.62, 0.28, 0.72]
             .iter()
@@ -531,7 +556,11 @@ fn draw_diagram<DB: DrawingBackend>(d: &Diagram, l: &Layout, root: &DrawingArea<
     }
     // The start arrow.
     let s = l.centre[d.initial];
-    let start_r = if d.states[d.initial].accepting { r + 5.0 } else { r };
+    let start_r = if d.states[d.initial].accepting {
+        r + 5.0
+    } else {
+        r
+    };
     let tip = (s.0 - start_r - 1.0, s.1);
     root.draw(&PathElement::new(
         vec![px((tip.0 - 40.0, tip.1)), px(tip)],
@@ -544,7 +573,13 @@ fn draw_diagram<DB: DrawingBackend>(d: &Diagram, l: &Layout, root: &DrawingArea<
             let lc = (c.0, c.1 - r - 9.0);
             root.draw(&Circle::new(px(lc), 11, LIGHT.stroke_width(1)))?;
             arrowhead(root, (c.0 + 4.0, c.1 - r), (0.3, 1.0), LIGHT)?;
-            boxed_text(root, &st.self_loops.join(", "), (c.0, c.1 - r - 32.0), LABEL_SIZE - 1.0, LIGHT)?;
+            boxed_text(
+                root,
+                &st.self_loops.join(", "),
+                (c.0, c.1 - r - 32.0),
+                LABEL_SIZE - 1.0,
+                LIGHT,
+            )?;
         }
         let fill = if st.rejecting { REJECT_FILL } else { WHITE };
         root.draw(&Circle::new(px(c), r as i32, fill.filled()))?;
@@ -552,7 +587,11 @@ fn draw_diagram<DB: DrawingBackend>(d: &Diagram, l: &Layout, root: &DrawingArea<
         if st.accepting {
             root.draw(&Circle::new(px(c), (r + 5.0) as i32, BLACK.stroke_width(2)))?;
         }
-        root.draw(&Text::new(st.name.clone(), px(c), names.clone().pos(centred)))?;
+        root.draw(&Text::new(
+            st.name.clone(),
+            px(c),
+            names.clone().pos(centred),
+        ))?;
     }
     for (text, at) in &labels {
         boxed_text(root, text, *at, LABEL_SIZE, BLACK)?;
@@ -582,7 +621,11 @@ fn draw_diagram<DB: DrawingBackend>(d: &Diagram, l: &Layout, root: &DrawingArea<
                 arrowhead(root, (x + 24.0, y), (1.0, 0.0), EDGE)?;
             }
         }
-        root.draw(&Text::new(text.to_string(), px((x + 32.0, y)), legend.clone().pos(left)))?;
+        root.draw(&Text::new(
+            text.to_string(),
+            px((x + 32.0, y)),
+            legend.clone().pos(left),
+        ))?;
         x += 32.0 + text_width(text, 14.0) + 26.0;
         Ok(())
     };
@@ -599,54 +642,30 @@ fn draw_diagram<DB: DrawingBackend>(d: &Diagram, l: &Layout, root: &DrawingArea<
     Ok(())
 }
 
-fn draw_error(what: &str, e: impl std::fmt::Display) -> Error {
-    let msg = e.to_string();
-    let hint = if msg.to_lowercase().contains("font") {
-        " (figures need a system sans-serif font, e.g. DejaVu: install fonts-dejavu-core)"
-    } else {
-        ""
-    };
-    Error::Other(format!("drawing the automaton as {what}: {msg}{hint}"))
+impl Drawing for Diagram {
+    fn size(&self) -> (u32, u32) {
+        let l = layout(self);
+        (l.width, l.height)
+    }
+    fn title(&self) -> &str {
+        &self.title
+    }
+    fn draw_on<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
+        draw_diagram(self, &layout(self), root)
+    }
 }
 
 impl Diagram {
-    /// The drawing as SVG text.
+    /// The drawing as SVG text (the same automaton gives the same bytes).
     pub fn to_svg(&self) -> Result<String> {
-        let l = layout(self);
-        let mut out = String::new();
-        {
-            let root = SVGBackend::with_string(&mut out, (l.width, l.height)).into_drawing_area();
-            draw_diagram(self, &l, &root).map_err(|e| draw_error("SVG", e))?;
-            root.present().map_err(|e| draw_error("SVG", e))?;
-        }
-        Ok(out)
+        svg_text(self)
     }
 
     /// Writes the drawing to `path`, SVG or PNG by its extension (atomically).
     pub fn write(&self, path: &Path) -> Result<()> {
         match ImageFormat::from_path(path)? {
-            ImageFormat::Svg => atomic_write(path, self.to_svg()?.as_bytes()),
-            ImageFormat::Png => {
-                if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
-                    std::fs::create_dir_all(parent)
-                        .map_err(|e| Error::io(format!("creating {}", parent.display()), e))?;
-                }
-                let l = layout(self);
-                let tmp = temp_path_for(path);
-                let drawn = (|| {
-                    let root = BitMapBackend::new(&tmp, (l.width, l.height)).into_drawing_area();
-                    draw_diagram(self, &l, &root).map_err(|e| draw_error("PNG", e))?;
-                    root.present().map_err(|e| draw_error("PNG", e))
-                })();
-                if let Err(e) = drawn {
-                    let _ = std::fs::remove_file(&tmp);
-                    return Err(e);
-                }
-                std::fs::rename(&tmp, path).map_err(|e| {
-                    let _ = std::fs::remove_file(&tmp);
-                    Error::io(format!("writing {}", path.display()), e)
-                })
-            }
+            ImageFormat::Svg => write_svg(self, path),
+            ImageFormat::Png => write_png(self, path),
         }
     }
 }
@@ -712,7 +731,11 @@ mod tests {
     fn the_dot_cadent_writes_reads_back_to_the_same_drawing() {
         let d = dfa();
         let mut want = Diagram::from_dfa(&d, "x \"y\"");
-        assert_eq!(want.edges[0].labels, vec!["a", "b"], "parallel edges merged");
+        assert_eq!(
+            want.edges[0].labels,
+            vec!["a", "b"],
+            "parallel edges merged"
+        );
         assert_eq!(want.states[1].self_loops, vec!["a"]);
         let back = Diagram::from_dot(&d.to_dot("x \"y\"")).unwrap();
         // The DOT leaves out self-loops and writes merged labels as one.
@@ -725,10 +748,12 @@ mod tests {
 
     #[test]
     fn unreadable_dot_is_an_error_naming_the_line() {
-        let e = Diagram::from_dot("digraph \"x\" {\n  q0 [label=\"a\"];\n  subgraph cluster { }\n}\n")
-            .unwrap_err();
+        let e =
+            Diagram::from_dot("digraph \"x\" {\n  q0 [label=\"a\"];\n  subgraph cluster { }\n}\n")
+                .unwrap_err();
         assert!(e.starts_with("line 3"), "{e}");
-        let e = Diagram::from_dot("digraph \"x\" {\n  q0 -> q9 [label=\"a\"];\n  q0;\n}\n").unwrap_err();
+        let e = Diagram::from_dot("digraph \"x\" {\n  q0 -> q9 [label=\"a\"];\n  q0;\n}\n")
+            .unwrap_err();
         assert!(e.contains("q9"), "{e}");
     }
 
