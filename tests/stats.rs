@@ -551,7 +551,6 @@ fn summary_only() -> ReportOptions {
             ..StatsConfig::default()
         },
         figures: false,
-        ..ReportOptions::default()
     }
 }
 

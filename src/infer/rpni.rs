@@ -408,8 +408,7 @@ pub fn rpni(pta: &Pta, allowed: impl Fn(usize, usize) -> bool) -> Learnt {
     loop {
         // The smallest blue node: a successor of a red state that is not red.
         let mut blue = usize::MAX;
-        for i in 0..red.len() {
-            let r = red[i];
+        for &r in &red {
             for l in 0..n {
                 if let Some(e) = q.next[r * n + l] {
                     let t = q.find(e.to);

@@ -321,9 +321,9 @@ fn layout(d: &Diagram) -> Layout {
         i += 1;
     }
     let reached_max = order.iter().map(|&q| depth[q]).max().unwrap_or(0);
-    for q in 0..n {
-        if depth[q] == usize::MAX {
-            depth[q] = reached_max + 1;
+    for (q, d) in depth.iter_mut().enumerate() {
+        if *d == usize::MAX {
+            *d = reached_max + 1;
             order.push(q);
         }
     }
