@@ -12,6 +12,7 @@ pub mod discretize;
 pub mod env;
 pub mod error;
 pub mod external;
+pub mod infer;
 pub mod learn;
 pub mod mapping;
 pub mod method;
