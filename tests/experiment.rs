@@ -307,20 +307,44 @@ fn experiment_set_applies_to_every_environment_and_names_a_bad_one() {
     let d = tempfile::tempdir().unwrap();
     let o = cadent(d.path())
         .args([
-            "experiment", "dungeon_quest", "blind_craftsman", "--set", "target.no_such_key=1",
-            "--seeds", "1", "--episodes", "5", "--out", "bad",
+            "experiment",
+            "dungeon_quest",
+            "blind_craftsman",
+            "--set",
+            "target.no_such_key=1",
+            "--seeds",
+            "1",
+            "--episodes",
+            "5",
+            "--out",
+            "bad",
         ])
         .output()
         .unwrap();
     let e = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{e}");
-    assert!(e.contains("dungeon_quest") && e.contains("no_such_key"), "{e}");
+    assert!(
+        e.contains("dungeon_quest") && e.contains("no_such_key"),
+        "{e}"
+    );
     assert!(!d.path().join("bad").exists());
     cadent(d.path())
         .args([
-            "experiment", "dungeon_quest", "blind_craftsman", "--set", "learning.alpha=0.2",
-            "--method", "no_transfer", "--no-ablation", "--no-figures", "--seeds", "1",
-            "--episodes", "5", "--out", "good",
+            "experiment",
+            "dungeon_quest",
+            "blind_craftsman",
+            "--set",
+            "learning.alpha=0.2",
+            "--method",
+            "no_transfer",
+            "--no-ablation",
+            "--no-figures",
+            "--seeds",
+            "1",
+            "--episodes",
+            "5",
+            "--out",
+            "good",
         ])
         .assert()
         .success();
