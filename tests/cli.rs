@@ -104,7 +104,9 @@ fn same_seed_gives_byte_identical_csvs_for_any_thread_count() {
         .into_iter()
         .filter(|f| f.ends_with(".csv"))
         .collect();
-    assert_eq!(fa.len(), 6);
+    // Six runs: their CSVs and their greedy evaluations (`seed-<n>.eval.csv`).
+    assert_eq!(fa.len(), 12);
+    assert_eq!(fa.iter().filter(|f| f.ends_with(".eval.csv")).count(), 6);
     for f in &fa {
         assert_eq!(
             std::fs::read(a.path().join(f)).unwrap(),
@@ -284,8 +286,13 @@ fn bad_input_is_rejected_with_exit_code_2() {
     rejects(&["run", "bad_dfa.toml"], "undefined state `nowhere");
     rejects(&["run", "bad_map.toml"], "missing_");
     rejects(
-        &["dfa", "dungeon_quest", "--format", "png"],
+        &["dfa", "dungeon_quest", "--format", "jpeg"],
         "possible values",
+    );
+    // A picture needs a file to go to.
+    rejects(
+        &["dfa", "dungeon_quest", "--format", "png"],
+        "--out FILE.png",
     );
     rejects(
         &["rollout", "dungeon_quest", "--actions", "0,99"],

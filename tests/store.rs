@@ -402,7 +402,8 @@ fn a_killed_run_resumes_to_the_bytes_of_an_uninterrupted_one() {
     let full = timed(reference.path(), &args);
     let want = results(reference.path());
     let names_of = |v: &[(String, Vec<u8>)]| v.iter().map(|w| w.0.clone()).collect::<Vec<_>>();
-    assert_eq!(want.len(), 2 + 12, "{:?}", names_of(&want));
+    // The teacher's two files, and per run its CSV, manifest and greedy evaluations.
+    assert_eq!(want.len(), 2 + 18, "{:?}", names_of(&want));
 
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let mut partial = 0;
@@ -584,21 +585,21 @@ fn run_csv_fields_with_commas_and_quotes_round_trip() {
         episode: i,
         ret: -0.5,
         steps: 3,
-        cumulative_steps: 3 * i,
+        cumulative_steps: 3 * (i + 1),
         success: 0,
         final_dfa_state: state.to_string(),
         intrinsic_return: 0.0,
-        mean_trust: if i == 2 { Some(0.25) } else { None },
+        mean_trust: if i == 1 { Some(0.25) } else { None },
     };
-    let plain = csv_text(&[row(1, "q0")]);
+    let plain = csv_text(&[row(0, "q0")]);
     assert_eq!(
         plain,
-        "episode,return,steps,cumulative_steps,success,final_dfa_state,intrinsic_return,mean_trust\n1,-0.5,3,3,0,q0,0,\n"
+        "episode,return,steps,cumulative_steps,success,final_dfa_state,intrinsic_return,mean_trust\n0,-0.5,3,3,0,q0,0,\n"
     );
     let rows = vec![
-        row(1, "has,comma"),
-        row(2, "say \"hi\""),
-        row(3, "two\nlines"),
+        row(0, "has,comma"),
+        row(1, "say \"hi\""),
+        row(2, "two\nlines"),
     ];
     let text = csv_text(&rows);
     assert!(
