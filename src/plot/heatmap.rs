@@ -143,7 +143,15 @@ fn draw_panel<DB: DrawingBackend>(
     max: f64,
 ) -> DrawResult<DB> {
     let (w, h) = area.dim_in_pixel();
-    let (left, right, top, bottom) = (110i32, 20i32, 36i32, 70i32);
+    // Wide enough for the longest row label (about 7 px a character).
+    let longest = p
+        .y_ticks
+        .iter()
+        .map(|t| t.chars().count())
+        .max()
+        .unwrap_or(0);
+    let left = (7 * longest as i32 + 16).max(110);
+    let (right, top, bottom) = (20i32, 36i32, 70i32);
     let nx = p.x_ticks.len().max(1) as i32;
     let ny = p.y_ticks.len().max(1) as i32;
     let cw = ((w as i32 - left - right) / nx).max(1);
