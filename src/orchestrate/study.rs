@@ -456,6 +456,21 @@ pub struct CellPoint {
     pub final_success: MeanSe,
 }
 
+impl CellPoint {
+    /// The steps ratio as `est [low, high]`, `≥` / `≤` marking a bound
+    /// (the method / the reference never reached the threshold), `—` if none.
+    pub fn ratio_text(&self) -> String {
+        self.steps_ratio.as_ref().map_or("—".into(), |i| {
+            let b = match (self.method_censored, self.reference_censored) {
+                (true, false) => "≥",
+                (false, true) => "≤",
+                _ => "",
+            };
+            format!("{b}{:.2} [{:.2}, {:.2}]", i.estimate, i.low, i.high)
+        })
+    }
+}
+
 /// One cell's results.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CellResult {
@@ -611,14 +626,7 @@ pub fn table(r: &StudyReport) -> String {
                 .interval
                 .as_ref()
                 .map_or("—".into(), |i| format!("[{:.2}, {:.2}]", i.low, i.high));
-            let ratio = p.steps_ratio.as_ref().map_or("—".into(), |i| {
-                let b = match (p.method_censored, p.reference_censored) {
-                    (true, false) => "≥",
-                    (false, true) => "≤",
-                    _ => "",
-                };
-                format!("{b}{:.2} [{:.2}, {:.2}]", i.estimate, i.low, i.high)
-            });
+            let ratio = p.ratio_text();
             s.push_str(&format!(
                 "{:<40} {:<24} {:>9.2} {:>20} {:>22} {:>9.2}\n",
                 c.label,

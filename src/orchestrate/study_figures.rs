@@ -452,14 +452,7 @@ pub fn markdown(r: &StudyReport) -> String {
     ));
     for c in &r.cells {
         for p in &c.points {
-            let ratio = p.steps_ratio.as_ref().map_or("—".into(), |i| {
-                let b = match (p.method_censored, p.reference_censored) {
-                    (true, false) => "≥",
-                    (false, true) => "≤",
-                    _ => "",
-                };
-                format!("{b}{:.2} [{:.2}, {:.2}]", i.estimate, i.low, i.high)
-            });
+            let ratio = p.ratio_text();
             s.push_str(&format!(
                 "| {} | `{}` | {} | {} | {:.2} |\n",
                 c.label,
