@@ -7,7 +7,6 @@
 //! nothing written; a different automaton is a different configuration;
 //! the SVG drawing has one node per state.
 
-use assert_cmd::Command;
 use cadent::config::{dfa_file_override, EnvConfig};
 use cadent::dfa::{Dfa, DfaSpec, TransitionSpec};
 use cadent::infer::equivalence::{compare, Verdict};
@@ -15,49 +14,11 @@ use cadent::infer::rpni::{rpni, Class, Pta, Symbol};
 use cadent::infer::traces::{collect, teacher_table, Policy};
 use cadent::infer::{self, sample, CHECK_LENGTH};
 use cadent::store::Layout;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-struct Out {
-    code: i32,
-    stdout: String,
-    stderr: String,
-}
+mod common;
 
-fn cadent(dir: &Path, args: &[&str]) -> Out {
-    let out = Command::cargo_bin("cadent")
-        .unwrap()
-        .current_dir(dir)
-        .args(args)
-        .output()
-        .unwrap();
-    let o = Out {
-        code: out.status.code().unwrap_or(-1),
-        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
-        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
-    };
-    assert!(!o.stderr.contains("panicked"), "{}", o.stderr);
-    o
-}
-
-/// Every file under `dir` (relative path and bytes), sorted.
-fn tree(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
-    fn walk(root: &Path, d: &Path, out: &mut Vec<(PathBuf, Vec<u8>)>) {
-        let Ok(rd) = std::fs::read_dir(d) else { return };
-        for e in rd.flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                walk(root, &p, out);
-            } else {
-                let rel = p.strip_prefix(root).unwrap().to_path_buf();
-                out.push((rel, std::fs::read(&p).unwrap()));
-            }
-        }
-    }
-    let mut out = Vec::new();
-    walk(dir, dir, &mut out);
-    out.sort();
-    out
-}
+use common::{cadent, tree};
 
 /// All words over `k` labels up to length `n`, in shortlex order.
 fn words(k: usize, n: usize) -> Vec<Vec<usize>> {

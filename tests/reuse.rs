@@ -4,12 +4,15 @@
 //! retrained with `--retrain-teacher`), finished runs are reused, and
 //! `--force` really recomputes and overwrites.
 
-use assert_cmd::Command;
 use cadent::config::EnvConfig;
 use cadent::store::{run_hash, sha256_hex, RunManifest, TeacherRef};
 use cadent::Method;
 use std::os::unix::fs::MetadataExt;
 use std::path::{Path, PathBuf};
+
+mod common;
+
+use common::{tree, Out};
 
 const ENV: &str = "dungeon_quest";
 const TEACHER: &str = "D/dungeon_quest/teacher.json";
@@ -45,53 +48,23 @@ fn run_args_budget(method: &str, teacher_episodes: &str) -> Vec<String> {
     .collect()
 }
 
-struct Out {
-    code: i32,
-    stdout: String,
-    stderr: String,
-}
-
-fn cadent(dir: &Path, args: &[String], extra: &[&str]) -> Out {
-    let out = Command::cargo_bin("cadent")
-        .unwrap()
-        .current_dir(dir)
-        .args(args)
-        .args(extra)
-        .output()
-        .unwrap();
-    let o = Out {
-        code: out.status.code().unwrap_or(-1),
-        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
-        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
-    };
-    assert!(!o.stderr.contains("panicked"), "{}", o.stderr);
-    o
-}
-
-/// Runs and requires success.
+/// `cadent ARGS EXTRA` in `dir`, which must succeed.
 fn ok(dir: &Path, args: &[String], extra: &[&str]) -> Out {
-    let o = cadent(dir, args, extra);
-    assert_eq!(
-        o.code, 0,
-        "{args:?} {extra:?} failed:\n{}\n{}",
-        o.stdout, o.stderr
-    );
-    o
+    common::ok(dir, &joined(args, extra))
 }
 
-/// Runs and requires exit code 2.
+/// `cadent ARGS EXTRA` in `dir`, which must be refused (exit 2).
 fn refused(dir: &Path, args: &[String], extra: &[&str]) -> Out {
-    let o = cadent(dir, args, extra);
-    assert_eq!(
-        o.code, 2,
-        "{args:?} {extra:?} was not refused:\n{}\n{}",
-        o.stdout, o.stderr
-    );
-    o
+    common::refused(dir, &joined(args, extra), &[])
 }
 
-/// Bytes, modification time and inode of a file: an atomic rewrite (rename)
-/// changes the inode and the mtime even when the bytes are equal.
+fn joined<'a>(args: &'a [String], extra: &[&'a str]) -> Vec<&'a str> {
+    args.iter()
+        .map(String::as_str)
+        .chain(extra.iter().copied())
+        .collect()
+}
+
 #[derive(Debug, PartialEq)]
 struct Snap {
     bytes: Vec<u8>,
@@ -118,24 +91,6 @@ fn teacher_json(dir: &Path) -> serde_json::Value {
 
 fn manifest(p: &Path) -> RunManifest {
     serde_json::from_slice(&std::fs::read(p).unwrap()).unwrap()
-}
-
-/// Every file under `dir` with its bytes, sorted by path.
-fn tree(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
-    fn walk(d: &Path, out: &mut Vec<(PathBuf, Vec<u8>)>) {
-        for e in std::fs::read_dir(d).unwrap().flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                walk(&p, out);
-            } else {
-                out.push((p.clone(), std::fs::read(&p).unwrap()));
-            }
-        }
-    }
-    let mut out = vec![];
-    walk(dir, &mut out);
-    out.sort();
-    out
 }
 
 /// Asserts that no path under `dir` was added, removed or rewritten since
@@ -408,7 +363,9 @@ fn the_files_teacher_seed_is_not_silently_ignored() {
     let d = tempfile::tempdir().unwrap();
     let dir = d.path();
     ok(dir, &run_args("ad"), &[]);
-    let o = cadent(dir, &run_args("pd"), &["--set", "teacher.seed=5"]);
+    let mut args = run_args("pd");
+    args.extend(["--set".to_string(), "teacher.seed=5".to_string()]);
+    let o = common::cadent(dir, &args);
     if o.code == 0 {
         let m = manifest(&dir.join("D/dungeon_quest/pd/seed-0.json"));
         assert_eq!(

@@ -3,28 +3,11 @@
 //! summary.json, tune.json, sweep JSON), and conflicting shards are refused
 //! naming both files.
 
-use assert_cmd::Command;
+mod common;
+
+use common::ok;
 use std::collections::BTreeMap;
 use std::path::Path;
-
-fn cadent(dir: &Path, args: &[&str]) -> std::process::Output {
-    Command::cargo_bin("cadent")
-        .unwrap()
-        .current_dir(dir)
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn ok(dir: &Path, args: &[&str]) -> String {
-    let o = cadent(dir, args);
-    assert!(
-        o.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
 
 /// Files that must be identical, with their content (manifests and teacher
 /// artifacts without wall time; figures and layout pictures left out).
@@ -77,7 +60,7 @@ fn sharded(dir: &Path, args: &[&str], name: &str) -> Vec<String> {
             let shard = format!("{i}/3");
             let mut a: Vec<&str> = args.to_vec();
             a.extend(["--shard", &shard, "--out", &out]);
-            let stdout = ok(dir, &a);
+            let stdout = ok(dir, &a).stdout;
             assert!(stdout.contains("cadent merge"), "{stdout}");
             out
         })
@@ -187,9 +170,7 @@ fn conflicting_shards_are_refused_naming_both_files() {
     };
     run("a", &[]);
     run("b", &["--set", "learning.alpha=0.3"]);
-    let o = cadent(d.path(), &["merge", "--out", "m", "a", "b"]);
-    assert_eq!(o.status.code(), Some(2));
-    let e = String::from_utf8_lossy(&o.stderr);
+    let e = common::refused(d.path(), &["merge", "--out", "m", "a", "b"], &[]).stderr;
     let f = "dungeon_quest/no_transfer/seed-0.json";
     assert!(
         e.contains(&format!("a/{f}")) && e.contains(&format!("b/{f}")),
@@ -203,22 +184,19 @@ fn conflicting_shards_are_refused_naming_both_files() {
         .unwrap()
         .replacen(",0,", ",1,", 1);
     std::fs::write(&csv, text).unwrap();
-    let o = cadent(d.path(), &["merge", "--out", "m", "a", "c"]);
-    assert_eq!(o.status.code(), Some(2));
-    let e = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        e.contains("does not match its manifest") && e.contains("c/dungeon_quest"),
-        "{e}"
+    common::refused(
+        d.path(),
+        &["merge", "--out", "m", "a", "c"],
+        &["does not match its manifest", "c/dungeon_quest"],
     );
     assert!(!d.path().join("m").exists(), "nothing written");
     // Bad --shard values are input errors.
     for bad in ["0/3", "4/3", "x"] {
-        let o = cadent(
+        common::refused(
             d.path(),
             &["run", "dungeon_quest", "--shard", bad, "--out", "z"],
+            &["--shard"],
         );
-        assert_eq!(o.status.code(), Some(2), "{bad}");
-        assert!(String::from_utf8_lossy(&o.stderr).contains("--shard"));
     }
 }
 
@@ -247,13 +225,9 @@ fn two_parts(d: &Path, second: &[&str]) {
     }
 }
 
+/// A merge into `m` refused naming `what`, with nothing written.
 fn refused(d: &Path, args: &[&str], what: &[&str]) {
-    let o = cadent(d, args);
-    let e = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{args:?}: {e}");
-    for w in what {
-        assert!(e.contains(w), "{args:?}: `{w}` not in: {e}");
-    }
+    common::refused(d, args, what);
     assert!(!d.join("m").exists(), "{args:?}: nothing written");
 }
 

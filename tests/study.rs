@@ -3,27 +3,9 @@
 //! teacher per source value trained once and reused, the grid report and
 //! its heatmaps.
 
-use assert_cmd::Command;
-use std::path::Path;
+mod common;
 
-fn cadent(dir: &Path, args: &[&str]) -> std::process::Output {
-    Command::cargo_bin("cadent")
-        .unwrap()
-        .current_dir(dir)
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn ok(dir: &Path, args: &[&str]) -> String {
-    let o = cadent(dir, args);
-    assert!(
-        o.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
+use common::{ok, refused};
 
 const SMALL: [&str; 6] = ["--method", "ad", "--seeds", "2", "--episodes", "10"];
 
@@ -85,12 +67,7 @@ fn bad_sweep_input_is_refused_naming_the_key_and_writing_nothing() {
         a.extend_from_slice(extra);
         a.extend_from_slice(&SMALL);
         a.extend(["--out", "out"]);
-        let o = cadent(d.path(), &a);
-        let e = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{extra:?}: {e}");
-        for w in *what {
-            assert!(e.contains(w), "{extra:?}: `{w}` not in: {e}");
-        }
+        refused(d.path(), &a, what);
         assert!(!d.path().join("out").exists(), "{extra:?}: nothing written");
     }
 }

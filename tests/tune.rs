@@ -3,20 +3,14 @@
 //! disqualified trial is never selected, and the same search gives the same
 //! bytes (also when resumed, and for any thread count).
 
-use assert_cmd::Command;
+mod common;
+
 use cadent::method::Method;
 use cadent::orchestrate::tune::{select_best, Trial, TuneReport, TUNE_SEED_BASE};
 use std::collections::BTreeMap;
 use std::path::Path;
 
-fn cadent(dir: &Path, args: &[&str]) -> std::process::Output {
-    Command::cargo_bin("cadent")
-        .unwrap()
-        .current_dir(dir)
-        .args(args)
-        .output()
-        .unwrap()
-}
+use common::{ok, refused};
 
 const TUNE: &[&str] = &[
     "tune",
@@ -37,8 +31,7 @@ fn tune(dir: &Path, extra: &[&str]) -> TuneReport {
 
 fn tune_with(dir: &Path, base: &[&str], extra: &[&str]) -> TuneReport {
     let args: Vec<&str> = base.iter().chain(extra).copied().collect();
-    let o = cadent(dir, &args);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    ok(dir, &args);
     serde_json::from_slice(&std::fs::read(dir.join("T/dungeon_quest/tune.json")).unwrap()).unwrap()
 }
 
@@ -117,10 +110,7 @@ fn evaluation_seeds_cannot_reach_the_tuning_seeds() {
             args.extend(["--param", "target.slip", "--values", "0"]);
         }
         args.extend(["--seeds", "10001"]);
-        let o = cadent(d.path(), &args);
-        assert_eq!(o.status.code(), Some(2), "{cmd}");
-        let e = String::from_utf8_lossy(&o.stderr);
-        assert!(e.contains("--seeds") && e.contains("10000"), "{cmd}: {e}");
+        refused(d.path(), &args, &["--seeds", "10000"]);
     }
     assert!(std::fs::read_dir(d.path()).unwrap().next().is_none());
 }
@@ -140,8 +130,7 @@ fn the_same_search_gives_the_same_bytes_resumed_or_not_with_any_threads() {
     let tune_dir = a.path().join("T/dungeon_quest/tune");
     std::fs::remove_dir_all(tune_dir.join("cadent/trial-1")).unwrap();
     std::fs::remove_file(tune_dir.join("ad/trial-2/dungeon_quest/ad/seed-10001.csv")).unwrap();
-    let o = cadent(a.path(), TUNE);
-    assert!(o.status.success());
+    ok(a.path(), TUNE);
     assert_eq!(json(a.path()), before);
     assert_eq!(run_files(a.path()), run_files(b.path()));
     // Another search seed draws other trials (trial 0 stays the file's values).
