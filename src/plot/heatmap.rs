@@ -51,9 +51,13 @@ const PANEL_W: u32 = 620;
 const PANEL_H: u32 = 520;
 /// Narrowest figure (room for the title lines and the colour bar).
 const MIN_WIDTH: u32 = 1200;
-/// Height of the title lines and of the colour bar strip.
+/// Height of the title and one subtitle line, of each further subtitle
+/// line, and of the colour bar strip.
 const HEAD: u32 = 70;
+const LINE: u32 = SUBTITLE_SIZE + 6;
 const BAR: u32 = 70;
+/// Width of a subtitle character, generously (pixels), for wrapping.
+const CHAR_W: u32 = SUBTITLE_SIZE * 5 / 9;
 
 /// Colours of the scale's ends.
 const NEGATIVE: (f64, f64, f64) = (202.0, 0.0, 32.0);
@@ -63,6 +67,30 @@ impl Heatmap {
     fn grid(&self) -> (usize, usize) {
         let cols = self.columns.clamp(1, self.panels.len().max(1));
         (self.panels.len().max(1).div_ceil(cols), cols)
+    }
+
+    fn width(&self) -> u32 {
+        (self.grid().1 as u32 * PANEL_W).max(MIN_WIDTH)
+    }
+
+    /// The subtitle broken at spaces into lines that fit the figure's width.
+    fn subtitle_lines(&self) -> Vec<String> {
+        let max = ((self.width() - 40) / CHAR_W) as usize;
+        let mut lines: Vec<String> = Vec::new();
+        for word in self.subtitle.split(' ') {
+            match lines.last_mut() {
+                Some(l) if l.chars().count() + 1 + word.chars().count() <= max => {
+                    l.push(' ');
+                    l.push_str(word);
+                }
+                _ => lines.push(word.to_string()),
+            }
+        }
+        lines
+    }
+
+    fn head(&self) -> u32 {
+        HEAD + LINE * (self.subtitle_lines().len().max(1) as u32 - 1)
     }
 
     /// The largest |value| of any cell (the scale runs from −it to +it).
@@ -97,11 +125,8 @@ pub fn color_of(v: f64, max: f64) -> RGBColor {
 
 impl Drawing for Heatmap {
     fn size(&self) -> (u32, u32) {
-        let (rows, cols) = self.grid();
-        (
-            (cols as u32 * PANEL_W).max(MIN_WIDTH),
-            HEAD + rows as u32 * PANEL_H + BAR,
-        )
+        let rows = self.grid().0 as u32;
+        (self.width(), self.head() + rows * PANEL_H + BAR)
     }
 
     fn title(&self) -> &str {
@@ -122,12 +147,14 @@ impl Drawing for Heatmap {
             title.pos(centre),
         ))?;
         let sub = (FONT, SUBTITLE_SIZE).into_font().color(&SUBTLE);
-        root.draw(&Text::new(
-            self.subtitle.clone(),
-            (w as i32 / 2, 40),
-            sub.pos(centre),
-        ))?;
-        let body = root.margin(HEAD, BAR, 0, 0);
+        for (i, line) in self.subtitle_lines().into_iter().enumerate() {
+            root.draw(&Text::new(
+                line,
+                (w as i32 / 2, 40 + (LINE * i as u32) as i32),
+                sub.clone().pos(centre),
+            ))?;
+        }
+        let body = root.margin(self.head(), BAR, 0, 0);
         let max = self.scale();
         let areas = body.split_evenly(self.grid());
         for (area, p) in areas.iter().zip(&self.panels) {
@@ -287,5 +314,25 @@ mod tests {
         assert_eq!(color_of(2.0, 2.0), RGBColor(5, 113, 176));
         assert_eq!(color_of(-5.0, 2.0), RGBColor(202, 0, 32), "clamped");
         assert_eq!(color_of(f64::NAN, 2.0), RGBColor(255, 255, 255));
+    }
+
+    #[test]
+    fn a_long_subtitle_is_wrapped_to_the_width_and_the_head_grows() {
+        let mut h = Heatmap {
+            title: "t".into(),
+            subtitle: "short".into(),
+            scale_label: "gain".into(),
+            panels: vec![],
+            columns: 1,
+        };
+        assert_eq!(h.subtitle_lines(), ["short"]);
+        let one_line = h.size().1;
+        h.subtitle = "gain = mean return over all episodes minus no_transfer's · ".repeat(6);
+        let lines = h.subtitle_lines();
+        let max = ((h.width() - 40) / CHAR_W) as usize;
+        assert!(lines.len() > 1);
+        assert!(lines.iter().all(|l| l.chars().count() <= max), "{lines:?}");
+        assert_eq!(lines.join(" "), h.subtitle, "no word lost");
+        assert_eq!(h.size().1, one_line + LINE * (lines.len() as u32 - 1));
     }
 }
