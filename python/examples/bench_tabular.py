@@ -6,11 +6,14 @@ against cadent's Rust learner, on one core each.
 
 The numpy learner is ``no_transfer`` (ε-greedy with random tie-breaking,
 one Q-learning update per sub-environment per step, ε decaying per episode
-as the file says), all sub-environments in one table each, stepped in one
-call. The Rust learner is ``cadent run ENV --method no_transfer --seeds 1
+as the file says), every sub-environment with its own table (rows of one
+flat array), all stepped in one call, its random numbers drawn a block of
+steps at a time. The Rust learner is ``cadent run ENV --method no_transfer --seeds 1
 --threads 1`` with greedy evaluations off, run in this process through the
 extension module; its speed is the run's total steps over its manifest's
-wall time. Each figure is the best of ``--repeats``.
+wall time. "Stepping only" calls ``TabularVectorEnv.step`` with random
+actions and learns nothing: no learner whose loop runs in Python can be
+faster. Each figure is the best of ``--repeats``.
 """
 
 import argparse
@@ -25,30 +28,51 @@ import cadent
 from cadent.cli import run as cadent_cli
 
 
-def numpy_learner(env, n, steps, seed=0):
+def numpy_learner(env, n, steps, seed=0, block=1024):
     hp = cadent.hyperparameters(env, "no_transfer")["learning"]
     alpha, gamma = hp["alpha"], hp["gamma"]
     venv = cadent.TabularVectorEnv(env, n)
     S, Qn, A = venv.n_states, venv.n_dfa_states, venv.n_actions
-    Q = np.zeros((n, S, Qn, A))
-    rows = np.arange(n)
+    # One flat table: row (i·S + s)·|Q| + q holds sub-environment i's values at (s, q).
+    Q = np.zeros((n * S * Qn, A))
+    base = np.arange(n) * (S * Qn)
     rng = np.random.default_rng(seed)
     ep = np.zeros(n)
     d = max(hp["epsilon_decay_episodes"], 1)
     e0, e1 = hp["epsilon_start"], hp["epsilon_end"]
     s, q = venv.reset(seed=seed)
+    row = base + s * Qn + q
     t0 = time.perf_counter()
-    for _ in range(steps):
+    for t in range(steps):
+        k = t % block
+        if k == 0:  # the randomness is drawn a block of steps at a time
+            noise = rng.random((block, n, A))
+            explore = rng.random((block, n))
+            random_a = rng.integers(0, A, (block, n))
         eps = e0 + (e1 - e0) * np.minimum(ep / d, 1.0)
-        vals = Q[rows, s, q]
+        vals = Q[row]
+        # greedy with random tie-breaking: the largest noise among the maxima
         ties = vals == vals.max(axis=1, keepdims=True)
-        greedy = np.argmax(np.where(ties, rng.random((n, A)), -1.0), axis=1)
-        a = np.where(rng.random(n) < eps, rng.integers(0, A, n), greedy)
+        greedy = np.argmax(np.where(ties, noise[k], -1.0), axis=1)
+        a = np.where(explore[k] < eps, random_a[k], greedy)
         st = venv.step(a)
-        boot = np.where(st.terminated, 0.0, gamma * Q[rows, st.s_next, st.q_next].max(axis=1))
-        Q[rows, s, q, a] += alpha * (st.reward + boot - Q[rows, s, q, a])
+        nxt = base + st.s_next * Qn + st.q_next
+        target = st.reward + np.where(st.terminated, 0.0, gamma * Q[nxt].max(axis=1))
+        Q[row, a] += alpha * (target - Q[row, a])
         ep += st.terminated | st.truncated
-        s, q = st.s, st.q
+        row = base + st.s * Qn + st.q
+    return n * steps / (time.perf_counter() - t0)
+
+
+def step_only(env, n, steps, seed=0):
+    """The ceiling of any learner stepping through Python: random actions
+    drawn in advance, no learning, only ``TabularVectorEnv.step``."""
+    venv = cadent.TabularVectorEnv(env, n)
+    venv.reset(seed=seed)
+    actions = np.random.default_rng(seed).integers(0, venv.n_actions, (steps, n))
+    t0 = time.perf_counter()
+    for a in actions:
+        venv.step(a)
     return n * steps / (time.perf_counter() - t0)
 
 
@@ -73,11 +97,13 @@ def main():
     p.add_argument("--repeats", type=int, default=3)
     a = p.parse_args()
     py = max(numpy_learner(a.env, a.num_envs, a.steps) for _ in range(a.repeats))
+    floor = max(step_only(a.env, a.num_envs, a.steps) for _ in range(a.repeats))
     rs = max(rust_learner(a.env, a.rust_episodes) for _ in range(a.repeats))
     print(f"| learner | {a.env} steps/s |\n|---|---|")
     print(f"| numpy Q-learning, TabularVectorEnv({a.num_envs}) | {py:,.0f} |")
+    print(f"| stepping only, no learning, TabularVectorEnv({a.num_envs}) | {floor:,.0f} |")
     print(f"| Rust learner (cadent run, 1 thread) | {rs:,.0f} |")
-    print(f"numpy / Rust = {py / rs:.3f}")
+    print(f"numpy / Rust = {py / rs:.3f}; stepping only / Rust = {floor / rs:.3f}")
 
 
 if __name__ == "__main__":
