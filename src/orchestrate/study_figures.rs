@@ -145,6 +145,21 @@ fn axis(r: &StudyReport, k: usize) -> Vec<f64> {
     v
 }
 
+/// Decimals of the cell labels: one, or more when every |gain| is below 1,
+/// so that small gains whose interval excludes 0 do not read "+0.0".
+fn label_digits(gains: impl Iterator<Item = f64>) -> usize {
+    let max = gains
+        .filter(|g| g.is_finite())
+        .fold(0.0f64, |a, g| a.max(g.abs()));
+    if max >= 1.0 {
+        1
+    } else if max >= 0.1 {
+        2
+    } else {
+        3
+    }
+}
+
 /// One heatmap panel of method `m` over keys 0 (x) and 1 (y), for the
 /// cells `keep` selects.
 fn heat_panel(
@@ -154,6 +169,12 @@ fn heat_panel(
     keep: impl Fn(&CellResult) -> bool,
 ) -> HeatPanel {
     let (xs, ys) = (axis(r, 0), axis(r, 1));
+    let digits = label_digits(
+        r.cells
+            .iter()
+            .filter_map(|c| point(c, m))
+            .map(|p| p.gain.mean),
+    );
     let cells = ys
         .iter()
         .map(|&y| {
@@ -166,7 +187,7 @@ fn heat_panel(
                     let p = point(c, m)?;
                     Some(HeatCell {
                         value: p.gain.mean,
-                        label: format!("{:+.1}", p.gain.mean),
+                        label: format!("{:+.*}", digits, p.gain.mean),
                         uncertain: p.gain.includes_zero(),
                     })
                 })
@@ -477,5 +498,14 @@ mod tests {
         assert!((a - 1.0).abs() < 1e-12 && (b - 2.0).abs() < 1e-12);
         assert!(least_squares(&[(1.0, 2.0, 0.0)]).is_none());
         assert!(least_squares(&[(1.0, 2.0, 0.0), (1.0, 3.0, 0.0)]).is_none());
+    }
+
+    #[test]
+    fn small_gains_get_more_decimals() {
+        assert_eq!(label_digits([1.97, -0.3].into_iter()), 1);
+        assert_eq!(label_digits([-1.0].into_iter()), 1);
+        assert_eq!(label_digits([0.52, -0.02].into_iter()), 2);
+        assert_eq!(label_digits([0.04, f64::NAN].into_iter()), 3);
+        assert_eq!(label_digits(std::iter::empty()), 3);
     }
 }
