@@ -77,6 +77,28 @@ pub struct DiagramEdge {
     pub labels: Vec<String>,
 }
 
+/// Adds the transition `from --label--> to` to a drawing: a self-loop is
+/// kept with its state, parallel transitions share one edge.
+fn add_transition(
+    states: &mut [DiagramState],
+    edges: &mut Vec<DiagramEdge>,
+    from: usize,
+    to: usize,
+    label: String,
+) {
+    if from == to {
+        states[from].self_loops.push(label);
+    } else if let Some(e) = edges.iter_mut().find(|e| (e.from, e.to) == (from, to)) {
+        e.labels.push(label);
+    } else {
+        edges.push(DiagramEdge {
+            from,
+            to,
+            labels: vec![label],
+        });
+    }
+}
+
 /// What is drawn of an automaton.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Diagram {
@@ -100,19 +122,7 @@ impl Diagram {
             .collect();
         let mut edges: Vec<DiagramEdge> = Vec::new();
         for &(f, l, t) in dfa.edges() {
-            let label = dfa.labels()[l].clone();
-            if f == t {
-                states[f].self_loops.push(label);
-            } else {
-                match edges.iter_mut().find(|e| (e.from, e.to) == (f, t)) {
-                    Some(e) => e.labels.push(label),
-                    None => edges.push(DiagramEdge {
-                        from: f,
-                        to: t,
-                        labels: vec![label],
-                    }),
-                }
-            }
+            add_transition(&mut states, &mut edges, f, t, dfa.labels()[l].clone());
         }
         Diagram {
             title: title.to_string(),
@@ -195,18 +205,7 @@ impl Diagram {
         let mut edges: Vec<DiagramEdge> = Vec::new();
         for (a, b, label) in raw_edges {
             let (f, t) = (find(&a)?, find(&b)?);
-            if f == t {
-                states[f].self_loops.push(label);
-            } else {
-                match edges.iter_mut().find(|e| (e.from, e.to) == (f, t)) {
-                    Some(e) => e.labels.push(label),
-                    None => edges.push(DiagramEdge {
-                        from: f,
-                        to: t,
-                        labels: vec![label],
-                    }),
-                }
-            }
+            add_transition(&mut states, &mut edges, f, t, label);
         }
         Ok(Diagram {
             title,
