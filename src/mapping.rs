@@ -124,6 +124,49 @@ pub fn piecewise(xs: &[f64], ys: &[f64], x: f64) -> f64 {
     ys[i] + t * (ys[i + 1] - ys[i])
 }
 
+/// A landmark of a hand-made world and where the same landmark is in a
+/// generated instance: `(dimension, hand-made value, instance value)`.
+pub type LandmarkMove = (String, f64, f64);
+
+/// `file` with its knots moved to follow the landmarks of generated
+/// instances: a knot of `knots_target` (on the target dimension the entry
+/// reads) or of `knots_source` (on the source dimension the entry is for)
+/// that lies on a landmark of the hand-made world (an item's position, a
+/// wall; `moves` of that variant, the first match within 1e-9 relative) is
+/// set to that landmark's position in the instance. Knots on no landmark,
+/// and every other entry, stay as written. An instance whose landmarks come
+/// in another order leaves knots that are not increasing, which
+/// [`Mapping::new`] refuses.
+pub fn follow_landmarks(
+    file: &MappingFile,
+    target: &[LandmarkMove],
+    source: &[LandmarkMove],
+) -> MappingFile {
+    let moved = |knots: &Option<Vec<f64>>, dim: &str, moves: &[LandmarkMove]| {
+        knots.as_ref().map(|ks| {
+            ks.iter()
+                .map(|&k| {
+                    moves
+                        .iter()
+                        .find(|(d, old, _)| d == dim && (old - k).abs() <= 1e-9 * k.abs().max(1.0))
+                        .map_or(k, |m| m.2)
+                })
+                .collect()
+        })
+    };
+    file.iter()
+        .map(|(key, e)| {
+            let from = e.from.as_deref().unwrap_or(key);
+            let e = MapEntry {
+                knots_target: moved(&e.knots_target, from, target),
+                knots_source: moved(&e.knots_source, key, source),
+                ..e.clone()
+            };
+            (key.clone(), e)
+        })
+        .collect()
+}
+
 /// A validated mapping between one file's target and source tabular states.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Mapping {
@@ -384,6 +427,23 @@ mod tests {
 
     fn file(s: &str) -> MappingFile {
         toml::from_str(s).unwrap()
+    }
+
+    #[test]
+    fn knots_on_landmarks_follow_them_and_others_stay() {
+        let f = file(
+            "x = { knots_target = [-8.0, -3.0, 10.0], knots_source = [-7.0, -2.5, 7.5] }\nextra = { from = \"z\", knots_target = [0.0, 1.0], knots_source = [0.0, 1.0] }",
+        );
+        let target = [
+            ("x".to_string(), -3.0, -4.25),
+            ("x".to_string(), 10.0, 9.0),
+            ("y".to_string(), -8.0, 99.0), // another dimension: not x's
+        ];
+        let source = [("x".to_string(), 7.5, 6.0)];
+        let g = follow_landmarks(&f, &target, &source);
+        assert_eq!(g["x"].knots_target, Some(vec![-8.0, -4.25, 9.0]));
+        assert_eq!(g["x"].knots_source, Some(vec![-7.0, -2.5, 6.0]));
+        assert_eq!(g["extra"], f["extra"]);
     }
 
     #[test]

@@ -34,6 +34,10 @@ pub struct RolloutArgs {
     pub env: EnvArgs,
     #[arg(long, value_enum, default_value = "target")]
     pub variant: VariantArg,
+    /// Play generated instance N of the variant instead of the hand-made
+    /// world; the same as `--set <variant>.instance=N`.
+    #[arg(long, value_name = "N")]
+    pub instance: Option<u64>,
     /// Seed of reset (and of the random policy).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -194,6 +198,14 @@ fn play(
     Ok((start, rows))
 }
 
+/// The `--set` that `--instance N` stands for.
+fn instance_override(v: Variant, instance: Option<u64>) -> Vec<String> {
+    match v {
+        Variant::Source => EnvConfig::instance_overrides(instance, None),
+        Variant::Target => EnvConfig::instance_overrides(None, instance),
+    }
+}
+
 fn variant_of(v: VariantArg) -> Variant {
     match v {
         VariantArg::Source => Variant::Source,
@@ -205,8 +217,8 @@ pub fn rollout(a: RolloutArgs) -> Result<()> {
     if let Some(p) = &a.out {
         super::options::check_out_file("--out", p)?;
     }
-    let cfg = a.env.load(&[])?;
     let variant = variant_of(a.variant);
+    let cfg = a.env.load(&instance_override(variant, a.instance))?;
     let mut env = cfg.build(variant)?;
     let spec = env.spec().clone();
     let act = actor(
@@ -253,6 +265,11 @@ pub struct RenderArgs {
     pub env: EnvArgs,
     #[arg(long, value_enum, default_value = "target")]
     pub variant: VariantArg,
+    /// Draw generated instance N of the variant (`[generator]`, the same
+    /// world on every machine) instead of the hand-made one; the same as
+    /// `--set <variant>.instance=N`.
+    #[arg(long, value_name = "N")]
+    pub instance: Option<u64>,
     /// Draw one rollout's path with this policy.
     #[arg(long, value_enum)]
     pub rollout_policy: Option<Policy>,
@@ -270,13 +287,16 @@ pub struct RenderArgs {
 pub fn render(a: RenderArgs) -> Result<()> {
     super::options::check_out_file("--out", &a.out)?;
     crate::plot::render::ImageFormat::from_path(&a.out)?;
-    let cfg = a.env.load(&[])?;
     let variant = variant_of(a.variant);
+    let cfg = a.env.load(&instance_override(variant, a.instance))?;
     let mut env = cfg.build(variant)?;
     let spec = env.spec().clone();
     let scene = env.scene();
     let mut path = Vec::new();
-    let mut title = format!("{} ({}, {})", cfg.name(), variant, spec.size);
+    let mut title = match cfg.instance(variant) {
+        Some(n) => format!("{} ({} instance {n}, {})", cfg.name(), variant, spec.size),
+        None => format!("{} ({}, {})", cfg.name(), variant, spec.size),
+    };
     if let Some(p) = a.rollout_policy {
         let act = actor(&cfg, variant, &spec, a.seed, None, p, &a.results)?;
         let (start, rows) = play(&cfg, &mut *env, a.seed, act, None)?;

@@ -4,6 +4,7 @@
 //! builds an [`EnvContext`] from a parsed file.
 
 use crate::dfa::DfaSpec;
+use crate::env::generate::splits::Instances;
 use crate::env::Variant;
 use crate::error::{check::Checker, ConfigError};
 use serde::de::DeserializeOwned;
@@ -124,7 +125,15 @@ pub struct EnvContext<'a> {
     pub label: String,
     /// The built-in maps a file may name by file name.
     pub maps: BuiltinMaps,
+    /// `[generator]`, not yet parsed (each environment's generator reads it).
+    pub generator: &'a toml::Table,
+    /// `[instances]`, validated (the physics generators read the context
+    /// regime of an id from it).
+    pub instances: &'a Instances,
 }
+
+/// The key of a variant table that selects a generated instance.
+pub const INSTANCE_KEY: &str = "instance";
 
 /// The built-in maps, passed in by whoever builds the context (the
 /// environment registry holds them), so that this file does not depend on it.
@@ -137,14 +146,40 @@ pub struct BuiltinMaps {
 }
 
 impl EnvContext<'_> {
-    /// The variant table deserialized into `T` (unknown keys rejected), with
-    /// errors naming `source.`/`target.` paths.
-    pub fn variant<T: DeserializeOwned>(&self, v: Variant) -> Result<T, ConfigError> {
-        let table = match v {
+    /// The variant table as written.
+    pub fn table(&self, v: Variant) -> &toml::Table {
+        match v {
             Variant::Source => self.source,
             Variant::Target => self.target,
-        };
+        }
+    }
+
+    /// The variant table deserialized into `T` (unknown keys rejected), with
+    /// errors naming `source.`/`target.` paths. The instance key
+    /// ([`EnvContext::instance`]) is not part of it.
+    pub fn variant<T: DeserializeOwned>(&self, v: Variant) -> Result<T, ConfigError> {
+        self.variant_from(v, self.table(v))
+    }
+
+    /// `table` (one variant's table, possibly changed by a generator)
+    /// deserialized into `T` as [`EnvContext::variant`] does.
+    pub fn variant_from<T: DeserializeOwned>(
+        &self,
+        v: Variant,
+        table: &toml::Table,
+    ) -> Result<T, ConfigError> {
+        if table.contains_key(INSTANCE_KEY) {
+            let mut t = table.clone();
+            t.remove(INSTANCE_KEY);
+            return deserialize_table(&t, &self.label, v.name());
+        }
         deserialize_table(table, &self.label, v.name())
+    }
+
+    /// `<variant>.instance`: the generated instance selected for the
+    /// variant, if any (a non-negative integer).
+    pub fn instance(&self, v: Variant) -> Result<Option<u64>, ConfigError> {
+        instance_of(self.table(v), &self.label, v)
     }
 
     /// A checker for keys under `source.`/`target.`.
@@ -180,6 +215,26 @@ impl EnvContext<'_> {
                     .join(" or ")
             ),
         ))
+    }
+}
+
+/// `<variant>.instance` of a variant table: `None` when absent, else a
+/// non-negative integer (an error naming the key otherwise).
+pub fn instance_of(
+    table: &toml::Table,
+    file: &str,
+    v: Variant,
+) -> Result<Option<u64>, ConfigError> {
+    match table.get(INSTANCE_KEY) {
+        None => Ok(None),
+        Some(toml::Value::Integer(n)) if *n >= 0 => Ok(Some(*n as u64)),
+        Some(x) => Err(ConfigError::new(
+            file,
+            format!("{v}.{INSTANCE_KEY}"),
+            format!(
+                "{x} is not an instance id: give a non-negative integer (e.g. {v}.instance = 7), or leave it out for the hand-made {v} world"
+            ),
+        )),
     }
 }
 

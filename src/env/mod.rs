@@ -21,6 +21,7 @@
 pub mod checker;
 pub mod context;
 pub mod dispatch;
+pub mod generate;
 pub mod grid;
 pub mod rapier;
 pub mod registry;

@@ -29,6 +29,11 @@ pub struct Environment {
     /// Rough cost of one learning step (environment step and update), in
     /// nanoseconds: only used to start the longest runs first.
     pub step_cost_ns: f64,
+    /// The context features a generated instance samples (the physics
+    /// worlds' gravity, mass, ...; empty for the grid worlds and the classic
+    /// car): they enable the context splits of `[instances]`
+    /// ([`crate::env::generate::splits`]) and the Python `context_in_obs`.
+    pub context: &'static [&'static str],
 }
 
 /// An environment's constructor: both variants of a file, validated, as a factory.
@@ -57,6 +62,7 @@ pub const ENVIRONMENTS: &[Environment] = &[
         gym_id: "cadent/BlindCraftsman-v0",
         parse: |ctx| factory(super::blind_craftsman::parse(ctx)),
         step_cost_ns: 60.0,
+        context: &[],
     },
     // Grid maze: key, chest/sword, shield, dragon (paper §5).
     Environment {
@@ -71,6 +77,7 @@ pub const ENVIRONMENTS: &[Environment] = &[
         gym_id: "cadent/DungeonQuest-v0",
         parse: |ctx| factory(super::dungeon_quest::parse(ctx)),
         step_cost_ns: 60.0,
+        context: &[],
     },
     // rapier2d rover on hilly terrain collecting parts (paper §5).
     Environment {
@@ -80,6 +87,7 @@ pub const ENVIRONMENTS: &[Environment] = &[
         gym_id: "cadent/MountainCarCollection-v0",
         parse: |ctx| factory(super::mountain_car_collection::parse(ctx)),
         step_cost_ns: 13000.0,
+        context: super::mountain_car_collection::generator::CONTEXT,
     },
     // rapier2d top-down robot in a warehouse (paper §5).
     Environment {
@@ -94,6 +102,7 @@ pub const ENVIRONMENTS: &[Environment] = &[
         gym_id: "cadent/WarehouseRobotics-v0",
         parse: |ctx| factory(super::warehouse_robotics::parse(ctx)),
         step_cost_ns: 20000.0,
+        context: super::warehouse_robotics::generator::CONTEXT,
     },
     // Gymnasium MountainCar-v0, exactly.
     Environment {
@@ -103,6 +112,7 @@ pub const ENVIRONMENTS: &[Environment] = &[
         gym_id: "cadent/MountainCar-v0",
         parse: |ctx| factory(super::mountain_car::parse(ctx)),
         step_cost_ns: 90.0,
+        context: &[],
     },
 ];
 

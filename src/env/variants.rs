@@ -71,7 +71,7 @@ impl<T> Variants<T> {
 }
 
 /// One validated variant that can build its environment. `Variants<P>` of
-/// such parameters is an [`EnvFactory`].
+/// such parameters (with [`WorldInfo`]) is an [`EnvFactory`].
 pub trait BuildEnv: Send + Sync + 'static {
     /// The label alphabet the environment emits (the DFA's Σ), in label-id order.
     fn labels(&self) -> Vec<String>;
@@ -85,7 +85,24 @@ pub trait BuildEnv: Send + Sync + 'static {
     }
 }
 
-impl<P: BuildEnv> EnvFactory for Variants<P> {
+/// What a validated variant tells about its world besides building it:
+/// the context features of a generated instance and the landmarks a
+/// `[mapping]` knot can follow. Both default to none.
+pub trait WorldInfo {
+    /// The variant's context features ([`ContextFeature`]: the physics
+    /// worlds' sampled physics), empty when it has none.
+    fn context(&self) -> Vec<ContextFeature> {
+        Vec::new()
+    }
+    /// Named points of the variant's world on its tabular state dimensions
+    /// (an item's `x`, a floor edge; [`Landmark`]): what a `[mapping]` knot
+    /// can follow from one instance to another.
+    fn landmarks(&self) -> Vec<Landmark> {
+        Vec::new()
+    }
+}
+
+impl<P: BuildEnv + WorldInfo> EnvFactory for Variants<P> {
     fn labels(&self) -> Vec<String> {
         self.source.labels()
     }
@@ -97,10 +114,18 @@ impl<P: BuildEnv> EnvFactory for Variants<P> {
     fn state_space(&self, variant: Variant) -> Option<Box<dyn StateSpace>> {
         self.get(variant).state_space()
     }
+
+    fn context(&self, variant: Variant) -> Vec<ContextFeature> {
+        self.get(variant).context()
+    }
+
+    fn landmarks(&self, variant: Variant) -> Vec<Landmark> {
+        self.get(variant).landmarks()
+    }
 }
 
 /// Boxes parsed variants as the factory of their environment.
-pub fn factory<P: BuildEnv>(
+pub fn factory<P: BuildEnv + WorldInfo>(
     variants: Result<Variants<P>, ConfigError>,
 ) -> Result<Box<dyn EnvFactory>, ConfigError> {
     Ok(Box::new(variants?))
@@ -116,4 +141,29 @@ pub trait EnvFactory: Send + Sync {
     fn build(&self, variant: Variant) -> Result<Box<dyn Env>>;
     /// One variant's tabular state as named dimensions ([`StateSpace`]).
     fn state_space(&self, variant: Variant) -> Option<Box<dyn StateSpace>>;
+    /// One variant's context features ([`BuildEnv::context`]).
+    fn context(&self, variant: Variant) -> Vec<ContextFeature>;
+    /// One variant's landmarks ([`BuildEnv::landmarks`]).
+    fn landmarks(&self, variant: Variant) -> Vec<Landmark>;
+}
+
+/// A context feature of a variant: its value, and the range the generator
+/// declares for it (the bounds of a context observation).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ContextFeature {
+    pub name: &'static str,
+    pub value: f64,
+    pub low: f64,
+    pub high: f64,
+}
+
+/// A named point of a variant's world on one tabular state dimension
+/// (`dim`), e.g. the `x` of the power cell.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Landmark {
+    /// The state dimension it lies on.
+    pub dim: String,
+    /// Its name (`power_cell`, `floor_min`, ...).
+    pub name: String,
+    pub value: f64,
 }

@@ -69,6 +69,9 @@ pub struct Param {
     pub check: Check,
     /// `None`: never searched.
     pub search: Option<SearchRange>,
+    /// The value of a `[transfer]` table that leaves it out; `None`:
+    /// required (the hyperparameters every file had from the start).
+    pub default: Option<f64>,
     /// Reads the value from a [`Transfer`].
     pub get: fn(&Transfer) -> f64,
     /// Sets the value in an override table.
@@ -109,7 +112,7 @@ const fn search_decay(low: f64, high: f64) -> Option<SearchRange> {
 
 macro_rules! hyperparameters {
     (
-        $( #[doc = $doc:literal] $name:ident : $check:expr, $search:expr; )*
+        $( #[doc = $doc:literal] $name:ident : $check:expr, $search:expr, $default:expr; )*
         choices {
             $( #[doc = $cdoc:literal] $cname:ident : $cty:ty; )*
         }
@@ -151,12 +154,12 @@ macro_rules! hyperparameters {
                 }
             }
 
-            /// The values as a [`Transfer`] when every number is set (a
-            /// choice left out takes its default), else the name of the
-            /// first number missing.
+            /// The values as a [`Transfer`] when every number is set or has
+            /// a default ([`Param::default`]; a choice left out takes its
+            /// default), else the name of the first number missing.
             pub fn complete(&self) -> Result<Transfer, &'static str> {
                 Ok(Transfer {
-                    $( $name: self.$name.ok_or(stringify!($name))?, )*
+                    $( $name: self.$name.or($default).ok_or(stringify!($name))?, )*
                     $( $cname: self.$cname.unwrap_or_default(), )*
                 })
             }
@@ -198,6 +201,7 @@ macro_rules! hyperparameters {
                 doc: $doc,
                 check: $check,
                 search: $search,
+                default: $default,
                 get: |t| t.$name,
                 set: |o, v| o.$name = Some(v),
             },
@@ -207,33 +211,33 @@ macro_rules! hyperparameters {
 
 hyperparameters! {
     /// λ_AD, scale of the automaton reward `r_AD = λ_AD·Q_AD(q,q')` (eq. 5).
-    lambda_ad: Check::Finite, search(1e-3, 1.0, true);
+    lambda_ad: Check::Finite, search(1e-3, 1.0, true), None;
     /// λ_PD, scale of the policy term `g_PD = λ_PD(π_T − π_S)` (eq. 6).
-    lambda_pd: Check::Finite, search(1e-3, 10.0, true);
+    lambda_pd: Check::Finite, search(1e-3, 10.0, true), None;
     /// η, learning rate of the volatility tracker (eq. 7), in (0, 1].
-    eta: Check::LeftOpen(0.0, 1.0), search(0.01, 0.5, true);
+    eta: Check::LeftOpen(0.0, 1.0), search(0.01, 0.5, true), None;
     /// k, sharpness of the trust gate (eq. 8), > 0.
-    k: Check::Positive, search(0.05, 10.0, true);
+    k: Check::Positive, search(0.05, 10.0, true), None;
     /// θ, confidence threshold of the trust gate in reward units (eq. 8), >= 0.
-    theta: Check::NonNegative, search(0.05, 50.0, true);
+    theta: Check::NonNegative, search(0.05, 50.0, true), None;
     /// Initial volatility V_0 (paper: 0, i.e. the gate starts out trusting the student).
-    v_init: Check::NonNegative, search(0.0, 50.0, false);
+    v_init: Check::NonNegative, search(0.0, 50.0, false), None;
     /// τ_S, temperature of the student softmax π_S (1 = no temperature, as Algorithm 1).
-    tau_s: Check::Positive, None;
+    tau_s: Check::Positive, None, None;
     /// w0, initial blend weight of `ad_blend`, in [0, 1].
-    w0: Check::Closed(0.0, 1.0), search(0.05, 1.0, false);
+    w0: Check::Closed(0.0, 1.0), search(0.05, 1.0, false), None;
     /// ρ, per-visit decay of the `ad_blend` weight `w = w0·ρ^n`, in [0, 1].
-    rho: Check::Closed(0.0, 1.0), search(0.9, 0.9999, false);
+    rho: Check::Closed(0.0, 1.0), search(0.9, 0.9999, false), None;
     /// Fixed trust ω of the `cadent_fixed_trust` ablation (paper: 0.5), in [0, 1].
-    fixed_trust: Check::Closed(0.0, 1.0), None;
-    /// β, scale of the reused teacher values: `q_reuse` starts at `β·Q_T(χ(s),q,a)`, >= 0.
-    beta: Check::NonNegative, search(1e-3, 1.0, true);
-    /// ψ, probability of acting on the teacher at episode 0 (`policy_reuse`), in [0, 1].
-    psi: Check::Closed(0.0, 1.0), search(1e-3, 1.0, true);
-    /// υ, per-episode decay of the reuse probability `ψ·υ^episode` (`policy_reuse`), in [0, 1].
-    upsilon: Check::Closed(0.0, 1.0), search_decay(0.9, 0.9999);
-    /// λ_Φ, scale of the state-potential shaping `λ_Φ(γΦ(s',q') − Φ(s,q))` (`potential_mapped`, `potential_gated`).
-    lambda_phi: Check::Finite, search(1e-3, 2.0, true);
+    fixed_trust: Check::Closed(0.0, 1.0), None, None;
+    /// β, scale of the reused teacher values: `q_reuse` starts at `β·Q_T(χ(s),q,a)`, >= 0 (default 1).
+    beta: Check::NonNegative, search(1e-3, 1.0, true), Some(1.0);
+    /// ψ, probability of acting on the teacher at episode 0 (`policy_reuse`), in [0, 1] (default 0.5).
+    psi: Check::Closed(0.0, 1.0), search(1e-3, 1.0, true), Some(0.5);
+    /// υ, per-episode decay of the reuse probability `ψ·υ^episode` (`policy_reuse`), in [0, 1] (default 0.99).
+    upsilon: Check::Closed(0.0, 1.0), search_decay(0.9, 0.9999), Some(0.99);
+    /// λ_Φ, scale of the state-potential shaping `λ_Φ(γΦ(s',q') − Φ(s,q))` (`potential_mapped`, `potential_gated`; default 1).
+    lambda_phi: Check::Finite, search(1e-3, 2.0, true), Some(1.0);
     choices {
         /// The volatility `V` the trust gate reads (eq. 7): `abs` (the paper) or `deviation`.
         volatility: Volatility;

@@ -6,7 +6,9 @@ use super::env::{
     BlindCraftsman, DEFAULT_CAPACITY, DEFAULT_QUOTA, FACTORY, HOME, LEGEND, MAX_CAPACITY, MAX_WOOD,
     WOOD,
 };
+use super::generator;
 use crate::env::context::EnvContext;
+use crate::env::generate::grid as generate;
 use crate::env::grid::{self, map, GridEnv};
 use crate::env::variants::Variants;
 use crate::env::Variant;
@@ -43,7 +45,10 @@ fn default_quota() -> u64 {
     DEFAULT_QUOTA
 }
 
-/// Parses and validates one variant of a Blind Craftsman file (map included).
+/// Parses and validates one variant of a Blind Craftsman file (map
+/// included): the hand-made map, or the generated instance
+/// `<variant>.instance` selects ([`super::generator`]), of the hand-made
+/// map's size and wood count.
 pub fn parse_variant(ctx: &EnvContext, v: Variant) -> Result<GridEnv<BlindCraftsman>, ConfigError> {
     let f: VariantFile = ctx.variant(v)?;
     let c = ctx.checker(v);
@@ -52,20 +57,54 @@ pub fn parse_variant(ctx: &EnvContext, v: Variant) -> Result<GridEnv<BlindCrafts
     c.count("tool_quota", f.tool_quota, 1, MAX_WOOD as u64)?;
     let key = c.key("map");
     let text = ctx.load_map(&f.map, &key)?;
-    let m = map::parse(&text, &f.map, LEGEND, &ctx.label, &key)?;
+    let g = generator::settings(ctx.generator, v, &ctx.label)?;
+    let handmade = build(ctx, v, &f, &f.map, &text, params)?;
+    let size = (handmade.map().width, handmade.map().height);
+    generator::check_size(&g, ctx.generator, v, &ctx.label, size)?;
+    let Some(id) = ctx.instance(v)? else {
+        return Ok(handmade);
+    };
+    let n_wood = handmade.game().n_wood();
+    let name = format!("{v} instance {id}");
+    let title = format!(
+        "Blind Craftsman, {name} (generated: {}x{}, a river, {n_wood} wood)",
+        size.0, size.1
+    );
+    generate::generate(
+        ctx,
+        v,
+        id,
+        (g.seed, g.max_tries),
+        |rng| generator::draw(rng, &g, size, n_wood, &title),
+        |text| build(ctx, v, &f, &name, text, params),
+    )
+}
+
+/// One variant from its map text (`name` in messages).
+fn build(
+    ctx: &EnvContext,
+    v: Variant,
+    f: &VariantFile,
+    name: &str,
+    text: &str,
+    params: grid::Params,
+) -> Result<GridEnv<BlindCraftsman>, ConfigError> {
+    let c = ctx.checker(v);
+    let key = c.key("map");
+    let m = map::parse(text, name, LEGEND, &ctx.label, &key)?;
     let one = |kind: u8, what: &str, ch: char| -> Result<(), ConfigError> {
         let items: Vec<_> = m.items_of(kind).collect();
         match items.len() {
             1 => Ok(()),
             0 => Err(c.err(
                 "map",
-                format!("map `{}`: no {what} `{ch}`; the map needs exactly one", f.map),
+                format!("map `{name}`: no {what} `{ch}`; the map needs exactly one"),
             )),
             _ => Err(c.err(
                 "map",
                 format!(
-                    "map `{}`: line {}, column {}: a second {what} `{ch}` (the first is at line {}, column {}); the map needs exactly one",
-                    f.map, items[1].line, items[1].column, items[0].line, items[0].column
+                    "map `{name}`: line {}, column {}: a second {what} `{ch}` (the first is at line {}, column {}); the map needs exactly one",
+                    items[1].line, items[1].column, items[0].line, items[0].column
                 ),
             )),
         }
@@ -88,8 +127,8 @@ pub fn parse_variant(ctx: &EnvContext, v: Variant) -> Result<GridEnv<BlindCrafts
         return Err(c.err(
             "tool_quota",
             format!(
-                "{} is more than the {n_wood} wood tiles on map `{}`: the quota could never be met (allowed: 1 ..= {n_wood})",
-                f.tool_quota, f.map
+                "{} is more than the {n_wood} wood tiles on map `{name}`: the quota could never be met (allowed: 1 ..= {n_wood})",
+                f.tool_quota
             ),
         ));
     }

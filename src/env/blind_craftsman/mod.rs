@@ -98,6 +98,7 @@
 
 pub mod config;
 pub mod env;
+pub mod generator;
 
 pub use config::{parse, parse_variant};
 pub use env::{BlindCraftsman, Inventory, FACTORY, HOME, LABELS, LEGEND, WOOD};

@@ -3,7 +3,9 @@
 //! grid [`Params`](crate::env::grid::Params) and the game's rules.
 
 use super::env::{DungeonQuest, LEGEND};
+use super::generator;
 use crate::env::context::EnvContext;
+use crate::env::generate::grid as generate;
 use crate::env::grid::{self, map, GridEnv};
 use crate::env::variants::Variants;
 use crate::env::Variant;
@@ -26,14 +28,44 @@ pub struct VariantFile {
     pub random_start: bool,
 }
 
-/// Parses and validates one variant of a Dungeon Quest file (map included).
+/// Parses and validates one variant of a Dungeon Quest file (map included):
+/// the hand-made map, or the generated instance `<variant>.instance` selects
+/// ([`super::generator`]), a maze of the hand-made map's size.
 pub fn parse_variant(ctx: &EnvContext, v: Variant) -> Result<GridEnv<DungeonQuest>, ConfigError> {
     let f: VariantFile = ctx.variant(v)?;
     let c = ctx.checker(v);
     let params = grid::params(&c, f.max_steps, f.slip, f.random_start)?;
     let key = c.key("map");
     let text = ctx.load_map(&f.map, &key)?;
-    let m = map::parse(&text, &f.map, LEGEND, &ctx.label, &key)?;
+    let g = generator::settings(ctx.generator, v, &ctx.label)?;
+    let handmade = build(ctx, v, &f.map, &text, params)?;
+    let Some(id) = ctx.instance(v)? else {
+        return Ok(handmade);
+    };
+    let (w, h) = (handmade.map().width, handmade.map().height);
+    let name = format!("{v} instance {id}");
+    let title = format!("Dungeon Quest, {name} (generated: {w}x{h} maze)");
+    generate::generate(
+        ctx,
+        v,
+        id,
+        (g.seed, g.max_tries),
+        |rng| Ok(generator::draw(rng, &g, w, h, &title)),
+        |text| build(ctx, v, &name, text, params),
+    )
+}
+
+/// One variant from its map text (`name` in messages).
+fn build(
+    ctx: &EnvContext,
+    v: Variant,
+    name: &str,
+    text: &str,
+    params: grid::Params,
+) -> Result<GridEnv<DungeonQuest>, ConfigError> {
+    let c = ctx.checker(v);
+    let key = c.key("map");
+    let m = map::parse(text, name, LEGEND, &ctx.label, &key)?;
     for d in LEGEND {
         let items: Vec<_> = m.items_of(d.kind).collect();
         match items.len() {
@@ -42,8 +74,8 @@ pub fn parse_variant(ctx: &EnvContext, v: Variant) -> Result<GridEnv<DungeonQues
                 return Err(c.err(
                     "map",
                     format!(
-                        "map `{}`: no {} `{}`; the map needs exactly one",
-                        f.map, d.name, d.ch
+                        "map `{name}`: no {} `{}`; the map needs exactly one",
+                        d.name, d.ch
                     ),
                 ))
             }

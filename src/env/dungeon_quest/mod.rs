@@ -92,6 +92,7 @@
 
 pub mod config;
 pub mod env;
+pub mod generator;
 
 pub use config::{parse, parse_variant};
 pub use env::{DungeonQuest, Inventory, CHEST, DRAGON, KEY, LABELS, LEGEND, SHIELD};

@@ -72,10 +72,25 @@ pub struct Params {
     pub discretizer: Discretizer,
 }
 
-/// Parses and validates one variant.
+/// Parses and validates one variant. The classic car is Gymnasium's one
+/// world: it has no generator, so `[generator]` keys and `<variant>.instance`
+/// are refused.
 pub fn parse_variant(ctx: &EnvContext, v: Variant) -> Result<Params, ConfigError> {
     let f: VariantFile = ctx.variant(v)?;
     let c = ctx.checker(v);
+    if let Some(k) = ctx.generator.keys().next() {
+        return Err(ConfigError::new(
+            &ctx.label,
+            format!("generator.{k}"),
+            "mountain_car (Gymnasium's MountainCar-v0, exactly) has no generator: it has one world",
+        ));
+    }
+    if ctx.instance(v)?.is_some() {
+        return Err(c.err(
+            crate::env::context::INSTANCE_KEY,
+            "mountain_car (Gymnasium's MountainCar-v0, exactly) has no generated instances: leave it out",
+        ));
+    }
     c.count("max_steps", f.max_steps, 1, 1_000_000)?;
     c.positive("force", f.force)?;
     c.positive("gravity", f.gravity)?;
@@ -100,3 +115,6 @@ pub fn parse_variant(ctx: &EnvContext, v: Variant) -> Result<Params, ConfigError
 pub fn parse(ctx: &EnvContext) -> Result<Variants<Params>, ConfigError> {
     Variants::BOTH.try_map(|v| parse_variant(ctx, v))
 }
+
+/// Neither context features nor landmarks: the classic car has one world.
+impl crate::env::variants::WorldInfo for Params {}

@@ -2,8 +2,10 @@
 //! the raw [`VariantFile`] (unknown keys rejected) validated into [`Params`].
 //! Every value of both variants is checked here, before any world is built.
 
+use super::generator;
 use crate::discretize::{Discretizer, DiscretizerSpec};
 use crate::env::context::{EnvContext, Rewards};
+use crate::env::generate::Span;
 use crate::env::variants::Variants;
 use crate::env::{ObsDim, Variant};
 use crate::error::{check::Checker, ConfigError};
@@ -136,14 +138,33 @@ pub struct Params {
     pub terrain: TerrainSpec,
     pub items: Items,
     pub discretizer: Discretizer,
+    /// The declared ranges of the context features (`[generator]`), for
+    /// [`crate::env::variants::BuildEnv::context`].
+    pub context_spans: [Span; 4],
 }
 
 /// Largest number of terrain segments a variant may produce.
 pub const MAX_SEGMENTS: f64 = 100_000.0;
 
-/// Parses and range-checks one variant.
+/// Parses and range-checks one variant: the hand-made world, or the
+/// generated instance `<variant>.instance` selects ([`super::generator`]).
 pub fn parse_variant(ctx: &EnvContext, v: Variant) -> Result<Params, ConfigError> {
-    let cfg: VariantFile = ctx.variant(v)?;
+    let g = generator::settings(ctx.generator, v, &ctx.label)?;
+    let handmade = parse_table(ctx, v, ctx.table(v))?;
+    match ctx.instance(v)? {
+        None => Ok(handmade),
+        Some(id) => generator::generate(ctx, v, id, &g),
+    }
+}
+
+/// Parses and range-checks one variant table (as written, or drawn by the generator).
+pub fn parse_table(
+    ctx: &EnvContext,
+    v: Variant,
+    table: &toml::Table,
+) -> Result<Params, ConfigError> {
+    let g = generator::settings(ctx.generator, v, &ctx.label)?;
+    let cfg: VariantFile = ctx.variant_from(v, table)?;
     let c = ctx.checker(v);
     c.count("max_steps", cfg.max_steps, 1, 1_000_000)?;
 
@@ -224,6 +245,7 @@ pub fn parse_variant(ctx: &EnvContext, v: Variant) -> Result<Params, ConfigError
         terrain: cfg.terrain,
         items: cfg.items,
         discretizer,
+        context_spans: g.context_spans(),
     })
 }
 

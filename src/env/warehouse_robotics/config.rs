@@ -4,9 +4,11 @@
 //! Every value is range-checked here, for both variants, before any rapier
 //! world exists; errors name the file, the dotted key and the allowed range.
 
+use super::generator;
 use super::map::Map;
 use crate::discretize::{Discretizer, DiscretizerSpec};
 use crate::env::context::{EnvContext, Rewards};
+use crate::env::generate::Span;
 use crate::env::variants::Variants;
 use crate::env::{ObsDim, Variant};
 use crate::error::ConfigError;
@@ -166,14 +168,39 @@ pub struct Params {
     pub battery: Battery,
     pub discretizer: Discretizer,
     pub rewards: Rewards,
+    /// The declared ranges of the context features (`[generator]`), for
+    /// [`crate::env::variants::WorldInfo::context`].
+    pub context_spans: [Span; 5],
 }
 
-/// Parses and validates one variant of the file.
+/// Parses and validates one variant of the file: the hand-made world, or
+/// the generated instance `<variant>.instance` selects ([`super::generator`]).
 pub fn parse_variant(ctx: &EnvContext, v: Variant) -> Result<Params, ConfigError> {
-    let raw: VariantFile = ctx.variant(v)?;
+    let g = generator::settings(ctx.generator, v, &ctx.label)?;
+    let handmade = parse_table(ctx, v, ctx.table(v), None)?;
+    match ctx.instance(v)? {
+        None => Ok(handmade),
+        Some(id) => generator::generate(ctx, v, id, &g),
+    }
+}
+
+/// Parses and validates one variant table (as written, or drawn by the
+/// generator); `map` is `(name, text)` of a generated layout, used instead
+/// of the table's `map`.
+pub fn parse_table(
+    ctx: &EnvContext,
+    v: Variant,
+    table: &toml::Table,
+    map: Option<(&str, &str)>,
+) -> Result<Params, ConfigError> {
+    let g = generator::settings(ctx.generator, v, &ctx.label)?;
+    let raw: VariantFile = ctx.variant_from(v, table)?;
     let c = ctx.checker(v);
-    let map_text = ctx.load_map(&raw.map, &c.key("map"))?;
-    let map = Map::parse(&map_text).map_err(|m| c.err("map", format!("map `{}`: {m}", raw.map)))?;
+    let (map_name, map_text) = match map {
+        Some((n, t)) => (n.to_string(), t.to_string()),
+        None => (raw.map.clone(), ctx.load_map(&raw.map, &c.key("map"))?),
+    };
+    let map = Map::parse(&map_text).map_err(|m| c.err("map", format!("map `{map_name}`: {m}")))?;
     c.count(
         "max_steps",
         raw.max_steps,
@@ -292,7 +319,7 @@ pub fn parse_variant(ctx: &EnvContext, v: Variant) -> Result<Params, ConfigError
     Ok(Params {
         name: ctx.name.to_string(),
         variant: v,
-        map_name: raw.map,
+        map_name,
         map,
         max_steps: raw.max_steps as usize,
         cell_size: cell,
@@ -301,6 +328,7 @@ pub fn parse_variant(ctx: &EnvContext, v: Variant) -> Result<Params, ConfigError
         battery,
         discretizer,
         rewards: ctx.rewards,
+        context_spans: g.context_spans(),
     })
 }
 

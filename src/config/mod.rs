@@ -11,15 +11,18 @@
 //! | `[learning]` | α, γ, ε schedule and episode budget shared by every student method |
 //! | `[teacher]` | the teacher's budget, evaluation and distillation temperature τ |
 //! | `[transfer]` | method hyperparameters: λ_AD, λ_PD, η, k, θ, V_init, τ_S, w0, ρ; optional per-method tables `[transfer.ad]`, `[transfer.ad_blend]`, `[transfer.pd]`, `[transfer.cadent]` |
-//! | `[source]`, `[target]` | the two variants; their keys depend on `env.kind` |
+//! | `[source]`, `[target]` | the two variants; their keys depend on `env.kind`; `instance = N` selects generated instance `N` instead of the hand-made world |
+//! | `[generator]` | how an instance id becomes a world ([`crate::env::generate`]; keys depend on `env.kind`, all with defaults) |
+//! | `[instances]` | the train / validation / test id ranges and context splits ([`crate::env::generate::splits`], all with defaults) |
 //!
 //! Parsing goes text → TOML table → overrides → typed structs (unknown keys
 //! rejected, naming the valid keys at that level) → range checks. Only a
 //! validated [`EnvConfig`] can build environments.
 
 use crate::dfa::{Dfa, DfaSpec};
-use crate::env::context::deserialize_table;
+use crate::env::context::{deserialize_table, instance_of, INSTANCE_KEY};
 pub use crate::env::context::{EnvContext, Origin, Rewards};
+pub use crate::env::generate::splits::{IdRange, Instances, InstancesFile, Pairing, Split};
 use crate::env::registry::{self, EnvKind};
 use crate::env::EnvFactory;
 use crate::env::{Env, Variant};
@@ -28,8 +31,13 @@ use crate::mapping::Mapping;
 pub use crate::mapping::MappingFile;
 pub use crate::method::{Transfer, TransferFile, TransferOverride};
 use crate::spaces::StateSpace;
+pub use overrides::{apply_override, dfa_file_override};
+use overrides::{dfa_file_of, name_dfa_source};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
+
+mod instances;
+mod overrides;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -120,6 +128,42 @@ pub struct EnvFile {
     pub mapping: MappingFile,
     pub source: toml::Table,
     pub target: toml::Table,
+    /// `[generator]`: how an instance id becomes a world (kind-specific keys,
+    /// parsed by the environment; absent = every default).
+    #[serde(default, skip_serializing_if = "toml::Table::is_empty")]
+    pub generator: toml::Table,
+    /// `[instances]`: the id splits (absent = every default).
+    #[serde(default, skip_serializing_if = "InstancesFile::is_empty")]
+    pub instances: InstancesFile,
+}
+
+impl EnvFile {
+    /// The instance `<variant>.instance` selects, if any (validated on load).
+    pub fn instance(&self, v: Variant) -> Option<u64> {
+        let t = match v {
+            Variant::Source => &self.source,
+            Variant::Target => &self.target,
+        };
+        t.get(INSTANCE_KEY)
+            .and_then(|x| x.as_integer())
+            .map(|n| n as u64)
+    }
+
+    /// Whether either variant is a generated instance.
+    pub fn uses_instances(&self) -> bool {
+        Variant::ALL.iter().any(|&v| self.instance(v).is_some())
+    }
+
+    /// The file without `[generator]` and `[instances]`: what the hash of
+    /// a configuration that selects no instance covers (those tables change
+    /// no hand-made world, so files that gained them keep their hashes).
+    fn without_generator(&self) -> EnvFile {
+        EnvFile {
+            generator: toml::Table::new(),
+            instances: InstancesFile::default(),
+            ..self.clone()
+        }
+    }
 }
 
 /// A validated environment configuration: the file, its DFA, and a factory
@@ -134,6 +178,8 @@ pub struct EnvConfig {
     /// `[mapping]` table whose default does not fit loads, and the error
     /// comes when a method needs the mapping).
     mapping: std::result::Result<Arc<Mapping>, ConfigError>,
+    /// The validated `[instances]`.
+    instances: Instances,
 }
 
 impl std::fmt::Debug for EnvConfig {
@@ -179,9 +225,15 @@ impl EnvConfig {
     /// check of it, for the grid worlds).
     fn validated(file: EnvFile, origin: Origin, label: &str) -> Result<EnvConfig> {
         validate_common(&file, label)?;
-        let factory = registry::parse(file.env.kind, &context(&file, &origin))?;
+        let has_context = !file.env.kind.environment().context.is_empty();
+        let instances = Instances::new(&file.instances, has_context, label)?;
+        for v in Variant::ALL {
+            instance_of(file_table(&file, v), label, v)?;
+        }
+        let factory = registry::parse(file.env.kind, &context(&file, &origin, &instances))?;
         let dfa = Dfa::from_spec(&file.dfa, &factory.labels(), label)?;
-        let mapping = validate_mapping(&file.mapping, &*factory, label);
+        let followed = instances::followed_mapping(&file, &origin, &instances, &*factory)?;
+        let mapping = validate_mapping(&followed, &*factory, label);
         if !file.mapping.is_empty() {
             // A table that is written is checked on load.
             mapping.clone()?;
@@ -192,6 +244,7 @@ impl EnvConfig {
             dfa,
             factory: Arc::from(factory),
             mapping,
+            instances,
         })
     }
 
@@ -254,7 +307,7 @@ impl EnvConfig {
 
     /// What the environment's parser sees of this configuration.
     pub fn context(&self) -> EnvContext<'_> {
-        context(&self.file, &self.origin)
+        context(&self.file, &self.origin, &self.instances)
     }
 
     /// Builds a fresh environment of one variant.
@@ -262,9 +315,16 @@ impl EnvConfig {
         self.factory.build(variant)
     }
 
-    /// SHA-256 of the whole resolved configuration (canonical JSON).
+    /// SHA-256 of the whole resolved configuration (canonical JSON). The
+    /// `[generator]` and `[instances]` tables count only when an instance
+    /// is selected (so a file that gained them keeps its hash, and so do
+    /// its results and teachers).
     pub fn hash(&self) -> String {
-        hash_json(&self.file)
+        if self.file.uses_instances() {
+            hash_json(&self.file)
+        } else {
+            hash_json(&self.file.without_generator())
+        }
     }
 
     /// SHA-256 of everything a teacher's knowledge depends on: kind, rewards,
@@ -281,6 +341,11 @@ impl EnvConfig {
             gamma: f64,
             teacher: &'a TeacherCfg,
             source: &'a toml::Table,
+            /// Only for a generated source instance (whose world they make).
+            #[serde(skip_serializing_if = "Option::is_none")]
+            generator: Option<&'a toml::Table>,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            instances: Option<&'a InstancesFile>,
         }
         let f = &self.file;
         let teacher = TeacherCfg {
@@ -288,6 +353,7 @@ impl EnvConfig {
             seed: 0,
             ..f.teacher
         };
+        let generated = f.instance(Variant::Source).is_some();
         hash_json(&TeacherKey {
             kind: f.env.kind,
             rewards: &f.rewards,
@@ -296,6 +362,8 @@ impl EnvConfig {
             gamma: f.learning.gamma,
             teacher: &teacher,
             source: &f.source,
+            generator: generated.then_some(&f.generator),
+            instances: generated.then_some(&f.instances),
         })
     }
 }
@@ -319,7 +387,7 @@ fn validate_mapping(
     }
 }
 
-fn context<'a>(file: &'a EnvFile, origin: &'a Origin) -> EnvContext<'a> {
+fn context<'a>(file: &'a EnvFile, origin: &'a Origin, instances: &'a Instances) -> EnvContext<'a> {
     EnvContext {
         name: &file.env.name,
         rewards: file.rewards,
@@ -329,6 +397,15 @@ fn context<'a>(file: &'a EnvFile, origin: &'a Origin) -> EnvContext<'a> {
         origin,
         label: origin.label(),
         maps: registry::BUILTIN_MAPS,
+        generator: &file.generator,
+        instances,
+    }
+}
+
+fn file_table(file: &EnvFile, v: Variant) -> &toml::Table {
+    match v {
+        Variant::Source => &file.source,
+        Variant::Target => &file.target,
     }
 }
 
@@ -361,152 +438,6 @@ fn read_source(env: &str) -> Result<(String, Origin)> {
         "unknown environment `{env}`: not a built-in name ({}) and no such file",
         registry::env_names().join(", ")
     )))
-}
-
-/// The override that replaces the `[dfa]` table with the one in `file`
-/// (what `--dfa FILE` adds): `dfa="FILE"`.
-pub fn dfa_file_override(file: &Path) -> String {
-    format!(
-        "dfa={}",
-        toml::Value::String(file.to_string_lossy().into_owned())
-    )
-}
-
-/// The file of a `dfa=FILE` override.
-fn dfa_file_of(o: &str) -> Option<String> {
-    let (key, raw) = o.split_once('=')?;
-    if key.trim() != "dfa" {
-        return None;
-    }
-    let raw = raw.trim();
-    match format!("v = {raw}").parse::<toml::Table>() {
-        Ok(t) => t.get("v").and_then(|v| v.as_str()).map(str::to_string),
-        Err(_) => Some(raw.to_string()),
-    }
-}
-
-/// An error about the `[dfa]` table names `source`, where that table came from.
-fn name_dfa_source(e: Error, source: &str) -> Error {
-    match e {
-        Error::Config(mut c) if c.key == "dfa" || c.key.starts_with("dfa.") => {
-            c.file = source.to_string();
-            Error::Config(c)
-        }
-        e => e,
-    }
-}
-
-/// The `[dfa]` table of a `--dfa FILE` (a file holding only that table).
-fn read_dfa_file(path: &str) -> Result<toml::Table, ConfigError> {
-    let err = |key: &str, msg: String| ConfigError::new(path, key, msg);
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| err("", format!("cannot read the --dfa file: {e}")))?;
-    let mut t: toml::Table = text
-        .parse()
-        .map_err(|e: toml::de::Error| err("", format!("invalid TOML: {e}")))?;
-    if let Some(k) = t.keys().find(|k| *k != "dfa") {
-        return Err(err(
-            k,
-            "unexpected: a --dfa file holds only a [dfa] table (as `cadent dfa ENV --infer` writes it)".into(),
-        ));
-    }
-    match t.remove("dfa") {
-        Some(toml::Value::Table(d)) => Ok(d),
-        Some(_) => Err(err("dfa", "must be a table: [dfa]".into())),
-        None => Err(err(
-            "",
-            "has no [dfa] table; a --dfa file holds an environment file's [dfa] table (states, initial, accepting, rejecting, transitions), as `cadent dfa ENV --infer` writes it".into(),
-        )),
-    }
-}
-
-/// Applies one `key.path=value` override to the raw table. The value is read
-/// as TOML (`0.2`, `true`, `"text"`, `[1, 2]`); anything that is not valid
-/// TOML is taken as a string. An integer given for a float key becomes a
-/// float. Missing tables are created (e.g. `transfer.cadent.theta=5` adds a
-/// `[transfer.cadent]` table); unknown keys at any level are then rejected by
-/// the typed parse that follows, which lists the valid keys at that level.
-/// `dfa=FILE` replaces the whole `[dfa]` table with the one in FILE.
-pub fn apply_override(table: &mut toml::Table, o: &str, file: &str) -> Result<(), ConfigError> {
-    if let Some(path) = dfa_file_of(o) {
-        table.insert("dfa".into(), toml::Value::Table(read_dfa_file(&path)?));
-        return Ok(());
-    }
-    let (path, raw) = o.split_once('=').ok_or_else(|| {
-        ConfigError::new(
-            file,
-            "",
-            format!("--set `{o}`: expected KEY=VALUE, e.g. learning.alpha=0.2"),
-        )
-    })?;
-    let path = path.trim();
-    let raw = raw.trim();
-    if path.is_empty() || path.split('.').any(str::is_empty) {
-        return Err(ConfigError::new(
-            file,
-            path,
-            format!("--set `{o}`: empty key"),
-        ));
-    }
-    let mut value: toml::Value = match format!("v = {raw}").parse::<toml::Table>() {
-        Ok(mut t) => t.remove("v").expect("parsed key"),
-        Err(_) => toml::Value::String(raw.to_string()),
-    };
-    let parts: Vec<&str> = path.split('.').collect();
-    let mut cur = table;
-    for (i, part) in parts.iter().enumerate() {
-        let so_far = parts[..=i].join(".");
-        if i + 1 == parts.len() {
-            match cur.get(*part) {
-                Some(toml::Value::Float(_)) => {
-                    if let toml::Value::Integer(n) = value {
-                        value = toml::Value::Float(n as f64);
-                    }
-                }
-                Some(toml::Value::Table(_)) => {
-                    return Err(ConfigError::new(
-                        file,
-                        &so_far,
-                        format!(
-                            "is a table, not a value; its keys are: {}",
-                            keys_of(cur.get(*part))
-                        ),
-                    ))
-                }
-                Some(toml::Value::String(_)) if !value.is_str() => {
-                    value = toml::Value::String(raw.to_string());
-                }
-                _ => {}
-            }
-            cur.insert(part.to_string(), value);
-            return Ok(());
-        }
-        match cur
-            .entry(part.to_string())
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
-        {
-            toml::Value::Table(t) => cur = t,
-            _ => {
-                return Err(ConfigError::new(
-                    file,
-                    &so_far,
-                    "is a value, not a table: cannot set a key inside it",
-                ))
-            }
-        }
-    }
-    Ok(())
-}
-
-fn keys_of(v: Option<&toml::Value>) -> String {
-    match v {
-        Some(toml::Value::Table(t)) => keys_of_table(t),
-        _ => String::new(),
-    }
-}
-
-fn keys_of_table(t: &toml::Table) -> String {
-    t.keys().cloned().collect::<Vec<_>>().join(", ")
 }
 
 /// Range checks of the common tables.
@@ -564,79 +495,4 @@ fn validate_common(f: &EnvFile, file: &str) -> Result<(), ConfigError> {
     t.positive("tau", f.teacher.tau)?;
 
     f.transfer.validate(file)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn table(s: &str) -> toml::Table {
-        s.parse().unwrap()
-    }
-
-    #[test]
-    fn override_sets_floats_from_integers() {
-        let mut t = table("[learning]\nalpha = 0.1\n");
-        apply_override(&mut t, "learning.alpha=1", "f").unwrap();
-        assert_eq!(t["learning"]["alpha"].as_float(), Some(1.0));
-    }
-
-    #[test]
-    fn override_creates_missing_tables() {
-        let mut t = table("[transfer]\nk = 1.0\n");
-        apply_override(&mut t, "transfer.cadent.theta=5", "f").unwrap();
-        assert_eq!(t["transfer"]["cadent"]["theta"].as_integer(), Some(5));
-        let e = apply_override(&mut t, "transfer.k.x=1", "f").unwrap_err();
-        assert!(e.message.contains("is a value, not a table"), "{e}");
-    }
-
-    #[test]
-    fn override_needs_equals() {
-        let mut t = table("");
-        let e = apply_override(&mut t, "learning.alpha", "f").unwrap_err();
-        assert!(e.message.contains("KEY=VALUE"));
-    }
-
-    #[test]
-    fn a_dfa_file_replaces_the_dfa_table_and_errors_name_it() {
-        let dir = tempfile::tempdir().unwrap();
-        let f = dir.path().join("a.toml");
-        std::fs::write(
-            &f,
-            "[dfa]\nstates = [\"a\", \"b\"]\ninitial = \"a\"\naccepting = [\"b\"]\ntransitions = [{ from = \"a\", label = \"goal\", to = \"b\" }]\n",
-        )
-        .unwrap();
-        let o = dfa_file_override(&f);
-        let cfg = EnvConfig::load("mountain_car", std::slice::from_ref(&o)).unwrap();
-        assert_eq!(cfg.dfa.state_names(), ["a", "b"]);
-        assert!(cfg.dfa.accepts(&["goal"]).unwrap());
-        // A bad automaton in the file: the error names the file, not the environment.
-        std::fs::write(
-            &f,
-            "[dfa]\nstates = [\"a\"]\ninitial = \"a\"\naccepting = [\"a\"]\ntransitions = [{ from = \"a\", label = \"wood\", to = \"a\" }]\n",
-        )
-        .unwrap();
-        let e = EnvConfig::load("mountain_car", std::slice::from_ref(&o)).unwrap_err();
-        let Error::Config(c) = e else { panic!("{e}") };
-        assert_eq!(c.file, f.display().to_string());
-        assert_eq!(c.key, "dfa.transitions[0].label");
-        assert!(c.message.contains("goal"), "{c}");
-        // Other tables are refused; so is a missing file.
-        std::fs::write(&f, "[learning]\nalpha = 0.1\n").unwrap();
-        let e = EnvConfig::load("mountain_car", std::slice::from_ref(&o)).unwrap_err();
-        assert!(e.to_string().contains("holds only a [dfa] table"), "{e}");
-        let gone = dfa_file_override(&dir.path().join("none.toml"));
-        let e = EnvConfig::load("mountain_car", &[gone]).unwrap_err();
-        assert!(
-            e.to_string().contains("none.toml") && e.to_string().contains("cannot read"),
-            "{e}"
-        );
-    }
-
-    #[test]
-    fn override_on_table_is_error() {
-        let mut t = table("[learning]\nalpha = 0.1\n");
-        let e = apply_override(&mut t, "learning=3", "f").unwrap_err();
-        assert!(e.message.contains("is a table"), "{e}");
-    }
 }
