@@ -9,8 +9,8 @@ mod common;
 
 use cadent::config::{hash_json, EnvConfig, Split};
 use cadent::env::generate::grid::check_solvable;
-use cadent::env::{blind_craftsman, dungeon_quest, mountain_car_collection, warehouse_robotics};
 use cadent::env::Variant;
+use cadent::env::{blind_craftsman, dungeon_quest, mountain_car_collection, warehouse_robotics};
 use common::{ok, refused};
 
 const ENVS: [&str; 4] = [
@@ -37,10 +37,22 @@ fn the_same_id_is_the_same_world_golden_digests() {
     // Digests of target instances 0, 7 and 8 of each built-in file. A change
     // here changes every generated world: it needs a new generator version.
     let golden: [(&str, [&str; 3]); 4] = [
-        ("blind_craftsman", ["?", "?", "?"]),
-        ("dungeon_quest", ["?", "?", "?"]),
-        ("mountain_car_collection", ["?", "?", "?"]),
-        ("warehouse_robotics", ["?", "?", "?"]),
+        (
+            "blind_craftsman",
+            ["f75813ffe3084fc1", "ca87a21896b1c93b", "c8b72371b008b0ee"],
+        ),
+        (
+            "dungeon_quest",
+            ["ffa27cbdc11dc2d9", "2c72338d516feb84", "a998dad65a7cf0e8"],
+        ),
+        (
+            "mountain_car_collection",
+            ["1cd9335bde686688", "695e0dfebdde31ba", "0d9cfa5d986fe5ef"],
+        ),
+        (
+            "warehouse_robotics",
+            ["40291abfd7b49b41", "125944f8b41b5a96", "a71c75ac856c09d1"],
+        ),
     ];
     let mut got = Vec::new();
     for (env, want) in golden {
@@ -103,18 +115,24 @@ fn ids_variants_and_seeds_give_different_worlds_and_no_id_the_hand_made_one() {
     }
 }
 
-/// Checks instance `id` of variant `v` by the environment's declared
+/// Generates instance `id` of variant `v` of `base` (a configuration
+/// without instances) once and checks it by the environment's declared
 /// solvability criterion, independently of the generator's own retries;
 /// returns the criterion's step count.
-fn solvable(env: &str, v: Variant, id: u64) -> usize {
-    let cfg = with_instance(env, v, id);
-    let ctx = cfg.context();
+fn solvable(env: &str, base: &EnvConfig, v: Variant, id: u64) -> usize {
+    let mut table = base.context().table(v).clone();
+    table.insert("instance".into(), toml::Value::Integer(id as i64));
+    let mut ctx = base.context();
+    match v {
+        Variant::Source => ctx.source = &table,
+        Variant::Target => ctx.target = &table,
+    }
     let r = match env {
         "blind_craftsman" => {
-            check_solvable(&blind_craftsman::parse_variant(&ctx, v).unwrap(), &cfg.dfa)
+            check_solvable(&blind_craftsman::parse_variant(&ctx, v).unwrap(), &base.dfa)
         }
         "dungeon_quest" => {
-            check_solvable(&dungeon_quest::parse_variant(&ctx, v).unwrap(), &cfg.dfa)
+            check_solvable(&dungeon_quest::parse_variant(&ctx, v).unwrap(), &base.dfa)
         }
         "mountain_car_collection" => mountain_car_collection::generator::solves(
             &mountain_car_collection::config::parse_variant(&ctx, v).unwrap(),
@@ -129,25 +147,25 @@ fn solvable(env: &str, v: Variant, id: u64) -> usize {
 
 #[test]
 fn five_hundred_instances_per_environment_are_solvable() {
-    for env in ENVS {
-        let limit = EnvConfig::load(env, &[])
-            .unwrap()
-            .build(Variant::Target)
-            .unwrap()
-            .spec()
-            .max_steps;
-        let mut longest = 0;
-        for id in 0..500 {
-            let steps = solvable(env, Variant::Target, id);
-            assert!(steps <= limit, "{env} {id}: {steps} > {limit}");
-            longest = longest.max(steps);
+    std::thread::scope(|s| {
+        for env in ENVS {
+            s.spawn(move || {
+                let base = EnvConfig::load(env, &[]).unwrap();
+                let limit = base.build(Variant::Target).unwrap().spec().max_steps;
+                let mut longest = 0;
+                for id in 0..500 {
+                    let steps = solvable(env, &base, Variant::Target, id);
+                    assert!(steps <= limit, "{env} {id}: {steps} > {limit}");
+                    longest = longest.max(steps);
+                }
+                println!("{env}: 500 target instances solvable, longest criterion episode {longest} of {limit} steps");
+                // Some source instances too (their step limit is the source's).
+                for id in 0..20 {
+                    solvable(env, &base, Variant::Source, id);
+                }
+            });
         }
-        println!("{env}: 500 target instances solvable, longest criterion episode {longest} of {limit} steps");
-        // Some source instances too (their step limit is the source's).
-        for id in 0..20 {
-            solvable(env, Variant::Source, id);
-        }
-    }
+    });
 }
 
 #[test]

@@ -190,6 +190,17 @@ fn conflicting_shards_are_refused_naming_both_files() {
         &["does not match its manifest", "c/dungeon_quest"],
     );
     assert!(!d.path().join("m").exists(), "nothing written");
+    // A directory with no part record (and nothing to merge) is bad input
+    // naming that directory, not the output's.
+    std::fs::create_dir_all(d.path().join("empty/sub")).unwrap();
+    let e = common::refused(
+        d.path(),
+        &["merge", "--out", "m", "empty"],
+        &["empty holds no part record"],
+    )
+    .stderr;
+    assert!(!e.contains("listing m"), "{e}");
+    assert!(!d.path().join("m").exists(), "nothing written");
     // Bad --shard values are input errors.
     for bad in ["0/3", "4/3", "x"] {
         common::refused(

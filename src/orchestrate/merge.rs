@@ -96,7 +96,17 @@ pub fn merge(out: &Path, shards: &[PathBuf], figures: bool, allow_partial: bool)
     let mut plan: BTreeMap<PathBuf, Item> = BTreeMap::new();
     let mut merged = Merged::default();
     for root in &sources {
-        for (rel, item) in items(root)? {
+        let found = items(root)?;
+        let holds_runs = found
+            .iter()
+            .any(|(_, i)| matches!(i, Item::Run { .. } | Item::Teacher { .. }));
+        if !holds_runs && shards.contains(root) && !parts.iter().any(|(_, r, _)| r == root) {
+            return Err(Error::Input(format!(
+                "merge: {} holds no part record (parts/part-I-of-N.json) and no runs: it is not the results directory of a `--shard I/N` part (nor of a run)",
+                root.display()
+            )));
+        }
+        for (rel, item) in found {
             match plan.get(&rel) {
                 None => {
                     plan.insert(rel, item);
