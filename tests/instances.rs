@@ -285,6 +285,37 @@ fn cli_render_draws_instances_and_refuses_bad_ones() {
     assert_eq!(a, render("7", "b.svg"), "the same id, the same bytes");
     assert_ne!(a, render("8", "c.svg"));
     assert!(String::from_utf8_lossy(&a).contains("target instance 7"));
+    // A run on an instance: the same CSVs with one thread and with two.
+    let run = |threads: &str, out: &str| {
+        ok(
+            d,
+            &[
+                "run",
+                "dungeon_quest",
+                "--set",
+                "target.instance=7",
+                "--method",
+                "no_transfer",
+                "--seeds",
+                "2",
+                "--episodes",
+                "5",
+                "--teacher-episodes",
+                "5",
+                "--threads",
+                threads,
+                "--out",
+                out,
+            ],
+        );
+        (0..2)
+            .map(|s| {
+                std::fs::read(d.join(format!("{out}/dungeon_quest/no_transfer/seed-{s}.csv")))
+                    .unwrap()
+            })
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(run("1", "t1"), run("2", "t2"));
     // A range that leaves no solvable world: exit 2 naming [generator].
     refused(
         d,
