@@ -74,6 +74,40 @@ fn the_same_id_is_the_same_world_golden_digests() {
 }
 
 #[test]
+fn the_commented_tables_of_the_built_in_files_are_the_defaults() {
+    // Each built-in file documents [generator] and [instances] as commented
+    // tables; uncommented, they must make the same worlds and splits.
+    for env in ENVS {
+        let (name, text) = cadent::env::registry::env_file(env).unwrap();
+        let start = text
+            .find("\n# [generator]\n")
+            .expect("a commented [generator]");
+        let tables: String = text[start..]
+            .lines()
+            .map(|l| l.strip_prefix("# ").unwrap_or(l))
+            .filter(|l| !l.starts_with('#'))
+            .collect::<Vec<_>>()
+            .join("\n");
+        let full = format!("{text}\n{tables}\n");
+        let set = ["target.instance=7".to_string()];
+        let written =
+            EnvConfig::from_text(&full, cadent::config::Origin::Builtin(name), &set).unwrap();
+        assert!(!written.file.generator.is_empty() && !written.file.instances.is_empty());
+        let default = with_instance(env, Variant::Target, 7);
+        assert_eq!(
+            digest(&written, Variant::Target),
+            digest(&default, Variant::Target),
+            "{env}"
+        );
+        assert_eq!(
+            written.instance_splits(),
+            default.instance_splits(),
+            "{env}"
+        );
+    }
+}
+
+#[test]
 fn ids_variants_and_seeds_give_different_worlds_and_no_id_the_hand_made_one() {
     for env in ENVS {
         let hand = EnvConfig::load(env, &[]).unwrap();
