@@ -24,6 +24,7 @@ use crate::env::registry::{self, EnvKind};
 use crate::env::EnvFactory;
 use crate::env::{Env, Variant};
 use crate::error::{check::Checker, ConfigError, Error, Result};
+use crate::evaluation::{Defaults, Evaluation, ResolvedEvaluation, Selection};
 use crate::mapping::Mapping;
 pub use crate::mapping::MappingFile;
 pub use crate::method::{Transfer, TransferFile, TransferOverride};
@@ -118,6 +119,14 @@ pub struct EnvFile {
     /// absent = every source dimension reads its namesake.
     #[serde(default, skip_serializing_if = "MappingFile::is_empty")]
     pub mapping: MappingFile,
+    /// `[evaluation]`: the threshold that means "solved" and the normalized
+    /// score's return range ([`crate::evaluation`]); absent = the defaults.
+    #[serde(default, skip_serializing_if = "Evaluation::is_empty")]
+    pub evaluation: Evaluation,
+    /// `[selection]`: each method's tuning score and search cost, written by
+    /// `cadent tune` ([`crate::evaluation::Selection`]).
+    #[serde(default, skip_serializing_if = "Selection::is_empty")]
+    pub selection: Selection,
     pub source: toml::Table,
     pub target: toml::Table,
 }
@@ -252,6 +261,11 @@ impl EnvConfig {
         &self.file.env.name
     }
 
+    /// The file's `[evaluation]` with its defaults filled in.
+    pub fn evaluation(&self) -> ResolvedEvaluation {
+        self.file.evaluation.resolve(&evaluation_defaults(&self.file))
+    }
+
     /// What the environment's parser sees of this configuration.
     pub fn context(&self) -> EnvContext<'_> {
         context(&self.file, &self.origin)
@@ -335,6 +349,26 @@ fn context<'a>(file: &'a EnvFile, origin: &'a Origin) -> EnvContext<'a> {
 /// SHA-256 hex digest of a value's JSON form.
 pub fn hash_json<T: Serialize>(v: &T) -> String {
     sha256_hex(&serde_json::to_vec(v).expect("serializable"))
+}
+
+/// What the defaults of `[evaluation]` are computed from: the rewards, the
+/// target's step limit (`target.max_steps`, 1 if absent) and, for the
+/// automaton's longest path to acceptance, its non-rejecting states − 1.
+pub fn evaluation_defaults(f: &EnvFile) -> Defaults {
+    let max_steps = f
+        .target
+        .get("max_steps")
+        .and_then(toml::Value::as_integer)
+        .map_or(1, |v| v.max(1) as u64);
+    let rejecting = f.dfa.rejecting.len();
+    Defaults {
+        step: f.rewards.step,
+        subgoal: f.rewards.subgoal,
+        completion: f.rewards.completion,
+        failure: f.rewards.failure,
+        max_steps,
+        longest_path: f.dfa.states.len().saturating_sub(rejecting + 1),
+    }
 }
 
 /// SHA-256 hex digest of bytes.
@@ -532,6 +566,9 @@ fn validate_common(f: &EnvFile, file: &str) -> Result<(), ConfigError> {
     r.finite("subgoal", f.rewards.subgoal)?;
     r.finite("completion", f.rewards.completion)?;
     r.finite("failure", f.rewards.failure)?;
+
+    f.evaluation.validate(file)?;
+    f.selection.validate(file)?;
 
     let l = Checker::new(file, "learning");
     l.left_open("alpha", f.learning.alpha, 0.0, 1.0)?;

@@ -11,6 +11,7 @@ pub mod dfa;
 pub mod discretize;
 pub mod env;
 pub mod error;
+pub mod evaluation;
 pub mod external;
 pub mod infer;
 pub mod learn;

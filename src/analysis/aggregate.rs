@@ -1,10 +1,11 @@
 //! Aggregation of one environment's runs per method: curves (mean ± standard
-//! error over seeds per episode and on a common cumulative-steps grid),
-//! initial and final performance, the threshold, and steps and episodes to
-//! threshold (the paper's §5 metrics, defined in `docs/METHODS.md` §7).
+//! error over seeds per episode and on a cumulative-steps grid), initial and
+//! final performance, each run's own time to threshold with the
+//! Kaplan–Meier summary over seeds, and the threshold-free normalized score
+//! (the paper's §5 metrics, with the statistics of `docs/METHODS.md` §7).
 //!
-//! The primitives and their exact definitions are in [`super::stats`]. What
-//! this module adds:
+//! The primitives and their exact definitions are in [`super::stats`],
+//! [`super::survival`] and [`super::score`]. What this module adds:
 //!
 //! - **Episodes used.** Seeds of one method normally have the same episode
 //!   budget; if they do not, only the first `min` episodes of every seed are
@@ -16,29 +17,39 @@
 //! - **Initial / final performance** of a run: mean raw return over its
 //!   first / last `max(1, ⌊segment_fraction · n⌋)` episodes (default 10%). For
 //!   a method, the mean over seeds (± standard error) and the interquartile
-//!   mean over seeds. Equal to the mean over the first/last episodes of the
-//!   mean-over-seeds curve.
-//! - **Threshold.** On a normalized scale between the worst initial
-//!   performance `L` (lowest over methods) and the best final performance `H`
-//!   (highest over methods): `T = L + threshold_fraction · (H − L)` (default
-//!   80%), so it is meaningful for returns of either sign. Undefined when
-//!   `H ≤ L`. All methods present in the environment take part in `L` and `H`.
-//! - **Steps to threshold** of a method: the first cumulative step at which
-//!   the mean over seeds of the smoothed-return step curves reaches `T`
-//!   ([`super::stats::mean_crossing`]), censored at the end of the common
-//!   domain if never. **Episodes to threshold** (Taylor & Stone's "time to
-//!   threshold" in episodes): first episode at which the mean smoothed return
-//!   reaches `T`.
+//!   mean over seeds.
+//! - **Threshold** (the environment file's `[evaluation] threshold`, a return
+//!   that means "solved"; [`Protocol`]): declared, so it does not move with
+//!   the set of methods. **Time to threshold** of a run: the first cumulative
+//!   step at which its own smoothed return reaches it, or censored at its
+//!   total steps ([`super::survival::Observation`]). Per method: the
+//!   Kaplan–Meier estimate over seeds, its median, and the RMST to the
+//!   environment's horizon `H`, the smallest total step count of any run, so
+//!   that every run was observed up to `H`.
+//! - **Normalized score** of a run ([`super::score::normalized_score`]) to
+//!   the same `H`, with the file's `[evaluation] return_min/return_max`; per
+//!   method its IQM with a bootstrap interval and its performance profile.
+//! - **Cumulative-steps grid**: up to the longest run; at each point the mean
+//!   over the seeds that have run that far, with their count, so a curve
+//!   shows where seeds drop out instead of stopping at the shortest one.
 //! - **Q out of range.** Runs whose manifest sets `q_out_of_range` stay in
 //!   the statistics (dropping them would flatter the method) and are listed
 //!   per method and in the warnings; figure legends mark them, and the
 //!   claims that involve the method say so ([`super::claims`]).
+//! - **Intervals** of one method (median, RMST, IQM): percentile bootstrap
+//!   over its seeds, every resample recomputing the estimate, from a
+//!   generator seeded with `bootstrap_seed` XOR the FNV-1a hash of
+//!   `env/method/<statistic>`.
 
-use super::results::{EnvResults, RunData, RunManifest};
-use super::stats::{self, Crossing, MeanSe, StepCurve};
+use super::diagnostics::{self, GateSummary, GreedySummary};
+use super::results::{EnvResults, RunData};
+use super::score;
+use super::stats::{self, fnv1a, Interval, MeanSe, StepCurve};
+use super::survival::{KaplanMeier, KmStep, Observation};
 use crate::error::{Error, Result};
-use crate::learn::telemetry::GateTelemetry;
 use crate::method::table as methods;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 /// How statistics are computed (documented in this module and in
@@ -50,8 +61,6 @@ pub struct StatsConfig {
     pub smoothing_fraction: f64,
     /// Length of the initial and final segments as a fraction of the episodes, in (0, 1].
     pub segment_fraction: f64,
-    /// Threshold position between worst initial and best final performance, in (0, 1].
-    pub threshold_fraction: f64,
     /// Bootstrap resamples per comparison, in [1, 1000000].
     pub bootstrap_resamples: usize,
     /// Seed of the bootstrap generators (ChaCha8).
@@ -60,6 +69,12 @@ pub struct StatsConfig {
     pub confidence_level: f64,
     /// Points of the common cumulative-steps grid of the curves, in [2, 100000].
     pub grid_points: usize,
+    /// Replaces the environment file's `[evaluation] threshold` (finite).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub threshold: Option<f64>,
+    /// Replaces the file's `[evaluation] return_min, return_max` (finite, min < max).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub return_range: Option<(f64, f64)>,
 }
 
 impl Default for StatsConfig {
@@ -67,11 +82,12 @@ impl Default for StatsConfig {
         StatsConfig {
             smoothing_fraction: 0.1,
             segment_fraction: 0.1,
-            threshold_fraction: 0.8,
             bootstrap_resamples: 2000,
             bootstrap_seed: 0,
             confidence_level: 0.95,
             grid_points: 200,
+            threshold: None,
+            return_range: None,
         }
     }
 }
@@ -90,7 +106,6 @@ impl StatsConfig {
         };
         frac("smoothing_fraction", self.smoothing_fraction)?;
         frac("segment_fraction", self.segment_fraction)?;
-        frac("threshold_fraction", self.threshold_fraction)?;
         if !(self.confidence_level.is_finite()
             && self.confidence_level > 0.0
             && self.confidence_level < 1.0)
@@ -111,6 +126,18 @@ impl StatsConfig {
                 "statistics option `grid_points`: {} is out of range: must be an integer in [2, 100000]",
                 self.grid_points
             )));
+        }
+        if let Some(t) = self.threshold.filter(|t| !t.is_finite()) {
+            return Err(Error::Input(format!(
+                "statistics option `threshold`: {t} is not a finite number"
+            )));
+        }
+        if let Some((lo, hi)) = self.return_range {
+            if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                return Err(Error::Input(format!(
+                    "statistics option `return_range`: [{lo}, {hi}] must be two finite numbers, the first below the second"
+                )));
+            }
         }
         Ok(())
     }
@@ -136,9 +163,14 @@ pub struct MethodCurves {
     /// Smoothed mean trust ω per episode (gated methods only).
     pub trust_smoothed_mean: Option<Vec<f64>>,
     pub trust_smoothed_se: Option<Vec<f64>>,
-    /// Smoothed return on [`super::EnvSummary::grid`]; `null` where not every seed has data.
+    /// Smoothed return on [`super::EnvSummary::grid`], over the seeds that
+    /// have run that far; `null` where none has (or a running seed has not
+    /// finished an episode yet).
     pub grid_return_smoothed_mean: Vec<Option<f64>>,
     pub grid_return_smoothed_se: Vec<Option<f64>>,
+    /// Seeds behind each grid point: where it falls, seeds have stopped.
+    #[serde(default)]
+    pub grid_seeds: Vec<usize>,
 }
 
 /// Everything measured for one method in one environment.
@@ -162,12 +194,14 @@ pub struct MethodSummary {
     pub final_success: MeanSe,
     /// Final mean trust ω (gated methods).
     pub final_trust: Option<MeanSe>,
-    /// First episode at which the mean smoothed return reaches the threshold.
-    pub episodes_to_threshold: Option<usize>,
-    /// Where the mean smoothed-return step curve reaches the threshold.
-    pub steps_to_threshold: Option<Crossing>,
-    /// The same for each seed on its own (in `seeds` order).
-    pub seed_steps_to_threshold: Vec<Crossing>,
+    /// Each seed's own time to threshold (in `seeds` order): the first
+    /// cumulative step at which its smoothed return reached the threshold,
+    /// or censored at its total steps. Empty without a threshold.
+    pub time_to_threshold: Vec<Observation>,
+    /// Kaplan–Meier summary of those times (`None` without a threshold).
+    pub survival: Option<SurvivalSummary>,
+    /// The normalized score per seed and its summary (`None` without a return range).
+    pub score: Option<ScoreSummary>,
     /// Seeds whose manifest flags the Q-table as out of range.
     pub q_out_of_range_seeds: Vec<u64>,
     /// Seeds without a manifest (nothing known about their Q-table).
@@ -190,115 +224,62 @@ pub struct MethodSummary {
     pub curves: MethodCurves,
 }
 
-/// A method's greedy evaluations (ε = 0, no updates, not training samples):
-/// mean ± SE over seeds at the evaluation points every seed has.
+/// The Kaplan–Meier summary of one method's times to threshold.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct GreedySummary {
-    /// Seeds with evaluations.
-    pub seeds: usize,
-    /// Training episodes before each evaluation.
-    pub episodes: Vec<u64>,
-    /// Training steps before each evaluation, mean over seeds.
-    pub cumulative_steps: Vec<f64>,
-    pub return_mean: Vec<f64>,
-    pub return_se: Vec<f64>,
-    pub success_mean: Vec<f64>,
-    /// Greedy return before any training (`None` without an evaluation at
-    /// episode 0): the basis of the jumpstart when present.
-    pub initial_return: Option<MeanSe>,
+pub struct SurvivalSummary {
+    /// Seeds that reached the threshold, of `runs`.
+    pub reached: usize,
+    pub runs: usize,
+    /// Kaplan–Meier median (`None`: fewer than half are known to have reached it).
+    pub median: Option<u64>,
+    /// Its interval over the resamples in which it is defined (`defined` of `resamples`).
+    pub median_interval: Option<Interval>,
+    /// Restricted mean time below the threshold up to the horizon, with its interval.
+    pub rmst: Interval,
+    /// The estimate's steps.
+    pub km: Vec<KmStep>,
 }
 
-/// The trust gate's telemetry of one method, mean ± SE over seeds
-/// (docs/METHODS.md §8).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct GateSummary {
-    /// Seeds that recorded it.
-    pub seeds: usize,
-    /// `Σ(1−ω)|δ| / Σ|δ|`: the share of the student's own TD signal the gate discarded.
-    pub blocked_td_share: MeanSe,
-    /// Mean ω at the updates whose |reward| is at least the subgoal reward
-    /// (over the seeds that had such updates).
-    pub reward_update_trust: Option<MeanSe>,
-    /// Such updates per seed.
-    pub reward_updates: MeanSe,
-    /// Mean ω per `|δ|` bin: mean ± SE over the seeds with updates in the bin.
-    pub trust_by_td_error: Vec<TrustBinSummary>,
-}
-
-/// One `|δ|` bin of [`GateSummary::trust_by_td_error`].
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct TrustBinSummary {
-    pub td_error_low: f64,
-    pub td_error_high: Option<f64>,
-    /// Updates in the bin, summed over seeds.
-    pub updates: u64,
-    /// Mean over seeds of each seed's mean ω in the bin (`None`: no seed had one).
-    pub mean_trust: Option<MeanSe>,
-}
-
-/// Aggregates the gate telemetry of the manifests that have it.
-fn gate_summary(manifests: &[&RunManifest]) -> Option<GateSummary> {
-    let gates: Vec<&GateTelemetry> = manifests
-        .iter()
-        .filter_map(|m| m.diagnostics.gate.as_ref())
-        .collect();
-    let first = gates.first()?;
-    let of = |f: fn(&GateTelemetry) -> Option<f64>| {
-        let v: Vec<f64> = gates.iter().filter_map(|g| f(g)).collect();
-        (!v.is_empty()).then(|| MeanSe::of(&v))
-    };
-    let bins = (0..first.trust_by_td_error.len())
-        .map(|b| {
-            let of_seed: Vec<&crate::learn::telemetry::TrustBin> = gates
-                .iter()
-                .filter_map(|g| g.trust_by_td_error.get(b))
-                .collect();
-            let means: Vec<f64> = of_seed.iter().filter_map(|t| t.mean_trust).collect();
-            TrustBinSummary {
-                td_error_low: first.trust_by_td_error[b].td_error_low,
-                td_error_high: first.trust_by_td_error[b].td_error_high,
-                updates: of_seed.iter().map(|t| t.updates).sum(),
-                mean_trust: (!means.is_empty()).then(|| MeanSe::of(&means)),
-            }
-        })
-        .collect();
-    Some(GateSummary {
-        seeds: gates.len(),
-        blocked_td_share: of(|g| Some(g.blocked_td_share))?,
-        reward_update_trust: of(|g| g.reward_update_trust),
-        reward_updates: of(|g| Some(g.reward_updates as f64))?,
-        trust_by_td_error: bins,
-    })
-}
-
-impl MethodSummary {
-    /// Legend label with the out-of-range flag when a seed is flagged.
-    pub fn legend_label(&self) -> String {
-        if self.q_out_of_range_seeds.is_empty() {
-            self.display.clone()
-        } else {
-            format!(
-                "{} [Q out of range: {}/{} seeds]",
-                self.display,
-                self.q_out_of_range_seeds.len(),
-                self.seeds.len()
-            )
-        }
+impl SurvivalSummary {
+    /// `k/n` reached.
+    pub fn reached_text(&self) -> String {
+        format!("{}/{}", self.reached, self.runs)
     }
 }
 
-/// The threshold level and where it came from.
+/// The normalized score of one method's runs.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Threshold {
-    pub fraction: f64,
-    /// Worst initial performance and its method.
-    pub low: f64,
-    pub low_method: String,
-    /// Best final performance and its method.
-    pub high: f64,
-    pub high_method: String,
-    /// `low + fraction·(high − low)`; `null` when `high ≤ low`.
-    pub value: Option<f64>,
+pub struct ScoreSummary {
+    /// Per seed, in `seeds` order.
+    pub per_seed: Vec<f64>,
+    pub mean: MeanSe,
+    /// IQM over seeds with its bootstrap interval.
+    pub iqm: Interval,
+    /// Share of seeds above each level of [`profile_levels`] (performance profile).
+    pub profile: Vec<f64>,
+}
+
+/// The levels `τ` of the performance profiles: 0, 0.01, …, 1.
+pub fn profile_levels() -> Vec<f64> {
+    (0..=100).map(|k| k as f64 / 100.0).collect()
+}
+
+/// The evaluation protocol of an environment's summary: the threshold, the
+/// score's return range, where each came from, and the common horizon.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Protocol {
+    /// The return that means "solved" (`None`: none could be found).
+    pub threshold: Option<f64>,
+    /// Where it came from (the environment file, its default, an option).
+    pub threshold_source: String,
+    /// `[return_min, return_max]` of the normalized score.
+    pub return_range: Option<(f64, f64)>,
+    pub return_range_source: String,
+    /// `H`: the smallest total step count of any run in the environment;
+    /// RMST and scores are taken to it.
+    pub horizon: u64,
+    /// The run that sets it (`method seed N`).
+    pub horizon_run: String,
 }
 
 /// Per-method data prepared once and shared by the point estimates and
@@ -315,12 +296,37 @@ pub(super) struct Prepared {
     /// Greedy return before any training per seed, when every seed was
     /// evaluated at episode 0 (the jumpstart's basis, [`super::compare`]).
     pub(super) greedy_initial: Option<Vec<f64>>,
+    /// Per seed: its time to threshold (empty without a threshold).
+    pub(super) observations: Vec<Observation>,
+    /// Per seed: its normalized score to the horizon (empty without a range).
+    pub(super) scores: Vec<f64>,
 }
 
 impl Prepared {
-    /// The step curves of the seeds at `idx` (a bootstrap resample).
-    pub(super) fn select<'a>(&'a self, idx: &[usize]) -> Vec<&'a StepCurve> {
-        idx.iter().map(|&i| &self.curves[i]).collect()
+    /// The observations of the seeds at `idx` (a bootstrap resample).
+    pub(super) fn observations_at(&self, idx: &[usize]) -> Vec<Observation> {
+        idx.iter().map(|&i| self.observations[i]).collect()
+    }
+
+    /// The scores of the seeds at `idx`.
+    pub(super) fn scores_at(&self, idx: &[usize]) -> Vec<f64> {
+        idx.iter().map(|&i| self.scores[i]).collect()
+    }
+}
+
+impl MethodSummary {
+    /// Legend label with the out-of-range flag when a seed is flagged.
+    pub fn legend_label(&self) -> String {
+        if self.q_out_of_range_seeds.is_empty() {
+            self.display.clone()
+        } else {
+            format!(
+                "{} [Q out of range: {}/{} seeds]",
+                self.display,
+                self.q_out_of_range_seeds.len(),
+                self.seeds.len()
+            )
+        }
     }
 }
 
@@ -355,15 +361,18 @@ pub(super) fn smoothing_window(used: &[(String, Vec<RunData>)], cfg: &StatsConfi
     stats::window_for(n_max, cfg.smoothing_fraction)
 }
 
-/// Step curves and per-seed segment statistics of one method.
+/// Step curves and per-seed segment statistics of one method; its times to
+/// `threshold` when there is one (scores come later, with the horizon:
+/// [`set_scores`]).
 pub(super) fn prepare(
     name: String,
     runs: Vec<RunData>,
     window: usize,
+    threshold: Option<f64>,
     cfg: &StatsConfig,
 ) -> Prepared {
     let segment = stats::window_for(runs[0].len(), cfg.segment_fraction);
-    let curves = runs
+    let curves: Vec<StepCurve> = runs
         .iter()
         .map(|r| {
             StepCurve::new(
@@ -372,6 +381,16 @@ pub(super) fn prepare(
             )
         })
         .collect();
+    let observations = match threshold {
+        Some(t) => curves
+            .iter()
+            .map(|c| match c.crossing(t).reached() {
+                Some(x) => Observation::reached(x),
+                None => Observation::censored(c.end()),
+            })
+            .collect(),
+        None => Vec::new(),
+    };
     let steps_f = |r: &RunData| r.steps.iter().map(|&s| s as f64).collect::<Vec<_>>();
     let greedy_initial = runs
         .iter()
@@ -401,50 +420,39 @@ pub(super) fn prepare(
         runs,
         curves,
         segment,
+        observations,
+        scores: Vec::new(),
     }
 }
 
-/// The threshold on the normalized scale (a warning when it is undefined).
-pub(super) fn threshold(
-    prepared: &[Prepared],
-    fraction: f64,
-    warnings: &mut Vec<String>,
-) -> Threshold {
-    let (mut low, mut low_method) = (f64::INFINITY, String::new());
-    let (mut high, mut high_method) = (f64::NEG_INFINITY, String::new());
-    for p in prepared {
-        let i = stats::mean(&p.initial);
-        let f = stats::mean(&p.final_return);
-        if i < low {
-            (low, low_method) = (i, p.name.clone());
-        }
-        if f > high {
-            (high, high_method) = (f, p.name.clone());
-        }
-    }
-    let value = stats::normalized_threshold(low, high, fraction);
-    if value.is_none() {
-        warnings.push(format!(
-            "no method improved on the worst initial return ({low} by {low_method}; best final {high} by {high_method}): the threshold and every steps-to-threshold metric are undefined"
-        ));
-    }
-    Threshold {
-        fraction,
-        low,
-        low_method,
-        high,
-        high_method,
-        value,
-    }
+/// The horizon `H` (smallest total step count of any run) and its run.
+pub(super) fn horizon(prepared: &[Prepared]) -> (u64, String) {
+    prepared
+        .iter()
+        .flat_map(|p| p.runs.iter())
+        .map(|r| (r.total_steps(), format!("{} seed {}", r.method, r.seed)))
+        .min_by(|a, b| a.0.cmp(&b.0))
+        .unwrap_or((0, String::new()))
 }
 
-/// The common cumulative-steps grid: `points` steps up to the longest
-/// common domain of any method.
+/// Every run's normalized score to `horizon` over `range`.
+pub(super) fn set_scores(p: &mut Prepared, horizon: u64, range: (f64, f64)) {
+    p.scores = p
+        .runs
+        .iter()
+        .map(|r| {
+            score::normalized_score(&r.cumulative_steps, &r.returns, horizon, range)
+                .unwrap_or(0.0)
+        })
+        .collect();
+}
+
+/// The grid of cumulative steps the curves are sampled on: `points` steps
+/// up to the longest run of any method.
 pub(super) fn grid(prepared: &[Prepared], points: usize) -> Vec<u64> {
     let grid_end = prepared
         .iter()
-        .filter_map(|p| stats::common_domain(&p.curves.iter().collect::<Vec<_>>()))
-        .map(|(_, e)| e)
+        .flat_map(|p| p.curves.iter().map(StepCurve::end))
         .max()
         .unwrap_or(0);
     let mut grid: Vec<u64> = (1..=points as u64)
@@ -542,6 +550,7 @@ fn episode_curves(p: &Prepared, window: usize) -> (MethodCurves, Vec<Vec<f64>>) 
         trust_smoothed_se: None,
         grid_return_smoothed_mean: Vec::new(),
         grid_return_smoothed_se: Vec::new(),
+        grid_seeds: Vec::new(),
     };
     (curves, success)
 }
@@ -590,112 +599,102 @@ fn trust_curves(
     (Some(m), Some(s), Some(MeanSe::of(&finals)))
 }
 
-/// The mean smoothed return (and SE) of a method at each grid point;
-/// `None` outside the steps every seed has run.
-fn grid_curve(p: &Prepared, grid: &[u64]) -> (Vec<Option<f64>>, Vec<Option<f64>>) {
-    let curve_refs: Vec<&StepCurve> = p.curves.iter().collect();
-    let domain = stats::common_domain(&curve_refs);
+/// The mean smoothed return (and SE) of a method at each grid point over
+/// the seeds that have run that far, and how many they are (`None` where
+/// no seed has finished an episode by then or every seed has stopped).
+fn grid_curve(p: &Prepared, grid: &[u64]) -> (Vec<Option<f64>>, Vec<Option<f64>>, Vec<usize>) {
     let mut grid_mean = Vec::with_capacity(grid.len());
     let mut grid_se = Vec::with_capacity(grid.len());
+    let mut grid_seeds = Vec::with_capacity(grid.len());
     let mut col = Vec::with_capacity(p.curves.len());
     for &x in grid {
-        let inside = domain.is_some_and(|(s, e)| x >= s && x <= e);
-        if inside {
-            col.clear();
-            col.extend(p.curves.iter().map(|c| c.value_at(x).unwrap()));
-            grid_mean.push(Some(stats::mean(&col)));
-            grid_se.push(Some(stats::standard_error(&col)));
-        } else {
+        col.clear();
+        // A seed that stopped before x has no value there; one that has
+        // not finished its first episode has none yet.
+        col.extend(
+            p.curves
+                .iter()
+                .filter(|c| c.end() >= x)
+                .filter_map(|c| c.value_at(x)),
+        );
+        let running = p.curves.iter().filter(|c| c.end() >= x).count();
+        if col.is_empty() || col.len() < running {
             grid_mean.push(None);
             grid_se.push(None);
+        } else {
+            grid_mean.push(Some(stats::mean(&col)));
+            grid_se.push(Some(stats::standard_error(&col)));
         }
+        grid_seeds.push(col.len());
     }
-    (grid_mean, grid_se)
+    (grid_mean, grid_se, grid_seeds)
 }
 
-/// The greedy evaluations of a method at the points every evaluated seed has.
-fn greedy_summary(p: &Prepared) -> Option<GreedySummary> {
-    let evals: Vec<&Vec<crate::learn::student::EvalRow>> =
-        p.runs.iter().filter_map(|r| r.eval.as_ref()).collect();
-    let first = evals.first()?;
-    let episodes: Vec<u64> = first
+/// A method's generator for the interval of `statistic`.
+fn method_rng(cfg: &StatsConfig, env: &str, method: &str, statistic: &str) -> ChaCha8Rng {
+    ChaCha8Rng::seed_from_u64(cfg.bootstrap_seed ^ fnv1a(&format!("{env}/{method}/{statistic}")))
+}
+
+/// One-sample bootstrap resamples of `n` seeds.
+fn resamples(n: usize, count: usize, rng: &mut ChaCha8Rng) -> Vec<Vec<usize>> {
+    stats::bootstrap_indices(n, 0, count, rng)
+        .into_iter()
+        .map(|(a, _)| a)
+        .collect()
+}
+
+/// The Kaplan–Meier summary of a method (see the module doc).
+fn survival_summary(p: &Prepared, env: &str, horizon: u64, cfg: &StatsConfig) -> SurvivalSummary {
+    let km = KaplanMeier::fit(&p.observations);
+    let mut rng = method_rng(cfg, env, &p.name, "survival");
+    let idx = resamples(p.observations.len(), cfg.bootstrap_resamples, &mut rng);
+    let fits: Vec<KaplanMeier> = idx
         .iter()
-        .map(|e| e.episode)
-        .filter(|ep| evals.iter().all(|e| e.iter().any(|r| r.episode == *ep)))
+        .map(|i| KaplanMeier::fit(&p.observations_at(i)))
         .collect();
-    if episodes.is_empty() {
-        return None;
+    let level = cfg.confidence_level;
+    let rmst_values: Vec<Option<f64>> = fits.iter().map(|k| Some(k.rmst(horizon))).collect();
+    let medians: Vec<Option<f64>> = fits.iter().map(|k| k.median().map(|m| m as f64)).collect();
+    let median = km.median();
+    SurvivalSummary {
+        reached: km.reached(),
+        runs: km.n,
+        median,
+        median_interval: median
+            .and_then(|m| stats::percentile_interval(m as f64, &medians, level)),
+        rmst: stats::percentile_interval(km.rmst(horizon), &rmst_values, level)
+            .expect("every resample has an RMST"),
+        km: km.steps,
     }
-    let at = |ep: u64, f: fn(&crate::learn::student::EvalRow) -> f64| -> Vec<f64> {
-        evals
-            .iter()
-            .map(|e| f(e.iter().find(|r| r.episode == ep).expect("common point")))
-            .collect()
-    };
-    let mut out = GreedySummary {
-        seeds: evals.len(),
-        episodes: episodes.clone(),
-        cumulative_steps: Vec::new(),
-        return_mean: Vec::new(),
-        return_se: Vec::new(),
-        success_mean: Vec::new(),
-        initial_return: p.greedy_initial.as_ref().map(|g| MeanSe::of(g)),
-    };
-    for &ep in &episodes {
-        let r = MeanSe::of(&at(ep, |e| e.ret));
-        out.cumulative_steps
-            .push(stats::mean(&at(ep, |e| e.cumulative_steps as f64)));
-        out.return_mean.push(r.mean);
-        out.return_se.push(r.se);
-        out.success_mean
-            .push(stats::mean(&at(ep, |e| e.success_rate)));
-    }
-    Some(out)
 }
 
-/// What the manifests of a method's runs say about its Q-tables and gate.
-struct ManifestFacts {
-    q_max_abs: Option<f64>,
-    q_min: Option<f64>,
-    q_max: Option<f64>,
-    q_allowed: Option<(f64, f64)>,
-    teacher_dominated_share: Option<MeanSe>,
-    gate: Option<GateSummary>,
-}
-
-fn manifest_facts(p: &Prepared, has_any_trust: bool) -> ManifestFacts {
-    let manifests: Vec<&RunManifest> = p.runs.iter().filter_map(|r| r.manifest.as_ref()).collect();
-    let fold = |f: fn(&RunManifest) -> f64, pick: fn(f64, f64) -> f64| {
-        manifests
-            .iter()
-            .map(|m| f(m))
-            .fold(None, |acc: Option<f64>, x| {
-                Some(acc.map_or(x, |a| pick(a, x)))
-            })
-    };
-    // `cadent run` writes 0 for ungated methods: only gated ones have a share.
-    let gated = methods::info(&p.name).is_some_and(|m| m.is_gated()) || has_any_trust;
-    let shares: Vec<f64> = manifests
-        .iter()
-        .map(|m| m.diagnostics.teacher_dominated_share)
-        .filter(|_| gated)
-        .collect();
-    ManifestFacts {
-        q_max_abs: fold(|m| m.diagnostics.q_max_abs, f64::max),
-        q_min: fold(|m| m.diagnostics.q_min, f64::min),
-        q_max: fold(|m| m.diagnostics.q_max, f64::max),
-        q_allowed: manifests.first().map(|m| m.diagnostics.q_allowed),
-        teacher_dominated_share: (!shares.is_empty()).then(|| MeanSe::of(&shares)),
-        gate: gate_summary(&manifests),
+/// The score summary of a method (see the module doc).
+fn score_summary(p: &Prepared, env: &str, cfg: &StatsConfig) -> ScoreSummary {
+    let mut rng = method_rng(cfg, env, &p.name, "score");
+    let iqm = score::stratified_bootstrap(
+        &[&p.scores],
+        cfg.bootstrap_resamples,
+        cfg.confidence_level,
+        &mut rng,
+        score::pooled_iqm,
+    )
+    .expect("a method has runs");
+    ScoreSummary {
+        per_seed: p.scores.clone(),
+        mean: MeanSe::of(&p.scores),
+        iqm,
+        profile: score::profile(&p.scores, &profile_levels()),
     }
 }
 
 /// Everything measured for one method (trust warnings go to `warnings`).
 pub(super) fn summarize_method(
+    env: &str,
     p: &Prepared,
     window: usize,
-    threshold: Option<f64>,
+    protocol: &Protocol,
     grid: &[u64],
+    cfg: &StatsConfig,
     warnings: &mut Vec<String>,
 ) -> MethodSummary {
     let runs = &p.runs;
@@ -710,9 +709,9 @@ pub(super) fn summarize_method(
     (
         curves.grid_return_smoothed_mean,
         curves.grid_return_smoothed_se,
+        curves.grid_seeds,
     ) = grid_curve(p, grid);
-    let facts = manifest_facts(p, has_any_trust);
-    let curve_refs: Vec<&StepCurve> = p.curves.iter().collect();
+    let facts = diagnostics::manifest_facts(p, has_any_trust);
     let seeds_where =
         |f: fn(&RunData) -> bool| runs.iter().filter(|r| f(r)).map(|r| r.seed).collect();
     MethodSummary {
@@ -738,12 +737,13 @@ pub(super) fn summarize_method(
                 .collect::<Vec<_>>(),
         ),
         final_trust,
-        episodes_to_threshold: threshold
-            .and_then(|t| stats::first_crossing(&curves.return_smoothed_mean, t)),
-        steps_to_threshold: threshold.and_then(|t| stats::mean_crossing(&curve_refs, t)),
-        seed_steps_to_threshold: threshold
-            .map(|t| p.curves.iter().map(|c| c.crossing(t)).collect())
-            .unwrap_or_default(),
+        time_to_threshold: p.observations.clone(),
+        survival: protocol
+            .threshold
+            .map(|_| survival_summary(p, env, protocol.horizon, cfg)),
+        score: protocol
+            .return_range
+            .map(|_| score_summary(p, env, cfg)),
         q_out_of_range_seeds: seeds_where(RunData::q_out_of_range),
         seeds_without_manifest: seeds_where(|r| r.manifest.is_none()),
         q_max_abs: facts.q_max_abs,
@@ -758,7 +758,7 @@ pub(super) fn summarize_method(
                 .collect::<Vec<_>>(),
         ),
         gate: facts.gate,
-        greedy: greedy_summary(p),
+        greedy: diagnostics::greedy_summary(p),
         curves,
     }
 }

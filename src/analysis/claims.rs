@@ -9,7 +9,7 @@
 //! Q-tables (a method with a Q-table out of range is named in every claim
 //! that involves it), too few seeds, or why it is not measurable.
 
-use super::aggregate::{MethodSummary, Threshold};
+use super::aggregate::{MethodSummary, Protocol};
 use super::compare::Comparison;
 use super::stats::Interval;
 use crate::method::table::{self as methods, MethodInfo, Role, METHODS};
@@ -211,7 +211,7 @@ const FIXED_TRUST_CLAIM: ClaimSpec = ClaimSpec {
 pub(super) fn check_claims(
     methods: &[MethodSummary],
     comparisons: &[Comparison],
-    threshold: &Threshold,
+    protocol: &Protocol,
 ) -> Vec<ClaimCheck> {
     let subjects: Vec<&MethodSummary> = METHODS
         .iter()
@@ -239,7 +239,7 @@ pub(super) fn check_claims(
                     .iter()
                     .find(|c| c.method == subject.method && c.baseline == base)
                     .expect("a claim subject is compared with every method");
-                out.push(check(spec, subject, bm, cmp, threshold));
+                out.push(check(spec, subject, bm, cmp, protocol));
             }
         }
     }
@@ -252,14 +252,14 @@ fn check(
     cadent: &MethodSummary,
     bm: &MethodSummary,
     cmp: &Comparison,
-    threshold: &Threshold,
+    protocol: &Protocol,
 ) -> ClaimCheck {
     let mut notes = Vec::new();
     let (metric, measured) = match spec.metric {
         Metric::FewerSamples => {
-            fewer_samples_notes(cadent, bm, cmp, threshold, &mut notes);
+            fewer_samples_notes(cadent, bm, cmp, protocol, &mut notes);
             (
-                "fewer samples to threshold: 1 − steps_to_threshold(cadent)/steps_to_threshold(baseline)",
+                "fewer samples: 1 − RMST(cadent)/RMST(baseline), the restricted mean steps below the threshold to the horizon",
                 cmp.fewer_samples,
             )
         }
@@ -303,37 +303,33 @@ fn check(
     }
 }
 
-/// Why a steps-to-threshold ratio is undefined or only a bound.
+/// Why the RMST ratio is undefined, and how many seeds reached the threshold.
 fn fewer_samples_notes(
     subject: &MethodSummary,
     bm: &MethodSummary,
     cmp: &Comparison,
-    threshold: &Threshold,
+    protocol: &Protocol,
     notes: &mut Vec<String>,
 ) {
-    if threshold.value.is_none() {
-        notes.push("threshold undefined: no method improved".to_string());
-    } else if cmp.method_censored && cmp.baseline_censored {
-        notes.push("neither method reached the threshold".to_string());
-    } else if cmp.method_censored {
+    if protocol.threshold.is_none() {
+        notes.push("no threshold: steps to threshold is not measured".to_string());
+        return;
+    }
+    let ((a, n), (b, m)) = (cmp.method_reached, cmp.baseline_reached);
+    notes.push(format!(
+        "reached the threshold: {} {a}/{n}, {} {b}/{m}",
+        subject.display, bm.display
+    ));
+    if let Some(r) = &cmp.median_ratio {
         notes.push(format!(
-            "{0} never reached the threshold: the value is a bound ({0}'s total steps)",
-            subject.display
-        ));
-    } else if cmp.baseline_censored {
-        notes.push(format!(
-            "{} never reached the threshold: the value is a bound (its total steps)",
-            bm.display
+            "Kaplan–Meier median ratio {:.2} [{:.2}, {:.2}] (the RMST is truncated at the horizon H = {} steps)",
+            r.estimate, r.low, r.high, protocol.horizon
         ));
     }
-    let n = cmp.resamples;
-    if cmp.resamples_method_censored + cmp.resamples_baseline_censored > 0 {
+    if a == 0 && b == 0 {
         notes.push(format!(
-            "censored resamples of {n}: {} {}, baseline {}, both {} (excluded)",
-            subject.display,
-            cmp.resamples_method_censored,
-            cmp.resamples_baseline_censored,
-            cmp.resamples_both_censored
+            "neither reached the threshold: both RMSTs are the horizon ({} steps)",
+            protocol.horizon
         ));
     }
 }

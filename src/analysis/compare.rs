@@ -1,14 +1,21 @@
 //! Method M against baseline B over bootstrap resamples of the seeds: the
-//! sample-efficiency ratio and the standard transfer metrics (`docs/METHODS.md`
-//! §7; Taylor & Stone 2009).
+//! censored sample-efficiency comparison, the probability of improvement,
+//! and the standard transfer metrics (`docs/METHODS.md` §7; Taylor & Stone
+//! 2009).
 //!
-//! - **Sample-efficiency ratio** of M against B:
-//!   `steps_to_threshold(M) / steps_to_threshold(B)`; `< 1` means M needs fewer
-//!   samples, "fewer samples" = `1 − ratio`. Its 95% interval: the seeds of M
-//!   and of B are resampled with replacement (independently), the mean curves
-//!   and crossings recomputed, and a censored curve counts at its end (the
-//!   number of resamples where M, B or both were censored is reported;
-//!   resamples where both are censored have no ratio and are left out).
+//! - **RMST ratio** of M against B: `RMST_M(H) / RMST_B(H)`, the restricted
+//!   mean steps spent below the threshold up to the environment's horizon `H`
+//!   ([`super::survival`]); `< 1` means M needs fewer samples, "fewer
+//!   samples" = `1 − ratio`. Defined whether or not the runs reached the
+//!   threshold: a run that never did counts `H`.
+//! - **Median ratio**: `median_M / median_B` of the Kaplan–Meier medians,
+//!   where both are defined; its interval is over the resamples where both are
+//!   (their number is in `defined`).
+//! - Both intervals: the seeds of M and of B are resampled with replacement
+//!   (independently), and every resample refits both Kaplan–Meier estimates,
+//!   so censoring is handled inside each resample.
+//! - **Probability of improvement** `P(M > B)` of the normalized scores
+//!   ([`super::score`]), with an interval from the same resamples.
 //! - **Jumpstart** = initial(M) − initial(B), of the greedy return before
 //!   any training when both were evaluated greedily (`learning.eval_every`),
 //!   else of the training return's initial segment; **asymptotic gain** =
@@ -16,14 +23,16 @@
 //!   `1 − final_steps(M) / final_steps(B)`; all with intervals from the same
 //!   resamples. The transfer metrics are reported for every method against
 //!   the reference (`no_transfer`), and every metric for the proposed method
-//!   (`cadent`) against every other method (`pairs`).
+//!   (`cadent`) and its extensions against every other method (`pairs`).
 //! - **Generator.** Each comparison has its own `ChaCha8Rng`, seeded with
 //!   `bootstrap_seed` XOR a 64-bit FNV-1a hash of `env/method/baseline`, so a
 //!   comparison's interval does not depend on which other methods are present,
 //!   nor on the number of threads the comparisons run on (rayon).
 
 use super::aggregate::{Prepared, StatsConfig};
+use super::score;
 use super::stats::{self, fnv1a, Interval};
+use super::survival::KaplanMeier;
 use crate::method::table::{self as methods, Role};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -37,18 +46,17 @@ pub struct Comparison {
     pub baseline: String,
     /// Bootstrap resamples drawn.
     pub resamples: usize,
-    /// `steps_to_threshold(M) / steps_to_threshold(B)`.
-    pub sample_efficiency_ratio: Option<Interval>,
-    /// `1 − ratio`: share of samples M saves.
+    /// `RMST_M(H) / RMST_B(H)` (`None` without a threshold).
+    pub rmst_ratio: Option<Interval>,
+    /// `1 − rmst_ratio`: the share of samples M saves.
     pub fewer_samples: Option<Interval>,
-    /// On the full data: M / B never reached the threshold (the ratio is
-    /// then a bound, not a value).
-    pub method_censored: bool,
-    pub baseline_censored: bool,
-    /// Resamples in which M / B / both never reached the threshold.
-    pub resamples_method_censored: usize,
-    pub resamples_baseline_censored: usize,
-    pub resamples_both_censored: usize,
+    /// `median_M / median_B` where both Kaplan–Meier medians are defined.
+    pub median_ratio: Option<Interval>,
+    /// Seeds of M / of B that reached the threshold, of how many.
+    pub method_reached: (usize, usize),
+    pub baseline_reached: (usize, usize),
+    /// `P(M > B)` of the normalized scores (`None` without a return range).
+    pub probability_of_improvement: Option<Interval>,
     /// `1 − final_steps(M) / final_steps(B)`.
     pub steps_per_episode_reduction: Option<Interval>,
     /// `initial(M) − initial(B)`: of the greedy return before any training
@@ -61,6 +69,16 @@ pub struct Comparison {
     pub jumpstart_greedy: bool,
     /// `final(M) − final(B)`.
     pub asymptotic_gain: Option<Interval>,
+}
+
+impl Comparison {
+    /// `k/n` of M and of B, e.g. `10/10 vs 3/10`.
+    pub fn reached_text(&self) -> String {
+        format!(
+            "{}/{} vs {}/{}",
+            self.method_reached.0, self.method_reached.1, self.baseline_reached.0, self.baseline_reached.1
+        )
+    }
 }
 
 fn mean_of(xs: &[f64], idx: &[usize]) -> f64 {
@@ -99,73 +117,22 @@ pub(super) fn pairs(prepared: &[Prepared]) -> Vec<(&Prepared, &Prepared)> {
 pub(super) fn compare_all(
     env: &str,
     prepared: &[Prepared],
-    threshold: Option<f64>,
+    horizon: u64,
     cfg: &StatsConfig,
 ) -> Vec<Comparison> {
     pairs(prepared)
         .par_iter()
-        .map(|(m, b)| compare(env, m, b, threshold, cfg))
+        .map(|(m, b)| compare(env, m, b, horizon, cfg))
         .collect()
 }
 
-/// The ratio of a comparison on the full data and over the resamples.
-struct RatioStats {
-    /// On the full data: (ratio, method censored, baseline censored).
-    full: Option<(Option<f64>, bool, bool)>,
-    /// Per resample (`None` where undefined).
-    ratios: Vec<Option<f64>>,
-    censored_method: usize,
-    censored_baseline: usize,
-    censored_both: usize,
-}
-
-fn ratio_stats(
-    m: &Prepared,
-    b: &Prepared,
-    threshold: Option<f64>,
-    resamples: &[(Vec<usize>, Vec<usize>)],
-) -> RatioStats {
-    let all_m: Vec<usize> = (0..m.runs.len()).collect();
-    let all_b: Vec<usize> = (0..b.runs.len()).collect();
-    // Per resample: (ratio, method censored, baseline censored).
-    let crossing_ratio = |im: &[usize], ib: &[usize]| -> Option<(Option<f64>, bool, bool)> {
-        let t = threshold?;
-        let cm = stats::mean_crossing(&m.select(im), t)?;
-        let cb = stats::mean_crossing(&b.select(ib), t)?;
-        let ratio = if cm.is_censored() && cb.is_censored() || cb.steps() == 0 {
-            None
-        } else {
-            Some(cm.steps() as f64 / cb.steps() as f64)
-        };
-        Some((ratio, cm.is_censored(), cb.is_censored()))
-    };
-    let mut out = RatioStats {
-        full: crossing_ratio(&all_m, &all_b),
-        ratios: Vec::with_capacity(resamples.len()),
-        censored_method: 0,
-        censored_baseline: 0,
-        censored_both: 0,
-    };
-    for (im, ib) in resamples {
-        match crossing_ratio(im, ib) {
-            Some((r, a, c)) => {
-                out.censored_method += a as usize;
-                out.censored_baseline += c as usize;
-                out.censored_both += (a && c) as usize;
-                out.ratios.push(r);
-            }
-            None => out.ratios.push(None),
-        }
-    }
-    out
-}
-
-/// All metrics of M against B with one shared set of bootstrap resamples.
+/// All metrics of M against B with one shared set of bootstrap resamples;
+/// `horizon` is the environment's `H`.
 pub(super) fn compare(
     env: &str,
     m: &Prepared,
     b: &Prepared,
-    threshold: Option<f64>,
+    horizon: u64,
     cfg: &StatsConfig,
 ) -> Comparison {
     let seed = cfg.bootstrap_seed ^ fnv1a(&format!("{env}/{}/{}", m.name, b.name));
@@ -174,20 +141,33 @@ pub(super) fn compare(
     let resamples = stats::bootstrap_indices(nm, nb, cfg.bootstrap_resamples, &mut rng);
     let all_m: Vec<usize> = (0..nm).collect();
     let all_b: Vec<usize> = (0..nb).collect();
-
-    let r = ratio_stats(m, b, threshold, &resamples);
     let level = cfg.confidence_level;
-    let ratio_est = r.full.and_then(|(r, _, _)| r);
-    let sample_efficiency_ratio =
-        ratio_est.and_then(|e| stats::percentile_interval(e, &r.ratios, level));
-    let fewer: Vec<Option<f64>> = r.ratios.iter().map(|r| r.map(|r| 1.0 - r)).collect();
-    let fewer_samples = ratio_est.and_then(|e| stats::percentile_interval(1.0 - e, &fewer, level));
-
     let interval = |f: PairStatistic| -> Option<Interval> {
         let est = f(&all_m, &all_b)?;
         let values: Vec<Option<f64>> = resamples.iter().map(|(im, ib)| f(im, ib)).collect();
         stats::percentile_interval(est, &values, level)
     };
+    let thresholded = !m.observations.is_empty() && !b.observations.is_empty();
+    let km = |p: &Prepared, idx: &[usize]| KaplanMeier::fit(&p.observations_at(idx));
+    let rmst_ratio = |im: &[usize], ib: &[usize]| -> Option<f64> {
+        let d = km(b, ib).rmst(horizon);
+        (thresholded && d > 0.0).then(|| km(m, im).rmst(horizon) / d)
+    };
+    let median_ratio = |im: &[usize], ib: &[usize]| -> Option<f64> {
+        if !thresholded {
+            return None;
+        }
+        let (x, y) = (km(m, im).median()?, km(b, ib).median()?);
+        (y > 0).then(|| x as f64 / y as f64)
+    };
+    let rmst = interval(&rmst_ratio);
+    let fewer_samples = interval(&|im, ib| rmst_ratio(im, ib).map(|r| 1.0 - r));
+    let scored = !m.scores.is_empty() && !b.scores.is_empty();
+    let probability_of_improvement = interval(&|im, ib| {
+        scored
+            .then(|| score::probability_of_improvement(&m.scores_at(im), &b.scores_at(ib)))
+            .flatten()
+    });
     let steps_per_episode_reduction = interval(&|im, ib| {
         let d = mean_of(&b.final_steps, ib);
         (d > 0.0).then(|| 1.0 - mean_of(&m.final_steps, im) / d)
@@ -199,18 +179,22 @@ pub(super) fn compare(
     };
     let asymptotic_gain =
         interval(&|im, ib| Some(mean_of(&m.final_return, im) - mean_of(&b.final_return, ib)));
-
+    let reached = |p: &Prepared| {
+        (
+            p.observations.iter().filter(|o| o.reached).count(),
+            p.observations.len(),
+        )
+    };
     Comparison {
         method: m.name.clone(),
         baseline: b.name.clone(),
         resamples: resamples.len(),
-        sample_efficiency_ratio,
+        rmst_ratio: rmst,
         fewer_samples,
-        method_censored: r.full.is_some_and(|(_, a, _)| a),
-        baseline_censored: r.full.is_some_and(|(_, _, c)| c),
-        resamples_method_censored: r.censored_method,
-        resamples_baseline_censored: r.censored_baseline,
-        resamples_both_censored: r.censored_both,
+        median_ratio: interval(&median_ratio),
+        method_reached: reached(m),
+        baseline_reached: reached(b),
+        probability_of_improvement,
         steps_per_episode_reduction,
         jumpstart,
         jumpstart_greedy: greedy.is_some(),

@@ -5,12 +5,17 @@
 //! [`crate::plot`], and writing a whole report is
 //! [`crate::orchestrate::report`].
 
+pub mod across;
 pub mod aggregate;
 pub mod claims;
 pub mod compare;
+pub mod diagnostics;
 pub mod report;
 pub mod results;
+pub mod protocol;
 pub mod stats;
+pub mod score;
+pub mod survival;
 pub mod summary;
 pub mod synthetic;
 

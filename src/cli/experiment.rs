@@ -94,6 +94,14 @@ pub struct PlotArgs {
     /// Write summaries only, no figures.
     #[arg(long)]
     pub no_figures: bool,
+    /// Use this threshold (a return that means "solved") in place of the
+    /// environment file's `[evaluation] threshold`, for every environment.
+    #[arg(long, value_parser = super::options::finite_f64)]
+    pub threshold: Option<f64>,
+    /// Use this return range for the normalized score in place of the file's
+    /// `[evaluation] return_min`, `return_max`: `MIN,MAX`.
+    #[arg(long, value_name = "MIN,MAX", value_delimiter = ',', num_args = 2, value_parser = super::options::finite_f64)]
+    pub return_range: Option<Vec<f64>>,
 }
 
 /// Layout pictures of both variants in `DIR/<env>/figures/`.
@@ -112,10 +120,11 @@ fn write_layouts(cfg: &EnvConfig, layout: &Layout) -> Result<()> {
 }
 
 fn report(dir: &Path, figures: bool) -> Result<()> {
-    let opts = crate::orchestrate::report::ReportOptions {
-        figures,
-        ..Default::default()
-    };
+    report_with(dir, figures, crate::analysis::StatsConfig::default())
+}
+
+fn report_with(dir: &Path, figures: bool, stats: crate::analysis::StatsConfig) -> Result<()> {
+    let opts = crate::orchestrate::report::ReportOptions { figures, stats };
     let r =
         crate::orchestrate::report::write_report_with(dir, &opts).context("writing the report")?;
     println!(
@@ -312,7 +321,22 @@ pub fn plot(a: PlotArgs) -> Result<()> {
             a.dir.display()
         )));
     }
-    report(&a.dir, !a.no_figures)
+    let range = match a.return_range.as_deref() {
+        Some([lo, hi]) if lo < hi => Some((*lo, *hi)),
+        Some(r) => {
+            return Err(input_error(format!(
+                "--return-range {}: needs MIN,MAX with MIN < MAX",
+                r.iter().map(f64::to_string).collect::<Vec<_>>().join(",")
+            )))
+        }
+        None => None,
+    };
+    let stats = crate::analysis::StatsConfig {
+        threshold: a.threshold,
+        return_range: range,
+        ..Default::default()
+    };
+    report_with(&a.dir, !a.no_figures, stats)
 }
 
 pub fn merge(a: MergeArgs) -> Result<()> {

@@ -221,6 +221,15 @@ where
     }
 }
 
+/// A finite number (NaN and ±∞ are refused).
+pub fn finite_f64(s: &str) -> std::result::Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        Ok(v) => Err(format!("{v} is not a finite number")),
+        Err(e) => Err(e.to_string()),
+    }
+}
+
 /// `--seeds`: 1 to 10000, so the evaluation seeds `0..N` never reach the
 /// tuning seeds `10000..` of `cadent tune`.
 fn seed_count(s: &str) -> std::result::Result<u64, String> {

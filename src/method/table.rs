@@ -162,6 +162,12 @@ impl MethodInfo {
     pub fn is_comparison_baseline(&self) -> bool {
         matches!(self.role, Role::Reference | Role::Baseline)
     }
+
+    /// On the transfer side of the headline comparison: the proposed method,
+    /// its extensions and the mapped transfer methods of this project.
+    pub fn is_transfer_candidate(&self) -> bool {
+        matches!(self.role, Role::Proposed | Role::Extension | Role::Mapped)
+    }
 }
 
 /// Declares [`Method`], [`METHODS`] and `for_each_method!` from one list, so

@@ -7,6 +7,7 @@
 //! DIR/<env>/figures/*.svg, *.png      the figures of crate::plot::figures
 //! DIR/<env>/figures/dfa.dot, dfa.svg, dfa.png   the task automaton (drawn by crate::plot::dfa)
 //! DIR/figures/*.svg, *.png            with two or more environments: one panel per environment
+//! DIR/across.json                     with two or more environments: scores across them (analysis::across)
 //! ```
 //!
 //! The statistics and the text of `summary.md` are [`crate::analysis`], the
@@ -82,7 +83,16 @@ pub fn write_report_with(dir: &Path, opts: &ReportOptions) -> Result<Report> {
         .iter()
         .map(|d| d.as_ref().map(DfaFigures::status))
         .collect();
-    let md = markdown(&report.summaries, &dfa, opts.figures);
+    let across = crate::analysis::across::across(&report.summaries, &opts.stats);
+    if let Some(a) = &across {
+        let path = dir.join("across.json");
+        let mut json = serde_json::to_string_pretty(a)
+            .map_err(|e| Error::Other(format!("serializing the scores across environments: {e}")))?;
+        json.push('\n');
+        atomic_write(&path, json.as_bytes())?;
+        report.files.push(path);
+    }
+    let md = markdown(&report.summaries, across.as_ref(), &dfa, opts.figures);
     atomic_write(&md_path, md.as_bytes())?;
     report.files.push(md_path);
     Ok(report)

@@ -447,26 +447,31 @@ impl Gain {
 pub struct CellPoint {
     pub method: Method,
     pub gain: Gain,
-    /// Steps to threshold, method / reference, with its 95% interval.
-    pub steps_ratio: Option<Interval>,
-    /// The method / the reference never reached the threshold (the ratio is a bound).
-    pub method_censored: bool,
-    pub reference_censored: bool,
+    /// Restricted mean steps below the threshold to the cell's horizon,
+    /// method / reference (RMST ratio), with its 95% interval.
+    pub rmst_ratio: Option<Interval>,
+    /// Seeds of the method / of the reference that reached the threshold, of how many.
+    pub method_reached: (usize, usize),
+    pub reference_reached: (usize, usize),
     /// Success rate over the last 10% of episodes, mean ± SE over seeds.
     pub final_success: MeanSe,
 }
 
 impl CellPoint {
-    /// The steps ratio as `est [low, high]`, `≥` / `≤` marking a bound
-    /// (the method / the reference never reached the threshold), `—` if none.
+    /// The RMST ratio as `est [low, high]` with the seeds that reached the
+    /// threshold (`k/n vs k/n`), `—` if none.
     pub fn ratio_text(&self) -> String {
-        self.steps_ratio.as_ref().map_or("—".into(), |i| {
-            let b = match (self.method_censored, self.reference_censored) {
-                (true, false) => "≥",
-                (false, true) => "≤",
-                _ => "",
-            };
-            format!("{b}{:.2} [{:.2}, {:.2}]", i.estimate, i.low, i.high)
+        self.rmst_ratio.as_ref().map_or("—".into(), |i| {
+            format!(
+                "{:.2} [{:.2}, {:.2}] ({}/{} vs {}/{})",
+                i.estimate,
+                i.low,
+                i.high,
+                self.method_reached.0,
+                self.method_reached.1,
+                self.reference_reached.0,
+                self.reference_reached.1
+            )
         })
     }
 }
@@ -522,7 +527,7 @@ pub fn report_from_disk(layout: &Layout, plan: &StudyPlan) -> Result<StudyReport
     for c in &plan.cells {
         let l = plan.cell_layout(layout, c);
         let mut env = load_env(&l.env_dir(&plan.env))?;
-        // Only the study's methods: the threshold is over them.
+        // Only the study's methods (the horizon is over their runs).
         let names: Vec<&str> = plan.methods.iter().map(|m| m.name()).collect();
         env.methods.retain(|k, _| names.contains(&k.as_str()));
         for m in &plan.methods {
@@ -564,9 +569,9 @@ pub fn report_from_disk(layout: &Layout, plan: &StudyPlan) -> Result<StudyReport
             points.push(CellPoint {
                 method: m,
                 gain: gain(per_seed, &format!("{}/{}/{}", plan.env, c.label, m), &cfg),
-                steps_ratio: cmp.and_then(|c| c.sample_efficiency_ratio),
-                method_censored: cmp.is_some_and(|c| c.method_censored),
-                reference_censored: cmp.is_some_and(|c| c.baseline_censored),
+                rmst_ratio: cmp.and_then(|c| c.rmst_ratio),
+                method_reached: cmp.map_or((0, 0), |c| c.method_reached),
+                reference_reached: cmp.map_or((0, 0), |c| c.baseline_reached),
                 final_success: ms.final_success,
             });
         }

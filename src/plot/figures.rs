@@ -5,7 +5,8 @@
 //! |---|---|
 //! | `reward_per_episode` | smoothed extrinsic return per episode, every method except the ablations, with the threshold |
 //! | `steps_per_episode` | smoothed steps per episode, same methods |
-//! | `reward_per_cumulative_steps` | smoothed return against cumulative environment steps, same methods, with the threshold |
+//! | `reward_per_cumulative_steps` | smoothed return against cumulative environment steps, same methods, with the threshold; each line is the mean over the seeds still running, so it goes on past the shortest seed |
+//! | `survival`, `profile` | time to threshold (Kaplan–Meier) and performance profiles ([`super::verdicts`]) |
 //! | `ablation` | CADENT and its three ablations: the three panels above, stacked |
 //! | `trust_per_episode` | smoothed mean trust ω per episode, methods that log it |
 //! | `trust_by_td_error` | mean trust ω (± SE over seeds) in half-decade bins of the TD error `\|δ\|`, gated methods: where the gate locks (docs/METHODS.md §8) |
@@ -124,7 +125,7 @@ fn method_series(m: &MethodSummary, points: Vec<(f64, f64, f64)>) -> Option<Seri
 }
 
 fn panel(summary: &EnvSummary, methods: &[&MethodSummary], q: Quantity, title: &str) -> Panel {
-    let hlines = match (q, summary.threshold.value) {
+    let hlines = match (q, summary.protocol.threshold) {
         (
             Quantity::RewardPerEpisode
             | Quantity::RewardPerCumulativeSteps
@@ -132,11 +133,7 @@ fn panel(summary: &EnvSummary, methods: &[&MethodSummary], q: Quantity, title: &
             Some(t),
         ) => {
             vec![HLine {
-                label: format!(
-                    "threshold {:.0}% = {}",
-                    summary.threshold.fraction * 100.0,
-                    super::style::tick_label(t)
-                ),
+                label: format!("threshold {}", super::style::tick_label(t)),
                 y: t,
                 color: THRESHOLD_COLOR,
             }]
@@ -245,6 +242,8 @@ pub fn env_figures(summary: &EnvSummary) -> Vec<(String, Figure)> {
         &gated,
         Quantity::TrustPerEpisode,
     ));
+    out.extend(super::verdicts::survival_figure(summary));
+    out.extend(super::verdicts::profile_figure(summary));
     out.extend(trust_by_td_error(summary));
     let greedy: Vec<&MethodSummary> = main
         .iter()

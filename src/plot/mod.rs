@@ -16,6 +16,7 @@ pub mod figures;
 pub mod heatmap;
 pub mod render;
 pub mod style;
+pub mod verdicts;
 
 pub use chart::{Figure, HLine, Panel, Series};
 pub use figures::{env_figures, suite_figures, write_env_figures, write_figures};
