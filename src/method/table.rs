@@ -8,92 +8,20 @@
 //! experiment, the figures and the paper's claims all read this table; the
 //! update rule of each method is its arm in [`crate::learn::update`].
 //!
-//! Adding a method: one row here (the enum variant is generated from it) and
-//! one arm in `Learner::update`.
+//! Every row starts from [`DEFAULT`] (`..DEFAULT`) and writes only what
+//! differs from it: its name, legend, role, colour and description, and the
+//! teacher terms, gate, table and search it has. A new field of
+//! [`MethodInfo`] gets its usual value in `DEFAULT` and is written only in
+//! the rows that differ.
+//!
+//! Adding a method made of the existing kinds of term (an automaton term, the
+//! policy term, a use of χ, counterfactual experience, a gate): one row here
+//! (the enum variant is generated from it) and its variant in one arm of the
+//! `match` in `Learner::update_as` ([`crate::learn::update`]; the match is
+//! exhaustive, so a missing arm does not compile).
 
+pub use super::kinds::{Ablates, AutomatonTerm, Gate, Role, Tactics};
 use serde::{Deserialize, Serialize};
-
-/// What a method is in the paper's comparison (§5 "Baselines", "Ablation Study").
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Role {
-    /// Learning from scratch: the reference of the transfer metrics
-    /// (jumpstart, asymptotic gain, steps per episode).
-    Reference,
-    /// A transfer baseline CADENT is compared against.
-    Baseline,
-    /// The method the paper's claims are about.
-    Proposed,
-    /// One of CADENT's ablations: the method with one component removed.
-    Ablation(Ablates),
-    /// A method beyond the paper whose results the paper's claims are also
-    /// checked for, beside the proposed method's.
-    Extension,
-    /// A transfer method that reads the teacher's Q-table through the
-    /// inter-task mapping χ (value or policy reuse, a state potential, the
-    /// state-mapped policy prior): compared with the reference, and in the
-    /// strongest-baseline table, but not a subject of the paper's claims.
-    Mapped,
-}
-
-/// The component an ablation removes from CADENT.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Ablates {
-    /// The trust gate (ω fixed).
-    Gate,
-    /// The automaton reward r_AD (λ_AD = 0).
-    AutomatonTerm,
-    /// The policy term g_PD (λ_PD = 0).
-    PolicyTerm,
-}
-
-/// How a method uses the teacher's automaton knowledge `Q_AD(q, q')`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum AutomatonTerm {
-    /// Not at all.
-    None,
-    /// As an intrinsic reward `r_AD = λ_AD·Q_AD(q, q')` on automaton progress (eq. 5).
-    Reward,
-    /// Blended into the TD target with a decaying weight `w0·ρ^n` (original AD).
-    Blend,
-    /// As a potential `Φ(q)` for policy-invariant shaping
-    /// `λ_AD(γΦ(q') − Φ(q))` (Ng, Harada & Russell 1999).
-    Potential,
-}
-
-/// The trust gate of a method.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Gate {
-    /// No gate: the student's TD error always applies (ω ≡ 1 in traces).
-    None,
-    /// `ω = σ(−k(V − θ))` from the volatility `V` of the TD errors (eqs. 7–8).
-    Volatility,
-    /// `ω ≡ fixed_trust` (the "No Trust Gate" ablation); `V` is still tracked.
-    Fixed,
-    /// A trust in the teacher, `ω_T(s,q) = σ(−k(U(s,q) − θ))`, from `U`, the
-    /// running size of the teacher's own Bellman residual on the student's
-    /// transitions (`potential_gated`): it measures the teacher, not the student.
-    Teacher,
-}
-
-/// How a method uses the teacher's Q-table through the inter-task mapping
-/// χ (target state → source state, [`crate::mapping`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Tactics {
-    /// Not at all.
-    None,
-    /// The student's table starts at `β·Q_T(χ(s), q, a)` (value-function
-    /// transfer, Taylor, Stone & Liu 2007).
-    ValuePrior,
-    /// With probability `ψ·υ^episode` the student takes the teacher's greedy
-    /// action at `χ(s)` (π-reuse, Fernández & Veloso 2006).
-    Reuse,
-    /// Potential-based shaping with the state potential
-    /// `Φ(s,q) = max_a Q_T(χ(s),q,a)` (Ng, Harada & Russell 1999).
-    Potential,
-    /// The policy term reads `π_T(a | χ(s), q) = softmax(Q_T(χ(s),q,·)/τ)`
-    /// in place of `π_T(a | q)`.
-    Policy,
-}
 
 /// One row of the method table.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -164,6 +92,28 @@ impl MethodInfo {
     }
 }
 
+/// The values a row takes unless it says otherwise: learning from scratch
+/// with no teacher term, no χ, no counterfactual experience, no gate and
+/// no hyperparameter table, in the default experiment. `name`, `display`,
+/// `color` and `describe` are placeholders every row replaces (a test
+/// checks it).
+pub const DEFAULT: MethodInfo = MethodInfo {
+    name: "",
+    display: "",
+    role: Role::Baseline,
+    automaton: AutomatonTerm::None,
+    policy: false,
+    tactics: Tactics::None,
+    counterfactual: false,
+    gate: Gate::None,
+    td_gated: false,
+    table: None,
+    search: &[],
+    experiment: true,
+    color: (255, 255, 255),
+    describe: "",
+};
+
 /// Declares [`Method`], [`METHODS`] and `for_each_method!` from one list, so
 /// the enum, the table and code generated per method cannot disagree.
 macro_rules! method_table {
@@ -204,17 +154,9 @@ method_table! {
         name: "no_transfer",
         display: "No Transfer",
         role: Role::Reference,
-        automaton: AutomatonTerm::None,
-        policy: false,
-        tactics: Tactics::None,
-        counterfactual: false,
-        gate: Gate::None,
-        td_gated: false,
-        table: None,
-        search: &[],
-        experiment: true,
         color: (127, 127, 127),
         describe: "Q-learning from scratch (No Transfer baseline)",
+        ..DEFAULT
     },
     /// Q-learning with the automaton reward (eq. 5).
     Ad => MethodInfo {
@@ -222,16 +164,11 @@ method_table! {
         display: "AD",
         role: Role::Baseline,
         automaton: AutomatonTerm::Reward,
-        policy: false,
-        tactics: Tactics::None,
-        counterfactual: false,
-        gate: Gate::None,
-        td_gated: false,
         table: Some("ad"),
         search: &["lambda_ad"],
-        experiment: true,
         color: (31, 119, 180),
         describe: "Q-learning with intrinsic reward λ_AD·Q_AD(q,q') on automaton progress (AD baseline)",
+        ..DEFAULT
     },
     /// Original Automaton Distillation (blended target).
     AdBlend => MethodInfo {
@@ -239,16 +176,11 @@ method_table! {
         display: "AD (blended target)",
         role: Role::Baseline,
         automaton: AutomatonTerm::Blend,
-        policy: false,
-        tactics: Tactics::None,
-        counterfactual: false,
-        gate: Gate::None,
-        td_gated: false,
         table: Some("ad_blend"),
         search: &["w0", "rho"],
-        experiment: true,
         color: (23, 190, 207),
         describe: "original Automaton Distillation: target blends Q_AD with weight w0·ρ^n",
+        ..DEFAULT
     },
     /// Potential-based automaton shaping.
     AdPotential => MethodInfo {
@@ -256,50 +188,33 @@ method_table! {
         display: "AD (potential shaping)",
         role: Role::Baseline,
         automaton: AutomatonTerm::Potential,
-        policy: false,
-        tactics: Tactics::None,
-        counterfactual: false,
-        gate: Gate::None,
-        td_gated: false,
         table: Some("ad_potential"),
         search: &["lambda_ad"],
-        experiment: true,
         color: (188, 189, 34),
         describe: "Q-learning with potential-based shaping λ_AD(γΦ(q') − Φ(q)), Φ from the teacher's greedy values (policy-invariant)",
+        ..DEFAULT
     },
     /// Q-learning plus the policy term (eq. 6).
     Pd => MethodInfo {
         name: "pd",
         display: "PD",
         role: Role::Baseline,
-        automaton: AutomatonTerm::None,
         policy: true,
-        tactics: Tactics::None,
-        counterfactual: false,
-        gate: Gate::None,
-        td_gated: false,
         table: Some("pd"),
         search: &["lambda_pd"],
-        experiment: true,
         color: (44, 160, 44),
         describe: "Q-learning plus λ_PD(π_T(a|q) − π_S(a|s)) (Policy Distillation baseline)",
+        ..DEFAULT
     },
     /// Counterfactual experience on the product MDP (CRM, Toro Icarte et al. 2022).
     Crm => MethodInfo {
         name: "crm",
         display: "CRM (counterfactual)",
         role: Role::Baseline,
-        automaton: AutomatonTerm::None,
-        policy: false,
-        tactics: Tactics::None,
         counterfactual: true,
-        gate: Gate::None,
-        td_gated: false,
-        table: None,
-        search: &[],
-        experiment: true,
         color: (82, 84, 163),
         describe: "no teacher: every real transition also updates Q(s, q~, a) for every other non-terminal automaton state q~ (counterfactual experiences, CRM)",
+        ..DEFAULT
     },
     /// Algorithm 1 (eqs. 7–10).
     Cadent => MethodInfo {
@@ -308,15 +223,13 @@ method_table! {
         role: Role::Proposed,
         automaton: AutomatonTerm::Reward,
         policy: true,
-        tactics: Tactics::None,
-        counterfactual: false,
         gate: Gate::Volatility,
         td_gated: true,
         table: Some("cadent"),
         search: &["lambda_ad", "lambda_pd", "k", "theta", "eta", "v_init"],
-        experiment: true,
         color: (214, 39, 40),
         describe: "CADENT, Algorithm 1: trust-gated mix of TD error and teacher guidance",
+        ..DEFAULT
     },
     /// CADENT with the TD error always applied; the gate scales the teacher only.
     CadentAdditive => MethodInfo {
@@ -325,95 +238,69 @@ method_table! {
         role: Role::Extension,
         automaton: AutomatonTerm::Reward,
         policy: true,
-        tactics: Tactics::None,
-        counterfactual: false,
         gate: Gate::Volatility,
-        td_gated: false,
         table: Some("cadent_additive"),
         search: &["lambda_ad", "lambda_pd", "k", "theta", "eta", "v_init"],
-        experiment: true,
         color: (227, 119, 194),
         describe: "CADENT whose gate scales only the teacher's term: ΔQ = δ + (1−ω)(r_AD + g_PD) (cannot lock)",
+        ..DEFAULT
     },
     /// Value-function transfer through the inter-task mapping.
     QReuse => MethodInfo {
         name: "q_reuse",
         display: "Q reuse (mapped)",
         role: Role::Mapped,
-        automaton: AutomatonTerm::None,
-        policy: false,
         tactics: Tactics::ValuePrior,
-        counterfactual: false,
-        gate: Gate::None,
-        td_gated: false,
         table: Some("q_reuse"),
         search: &["beta"],
-        experiment: true,
         color: (152, 223, 138),
         describe: "value-function transfer: Q starts at β·Q_T(χ(s), q, a), then Q-learning",
+        ..DEFAULT
     },
     /// π-reuse through the inter-task mapping.
     PolicyReuse => MethodInfo {
         name: "policy_reuse",
         display: "π-reuse (mapped)",
         role: Role::Mapped,
-        automaton: AutomatonTerm::None,
-        policy: false,
         tactics: Tactics::Reuse,
-        counterfactual: false,
-        gate: Gate::None,
-        td_gated: false,
         table: Some("policy_reuse"),
         search: &["psi", "upsilon"],
-        experiment: true,
         color: (196, 156, 148),
         describe: "π-reuse: with probability ψ·υ^episode act greedily on Q_T(χ(s), q, ·), else ε-greedy; Q-learning",
+        ..DEFAULT
     },
     /// Shaping with the teacher's state potential through the mapping.
     PotentialMapped => MethodInfo {
         name: "potential_mapped",
         display: "State potential (mapped)",
         role: Role::Mapped,
-        automaton: AutomatonTerm::None,
-        policy: false,
         tactics: Tactics::Potential,
-        counterfactual: false,
-        gate: Gate::None,
-        td_gated: false,
         table: Some("potential_mapped"),
         search: &["lambda_phi"],
-        experiment: true,
         color: (219, 219, 141),
         describe: "potential-based shaping λ_Φ(γΦ(s',q') − Φ(s,q)), Φ(s,q) = max_a Q_T(χ(s),q,a) (policy-invariant)",
+        ..DEFAULT
     },
     /// The state potential gated by a trust in the teacher.
     PotentialGated => MethodInfo {
         name: "potential_gated",
         display: "State potential, teacher-gated",
         role: Role::Mapped,
-        automaton: AutomatonTerm::None,
-        policy: false,
         tactics: Tactics::Potential,
-        counterfactual: false,
         gate: Gate::Teacher,
-        td_gated: false,
         table: Some("potential_gated"),
         search: &["lambda_phi", "k", "theta", "eta"],
-        experiment: true,
         color: (0, 0, 0),
         describe: "potential_mapped with the shaping at (s,q) scaled by ω_T = σ(−k(U − θ)), U = EMA of the teacher's Bellman residual on the student's transitions",
+        ..DEFAULT
     },
     /// PD with the state-mapped teacher policy.
     PdMapped => MethodInfo {
         name: "pd_mapped",
         display: "PD (mapped)",
         role: Role::Mapped,
-        automaton: AutomatonTerm::None,
         policy: true,
         tactics: Tactics::Policy,
-        counterfactual: false,
-        gate: Gate::None,
-        td_gated: false,
         table: Some("pd_mapped"),
         search: &["lambda_pd"],
         // Not in the default experiment (its time budget): the mapped policy
@@ -423,6 +310,7 @@ method_table! {
         experiment: false,
         color: (0, 100, 0),
         describe: "pd with π_T(a | χ(s), q) = softmax(Q_T(χ(s),q,·)/τ) in place of π_T(a | q)",
+        ..DEFAULT
     },
     /// Algorithm 1 with the state-mapped teacher policy.
     CadentMapped => MethodInfo {
@@ -432,14 +320,13 @@ method_table! {
         automaton: AutomatonTerm::Reward,
         policy: true,
         tactics: Tactics::Policy,
-        counterfactual: false,
         gate: Gate::Volatility,
         td_gated: true,
         table: Some("cadent_mapped"),
         search: &["lambda_ad", "lambda_pd", "k", "theta", "eta", "v_init"],
-        experiment: true,
         color: (140, 0, 0),
         describe: "cadent (Algorithm 1) with the state-mapped policy π_T(a | χ(s), q): the gate given advice that can be right or wrong",
+        ..DEFAULT
     },
     /// cadent_additive with the state-mapped teacher policy.
     CadentAdditiveMapped => MethodInfo {
@@ -449,14 +336,12 @@ method_table! {
         automaton: AutomatonTerm::Reward,
         policy: true,
         tactics: Tactics::Policy,
-        counterfactual: false,
         gate: Gate::Volatility,
-        td_gated: false,
         table: Some("cadent_additive_mapped"),
         search: &["lambda_ad", "lambda_pd", "k", "theta", "eta", "v_init"],
-        experiment: true,
         color: (170, 60, 140),
         describe: "cadent_additive with the state-mapped policy π_T(a | χ(s), q)",
+        ..DEFAULT
     },
     /// Ablation "No Trust Gate".
     CadentFixedTrust => MethodInfo {
@@ -465,15 +350,13 @@ method_table! {
         role: Role::Ablation(Ablates::Gate),
         automaton: AutomatonTerm::Reward,
         policy: true,
-        tactics: Tactics::None,
-        counterfactual: false,
         gate: Gate::Fixed,
         td_gated: true,
         table: Some("cadent"),
-        search: &[],
         experiment: false,
         color: (255, 127, 14),
         describe: "ablation: CADENT with fixed trust ω = 0.5 (No Trust Gate)",
+        ..DEFAULT
     },
     /// Ablation "AD Only".
     CadentAdOnly => MethodInfo {
@@ -481,33 +364,27 @@ method_table! {
         display: "AD Only",
         role: Role::Ablation(Ablates::PolicyTerm),
         automaton: AutomatonTerm::Reward,
-        policy: false,
-        tactics: Tactics::None,
-        counterfactual: false,
         gate: Gate::Volatility,
         td_gated: true,
         table: Some("cadent"),
-        search: &[],
         experiment: false,
         color: (148, 103, 189),
         describe: "ablation: CADENT with λ_PD = 0 (AD Only)",
+        ..DEFAULT
     },
     /// Ablation "PD Only".
     CadentPdOnly => MethodInfo {
         name: "cadent_pd_only",
         display: "PD Only",
         role: Role::Ablation(Ablates::AutomatonTerm),
-        automaton: AutomatonTerm::None,
         policy: true,
-        tactics: Tactics::None,
-        counterfactual: false,
         gate: Gate::Volatility,
         td_gated: true,
         table: Some("cadent"),
-        search: &[],
         experiment: false,
         color: (140, 86, 75),
         describe: "ablation: CADENT with λ_AD = 0 (PD Only)",
+        ..DEFAULT
     },
 }
 
@@ -667,6 +544,23 @@ mod tests {
             assert_eq!(m as usize, i);
             assert_eq!(Method::from_name(m.name()), Some(m));
         }
+        for m in METHODS {
+            assert!(
+                !m.name.is_empty() && !m.display.is_empty() && !m.describe.is_empty(),
+                "{:?}: every row names, labels and describes its method",
+                m.name
+            );
+            assert_ne!(
+                m.color, DEFAULT.color,
+                "{}: every row has its colour",
+                m.name
+            );
+            assert!(
+                METHODS.iter().filter(|o| o.color == m.color).count() == 1,
+                "{}: colours are distinct",
+                m.name
+            );
+        }
         let mut names = names();
         names.sort();
         names.dedup();
@@ -684,14 +578,8 @@ mod tests {
             .map(|m| m.name)
             .collect();
         assert_eq!(
-            td_gated,
-            [
-                "cadent",
-                "cadent_mapped",
-                "cadent_fixed_trust",
-                "cadent_ad_only",
-                "cadent_pd_only"
-            ]
+            td_gated.join(" "),
+            "cadent cadent_mapped cadent_fixed_trust cadent_ad_only cadent_pd_only"
         );
         for m in METHODS {
             assert_eq!(
@@ -737,46 +625,17 @@ mod tests {
     #[test]
     fn derived_sets() {
         use Method::*;
+        let names_of = |v: &[Method]| v.iter().map(|m| m.name()).collect::<Vec<_>>();
         assert_eq!(
-            Method::tuned(),
-            [
-                Ad,
-                AdBlend,
-                AdPotential,
-                Pd,
-                Cadent,
-                CadentAdditive,
-                QReuse,
-                PolicyReuse,
-                PotentialMapped,
-                PotentialGated,
-                PdMapped,
-                CadentMapped,
-                CadentAdditiveMapped
-            ]
+            names_of(&Method::tuned()).join(" "),
+            "ad ad_blend ad_potential pd cadent cadent_additive q_reuse policy_reuse potential_mapped potential_gated pd_mapped cadent_mapped cadent_additive_mapped"
         );
+        // Every tuned method has a table of its own, named after it.
+        assert_eq!(tables(), names_of(&Method::tuned()));
         assert!(!Crm.needs_teacher(), "CRM learns without a teacher");
         assert_eq!(
             Method::ablation_set(),
             [Cadent, CadentFixedTrust, CadentAdOnly, CadentPdOnly]
-        );
-        assert_eq!(
-            tables(),
-            [
-                "ad",
-                "ad_blend",
-                "ad_potential",
-                "pd",
-                "cadent",
-                "cadent_additive",
-                "q_reuse",
-                "policy_reuse",
-                "potential_mapped",
-                "potential_gated",
-                "pd_mapped",
-                "cadent_mapped",
-                "cadent_additive_mapped"
-            ]
         );
     }
 }
