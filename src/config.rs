@@ -263,7 +263,9 @@ impl EnvConfig {
 
     /// The file's `[evaluation]` with its defaults filled in.
     pub fn evaluation(&self) -> ResolvedEvaluation {
-        self.file.evaluation.resolve(&evaluation_defaults(&self.file))
+        self.file
+            .evaluation
+            .resolve(&evaluation_defaults(&self.file))
     }
 
     /// What the environment's parser sees of this configuration.

@@ -394,9 +394,14 @@ fn trace_replays_to_the_same_q_table() {
                 let shaped = r.r + r.r_ad + h.gamma * max_next - r.q_before;
                 assert_eq!(r.td_error, shaped, "{m}: shaped td_error");
                 assert_eq!(r.delta_q, r.td_error, "{m}: delta_q");
-            } else if m == Method::PotentialMapped || m == Method::PotentialGated {
+            } else if matches!(
+                m,
+                Method::PotentialMapped | Method::PotentialGated | Method::ShapingGated
+            ) {
                 // Φ(s,q) = max_a Q_T(χ(s),q,a), logged; the shaping λ_Φ(γΦ' − Φ),
-                // scaled by ω_T = σ(−k(U − θ)) for potential_gated.
+                // its difference scaled by ω_T = σ(−k(U − θ)) for
+                // shaping_gated; with the gated potential Φ̃ = ω_T·Φ for
+                // potential_gated (ω_T(s,q) before U's update, ω_T(s',q') after).
                 assert_eq!(r.phi, Some(mapped.potential(r.s, r.q)), "{m}: phi");
                 let next = if r.terminated {
                     0.0
@@ -404,18 +409,39 @@ fn trace_replays_to_the_same_q_table() {
                     mapped.potential(r.s_next, r.q_next)
                 };
                 assert_eq!(r.phi_next, Some(next), "{m}: phi_next");
-                let step = h.gamma * next - mapped.potential(r.s, r.q);
-                let w = if m == Method::PotentialGated {
-                    let i = r.s * d.n_states() + r.q;
+                let p = mapped.potential(r.s, r.q);
+                let step = h.gamma * next - p;
+                let gate = |u: f64| 1.0 / (1.0 + (h.transfer.k * (u - h.transfer.theta)).exp());
+                let i = r.s * d.n_states() + r.q;
+                let before = residual[i];
+                if m != Method::PotentialMapped {
                     residual[i] =
                         (1.0 - h.transfer.eta) * residual[i] + h.transfer.eta * (r.r + step).abs();
                     assert_eq!(r.teacher_residual, Some(residual[i]), "{m}: U");
-                    1.0 / (1.0 + (h.transfer.k * (residual[i] - h.transfer.theta)).exp())
+                }
+                if m == Method::PotentialGated {
+                    let w = gate(before);
+                    let w_next = if r.terminated {
+                        0.0
+                    } else {
+                        gate(residual[r.s_next * d.n_states() + r.q_next])
+                    };
+                    assert_eq!(r.trust, w, "{m}: trust");
+                    assert_eq!(r.trust_next, Some(w_next), "{m}: trust at s'");
+                    assert_eq!(
+                        r.r_ad,
+                        h.transfer.lambda_phi * (h.gamma * w_next * next - w * p),
+                        "{m}: shaping"
+                    );
                 } else {
-                    1.0
-                };
-                assert_eq!(r.trust, w, "{m}: trust");
-                assert_eq!(r.r_ad, w * (h.transfer.lambda_phi * step), "{m}: shaping");
+                    let w = if m == Method::ShapingGated {
+                        gate(residual[i])
+                    } else {
+                        1.0
+                    };
+                    assert_eq!(r.trust, w, "{m}: trust");
+                    assert_eq!(r.r_ad, w * (h.transfer.lambda_phi * step), "{m}: shaping");
+                }
                 let shaped = r.r + r.r_ad + h.gamma * max_next - r.q_before;
                 assert_eq!(r.td_error, shaped, "{m}: shaped td_error");
             } else if matches!(

@@ -179,7 +179,7 @@ fn envs_prints_the_mapping_and_bad_entries_exit_2_naming_them() {
 #[test]
 fn mapped_traces_replay_from_the_teacher_and_the_mapping() {
     let d = tempfile::tempdir().unwrap();
-    let methods = "q_reuse,policy_reuse,potential_mapped,potential_gated,pd_mapped,cadent_mapped,cadent_additive_mapped,crm";
+    let methods = "q_reuse,policy_reuse,potential_mapped,potential_gated,shaping_gated,pd_mapped,cadent_mapped,cadent_additive_mapped,crm";
     cadent(d.path())
         .args(["run", "dungeon_quest", "--method", methods])
         .args([
@@ -211,7 +211,7 @@ fn mapped_traces_replay_from_the_teacher_and_the_mapping() {
             .or_default()
             .push(r);
     }
-    assert_eq!(by_method.len(), 8, "{:?}", by_method.keys());
+    assert_eq!(by_method.len(), 9, "{:?}", by_method.keys());
     for (name, records) in &by_method {
         let m = cadent::learn::Method::from_name(name).unwrap();
         let x = cfg.file.transfer.for_method(m);
@@ -252,7 +252,7 @@ fn mapped_traces_replay_from_the_teacher_and_the_mapping() {
                     cf += r.counterfactual as usize;
                     assert_eq!(r.delta_q, delta);
                 }
-                "potential_mapped" | "potential_gated" => {
+                "potential_mapped" | "potential_gated" | "shaping_gated" => {
                     let phi = mapped.potential(r.s, r.q);
                     let next = if r.terminated {
                         0.0
@@ -261,16 +261,39 @@ fn mapped_traces_replay_from_the_teacher_and_the_mapping() {
                     };
                     assert_eq!((r.phi, r.phi_next), (Some(phi), Some(next)));
                     let step = gamma * next - phi;
-                    let w = if name == "potential_gated" {
-                        let i = r.s * n_q + r.q;
+                    let gate = |v: f64| 1.0 / (1.0 + (x.k * (v - x.theta)).exp());
+                    let i = r.s * n_q + r.q;
+                    let before = u[i];
+                    if name != "potential_mapped" {
                         u[i] = (1.0 - x.eta) * u[i] + x.eta * (r.r + step).abs();
                         assert_eq!(r.teacher_residual, Some(u[i]));
-                        1.0 / (1.0 + (x.k * (u[i] - x.theta)).exp())
+                    }
+                    if name == "potential_gated" {
+                        // The gated potential Φ̃ = ω_T·Φ: ω_T(s,q) before
+                        // U's update, ω_T(s',q') after it, Φ̃' = 0 at the end.
+                        let (w, w_next) = (
+                            gate(before),
+                            if r.terminated {
+                                0.0
+                            } else {
+                                gate(u[r.s_next * n_q + r.q_next])
+                            },
+                        );
+                        assert_eq!((r.trust, r.trust_next), (w, Some(w_next)), "{name}: ω_T");
+                        assert_eq!(
+                            r.r_ad,
+                            x.lambda_phi * (gamma * w_next * next - w * phi),
+                            "{name}: shaping"
+                        );
                     } else {
-                        1.0
-                    };
-                    assert_eq!(r.trust, w, "{name}: ω_T");
-                    assert_eq!(r.r_ad, w * (x.lambda_phi * step), "{name}: shaping");
+                        let w = if name == "shaping_gated" {
+                            gate(u[i])
+                        } else {
+                            1.0
+                        };
+                        assert_eq!(r.trust, w, "{name}: ω_T");
+                        assert_eq!(r.r_ad, w * (x.lambda_phi * step), "{name}: shaping");
+                    }
                     let shaped = r.r + r.r_ad + gamma * max_next - r.q_before;
                     assert_eq!(r.delta_q, shaped, "{name}: delta_q");
                 }

@@ -478,9 +478,12 @@ fn potential_mapped_shapes_with_the_state_potential() {
     }
 }
 
+/// `shaping_gated` (the old `potential_gated`): the shaping *difference*
+/// scaled by the trust at `(s, q)`, `F = ω_T(s,q)·λ(γΦ' − Φ)`, with ω_T read
+/// after `U(s,q)` is updated.
 #[test]
-fn potential_gated_scales_the_shaping_by_the_trust_in_the_teacher() {
-    let mut l = learner(Method::PotentialGated);
+fn shaping_gated_scales_the_shaping_difference_by_the_trust_in_the_teacher() {
+    let mut l = learner(Method::ShapingGated);
     let x = transfer();
     let mut u_tab = [x.v_init; N_S * N_Q];
     for round in 0..3 {
@@ -507,6 +510,178 @@ fn potential_gated_scales_the_shaping_by_the_trust_in_the_teacher() {
             assert_eq!(l.teacher_residuals()[i], u_tab[i]);
         }
     }
+}
+
+fn gate(u: f64) -> f64 {
+    let x = transfer();
+    1.0 / (1.0 + (x.k * (u - x.theta)).exp())
+}
+
+/// `potential_gated`: shaping with the gated potential Φ̃ = ω_T·Φ,
+/// `F = λ(γΦ̃(s',q') − Φ̃(s,q))`, ω_T(s,q) read before `U(s,q)` is updated
+/// and ω_T(s',q') after, Φ̃ = 0 after a terminating step (an exact replay).
+#[test]
+fn potential_gated_shapes_with_the_gated_potential() {
+    let mut l = learner(Method::PotentialGated);
+    let x = transfer();
+    let mut u_tab = [x.v_init; N_S * N_Q];
+    for round in 0..3 {
+        for t in transitions() {
+            let e = basics(&l, &t);
+            let (p, next) = (
+                phi(t.s, t.q),
+                if t.terminated {
+                    0.0
+                } else {
+                    phi(t.s_next, t.q_next)
+                },
+            );
+            let i = t.s * N_Q + t.q;
+            let w = gate(u_tab[i]);
+            u_tab[i] = (1.0 - x.eta) * u_tab[i] + x.eta * (t.r + 0.9 * next - p).abs();
+            let w_next = if t.terminated {
+                0.0
+            } else {
+                gate(u_tab[t.s_next * N_Q + t.q_next])
+            };
+            let f = 0.7 * (0.9 * w_next * next - w * p);
+            let u = l.update(&t);
+            assert_eq!(u.teacher_residual, Some(u_tab[i]), "round {round}");
+            close(u.trust, w);
+            close(u.trust_next.unwrap(), w_next);
+            close(u.r_ad, f);
+            close(u.q_after, e.q0 + 0.3 * (e.delta + f));
+        }
+    }
+}
+
+/// A path through the student's states, one `(s, q)` per step, as
+/// transitions (terminating at the end when `terminal`).
+fn path(states: &[(usize, usize)], terminal: bool) -> Vec<Transition> {
+    states
+        .windows(2)
+        .enumerate()
+        .map(|(i, w)| Transition {
+            s: w[0].0,
+            q: w[0].1,
+            a: i % N_A,
+            r: -0.1,
+            s_next: w[1].0,
+            q_next: w[1].1,
+            terminated: terminal && i + 2 == states.len(),
+        })
+        .collect()
+}
+
+/// With the trust frozen (η = 0, so U never moves) but different in every
+/// state, the discounted shaping along any path telescopes:
+/// `Σ_t γ^t F_t = λ(γ^T Φ̃(s_T) − Φ̃(s_0))`, whatever happens in between, so a
+/// loop that returns to its start earns exactly what standing still would.
+/// `shaping_gated` does not: on the loop s₁ → s₂ → s₁ it earns about
+/// `λ(ω₁ − ω₂)(Φ₂ − Φ₁)` more.
+#[test]
+fn potential_gated_telescopes_and_shaping_gated_does_not() {
+    let frozen = |m: Method| {
+        let mut t = transfer();
+        t.eta = 0.0;
+        let h = Hyper::new(
+            &Learning {
+                alpha: 0.3,
+                gamma: 0.9,
+                epsilon_start: 1.0,
+                epsilon_end: 0.1,
+                epsilon_decay_episodes: 10,
+                episodes: 10,
+                eval_every: 0,
+                eval_episodes: 1,
+                counterfactual: false,
+            },
+            &t,
+        );
+        let mut l = fresh(m, h);
+        // U differs per (s, q): ω_T from about 0.99 down to about 0.0001.
+        let u: Vec<f64> = (0..N_S * N_Q)
+            .map(|i| 0.1 * i as f64 * i as f64 / 4.0)
+            .collect();
+        l.set_teacher_residuals(u.clone());
+        (l, u)
+    };
+    let gamma: f64 = 0.9;
+    let lambda = transfer().lambda_phi;
+    let walk = [
+        (1, 0),
+        (2, 0),
+        (1, 0),
+        (2, 0),
+        (3, 1),
+        (1, 1),
+        (3, 1),
+        (0, 1),
+        (2, 1),
+    ];
+    let (mut l, u) = frozen(Method::PotentialGated);
+    let tilde = |s: usize, q: usize| gate(u[s * N_Q + q]) * phi(s, q);
+    let mut sum = 0.0;
+    for (t, tr) in path(&walk, false).iter().enumerate() {
+        sum += gamma.powi(t as i32) * l.update(tr).r_ad;
+    }
+    let (s0, s_t) = (walk[0], walk[walk.len() - 1]);
+    let steps = (walk.len() - 1) as i32;
+    close(
+        sum,
+        lambda * (gamma.powi(steps) * tilde(s_t.0, s_t.1) - tilde(s0.0, s0.1)),
+    );
+    // A loop s₁ → s₂ → s₁ with γ = 1 in the bookkeeping: F₀ + F₁ with the
+    // discount put back is λ(γ²Φ̃₁ − Φ̃₁); shaping_gated's differs from it.
+    let lp = [(1, 0), (2, 0), (1, 0)];
+    let loop_sum = |m: Method| {
+        let (mut l, _) = frozen(m);
+        let f: Vec<f64> = path(&lp, false).iter().map(|t| l.update(t).r_ad).collect();
+        f[0] + gamma * f[1]
+    };
+    let want = lambda * (gamma * gamma - 1.0) * tilde(1, 0);
+    close(loop_sum(Method::PotentialGated), want);
+    let (w1, w2) = (gate(u[N_Q]), gate(u[2 * N_Q]));
+    let (p1, p2) = (phi(1, 0), phi(2, 0));
+    let shaping = loop_sum(Method::ShapingGated);
+    // ω₁λ(γΦ₂ − Φ₁) + γω₂λ(γΦ₁ − Φ₂).
+    close(
+        shaping,
+        lambda * (w1 * (gamma * p2 - p1) + gamma * w2 * (gamma * p1 - p2)),
+    );
+    assert!((shaping - want).abs() > 1e-3, "{shaping} vs {want}");
+}
+
+/// The terminating step pays back −λΦ̃(s,q) with the trust at (s,q), however
+/// low the trust after it: Φ̃ = 0 after a terminating step, and a gate
+/// closed at the goal no longer hides the payback (a completion bonus).
+#[test]
+fn the_terminating_step_pays_back_the_gated_potential() {
+    let mut l = learner(Method::PotentialGated);
+    let x = transfer();
+    let n = N_S * N_Q;
+    // The trust at (3, 1) is about 0.5; every other state's is about 0.
+    let mut u = vec![1e6; n];
+    u[3 * N_Q + 1] = x.theta;
+    l.set_teacher_residuals(u);
+    let t = Transition {
+        s: 3,
+        q: 1,
+        a: 1,
+        r: 100.0,
+        s_next: 0,
+        q_next: 2,
+        terminated: true,
+    };
+    let step = l.update(&t);
+    close(step.trust, 0.5);
+    assert_eq!(step.trust_next, Some(0.0));
+    close(step.r_ad, -x.lambda_phi * 0.5 * phi(3, 1));
+    assert!(phi(3, 1).abs() > 1.0, "a potential worth paying back");
+    // shaping_gated with the gate closed at the goal: no payback at all.
+    let mut l = learner(Method::ShapingGated);
+    l.set_teacher_residuals(vec![1e6; n]);
+    assert!(l.update(&t).r_ad.abs() < 1e-12);
 }
 
 #[test]

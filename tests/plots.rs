@@ -60,6 +60,9 @@ fn options() -> ReportOptions {
     ReportOptions {
         stats: StatsConfig {
             bootstrap_resamples: 100,
+            // The synthetic curves rise from −20 to 100; no file declares them.
+            threshold: Some(40.0),
+            return_range: Some((-20.0, 100.0)),
             ..StatsConfig::default()
         },
         figures: true,
@@ -170,7 +173,22 @@ fn figures_are_valid_svg_and_png_with_the_expected_series() {
         );
     }
     let reward = std::fs::read_to_string(figs.join("reward_per_episode.svg")).unwrap();
-    assert!(reward.contains("threshold 80%"), "threshold line missing");
+    assert!(reward.contains("threshold 40"), "threshold line missing");
+    // Every run's time to threshold and score: the survival and profile figures.
+    for stem in ["survival", "profile"] {
+        let svg = std::fs::read_to_string(figs.join(format!("{stem}.svg"))).unwrap();
+        assert_well_formed_xml(&svg, stem);
+        let texts = svg_texts(&svg);
+        for name in main_names {
+            // Survival legends add the seeds that reached: "No Transfer (3/3)".
+            assert!(
+                texts
+                    .iter()
+                    .any(|t| t == name || t.starts_with(&format!("{name} "))),
+                "{stem}: no legend entry {name}: {texts:?}"
+            );
+        }
+    }
     let texts = svg_texts(&reward);
     assert!(texts.iter().any(|t| t == "Episode"));
     assert!(texts.iter().any(|t| t == "Extrinsic return (smoothed)"));
@@ -219,7 +237,9 @@ fn figures_without_data_are_not_written() {
         [
             "reward_per_episode",
             "steps_per_episode",
-            "reward_per_cumulative_steps"
+            "reward_per_cumulative_steps",
+            "survival",
+            "profile"
         ]
     );
     let figs = dir.path().join("plot_env/figures");

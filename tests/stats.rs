@@ -1,14 +1,15 @@
 //! Statistics on hand-made curves (standard error, smoothing, threshold
-//! crossing, bootstrap with a fixed seed, IQM, jumpstart, sample-efficiency
-//! ratio with censoring) and the summary of a synthetic results tree
+//! crossing, bootstrap with a fixed seed, IQM, jumpstart, per-seed
+//! Kaplan–Meier medians and RMST with censoring, normalized scores and the
+//! probability of improvement) and the summary of a synthetic results tree
 //! (claims, Q-out-of-range flags, byte-identical output).
 
 use cadent::analysis::results::{load_results, RunData, RunManifest};
-use cadent::analysis::stats::{self, Crossing, StepCurve};
+use cadent::analysis::stats::{self, StepCurve};
 use cadent::analysis::summary::{summarize_env, StatsConfig, Verdict};
 use cadent::analysis::synthetic::{write_env, SyntheticEnv, SyntheticMethod};
 use cadent::analysis::EnvResults;
-use cadent::learn::student::{csv_text, EpisodeRow, RunDiagnostics};
+use cadent::learn::student::{csv_text, EpisodeRow, EvalRow, RunDiagnostics};
 use cadent::orchestrate::report::{write_report_with, ReportOptions};
 use cadent::Method;
 use rand::SeedableRng;
@@ -80,50 +81,13 @@ fn quantiles_interpolate_linearly() {
 }
 
 #[test]
-fn threshold_crossing_of_one_and_of_the_mean_of_step_curves() {
+fn threshold_crossing_of_a_run() {
     let a = StepCurve::new(vec![10, 20, 30], vec![0.0, 5.0, 10.0]);
-    let b = StepCurve::new(vec![15, 25, 35], vec![0.0, 0.0, 10.0]);
-    assert_eq!(a.crossing(5.0), Crossing::Reached(20));
-    assert_eq!(a.crossing(11.0), Crossing::Censored(30));
+    assert_eq!(a.crossing(5.0), Some(20));
+    assert_eq!(a.crossing(11.0), None);
+    assert_eq!(a.end(), 30);
     assert_eq!(a.value_at(9), None);
     assert_eq!(a.value_at(29), Some(5.0));
-    let both = [&a, &b];
-    // Common domain: both have a finished episode and neither has ended.
-    assert_eq!(stats::common_domain(&both), Some((15, 30)));
-    // Mean: 0 on [15, 20), 2.5 on [20, 30), 5 at 30.
-    assert_eq!(
-        stats::mean_crossing(&both, 0.0),
-        Some(Crossing::Reached(15))
-    );
-    assert_eq!(
-        stats::mean_crossing(&both, 2.5),
-        Some(Crossing::Reached(20))
-    );
-    assert_eq!(
-        stats::mean_crossing(&both, 5.0),
-        Some(Crossing::Reached(30))
-    );
-    assert_eq!(
-        stats::mean_crossing(&both, 6.0),
-        Some(Crossing::Censored(30))
-    );
-    // Repeating a curve (as a bootstrap resample does) weights it.
-    assert_eq!(
-        stats::mean_crossing(&[&a, &a, &b], 10.0 / 3.0),
-        Some(Crossing::Reached(20))
-    );
-    assert_eq!(stats::first_crossing(&[0.0, 1.0, 3.0, 2.0], 2.0), Some(2));
-    assert_eq!(stats::first_crossing(&[0.0, 1.0], 2.0), None);
-}
-
-#[test]
-fn normalized_threshold_handles_negative_returns() {
-    assert_eq!(stats::normalized_threshold(-20.0, 100.0, 0.8), Some(76.0));
-    assert_eq!(
-        stats::normalized_threshold(-200.0, -100.0, 0.5),
-        Some(-150.0)
-    );
-    assert_eq!(stats::normalized_threshold(5.0, 5.0, 0.8), None);
 }
 
 #[test]
@@ -285,51 +249,129 @@ fn jumpstart_asymptotic_gain_and_steps_reduction() {
     assert!(j.low >= 15.0 && j.high <= 35.0 && j.low < j.high, "{j:?}");
 }
 
+/// Statistics options with a declared threshold and return range (the
+/// hand-made environment has no file to declare them).
+fn cfg_declared(threshold: f64) -> StatsConfig {
+    StatsConfig {
+        threshold: Some(threshold),
+        return_range: Some((0.0, 100.0)),
+        ..cfg()
+    }
+}
+
+/// Ten episodes of `len` steps: return 0, then 100 from the episode that
+/// ends at cumulative step `crossing` on (never, with `None`).
+fn rise(method: &str, seed: u64, crossing: Option<u64>, len: u64) -> RunData {
+    let returns: Vec<f64> = (0..10)
+        .map(|e| match crossing {
+            Some(c) if (e + 1) * len >= c => 100.0,
+            _ => 0.0,
+        })
+        .collect();
+    run(method, seed, &returns, &[len; 10])
+}
+
+/// Per-seed crossings, censoring, the Kaplan–Meier median, the RMST to the
+/// horizon, normalized scores and the probability of improvement, all
+/// computed by hand:
+///
+/// - cadent: crossings at 30, 50, 70 and one seed that never reaches
+///   (censored at its end, 100). KM: S = 3/4 from 30, 1/2 from 50, 1/4
+///   from 70; median 50.
+/// - no_transfer: a crossing at 40, a seed whose ten episodes take 6 steps
+///   each and never reach (censored at 60), a crossing at 80. KM: S = 2/3 from
+///   40; at 80 one seed is at risk and it reaches: S = 0; median 80.
+/// - Horizon H = 60 (the short seed). RMST: cadent 30 + 20·3/4 + 10·1/2 =
+///   50; no_transfer 40 + 20·2/3 = 53⅓; ratio 0.9375. Median ratio 50/80.
+/// - Scores to H (area of the normalized return over steps, / H): a seed
+///   whose 100s start with the episode ending at c scores (60 − c + 10)/60:
+///   cadent {2/3, 1/3, 0, 0}, no_transfer {1/2, 0, 0}; P(cadent > nt) =
+///   (3 + 2 + 1 + 1)/12 = 7/12.
 #[test]
-fn sample_efficiency_ratio_on_hand_made_curves() {
-    // Both rise from 0 to 100; cadent after 5 episodes of 10 steps (50
-    // steps), no_transfer after 5 episodes of 20 steps (100 steps).
-    let curve = |steps_before: u64| -> (Vec<f64>, Vec<u64>) {
-        let r: Vec<f64> = (0..10).map(|e| if e < 5 { 0.0 } else { 100.0 }).collect();
-        let s: Vec<u64> = (0..10)
-            .map(|e| if e < 5 { steps_before } else { 10 })
-            .collect();
-        (r, s)
-    };
-    let (rc, sc) = curve(10);
-    let (rn, sn) = curve(20);
+fn kaplan_meier_rmst_and_probability_of_improvement_on_hand_made_runs() {
     let env = env_of(vec![
-        run("cadent", 0, &rc, &sc),
-        run("cadent", 1, &rc, &sc),
-        run("no_transfer", 0, &rn, &sn),
-        run("no_transfer", 1, &rn, &sn),
+        rise("cadent", 0, Some(30), 10),
+        rise("cadent", 1, Some(50), 10),
+        rise("cadent", 2, Some(70), 10),
+        rise("cadent", 3, None, 10),
+        rise("no_transfer", 0, Some(40), 10),
+        rise("no_transfer", 1, None, 6),
+        rise("no_transfer", 2, Some(80), 10),
     ]);
-    let s = summarize_env(&env, &cfg()).unwrap();
-    // Threshold: 0 + 0.8·100 = 80.
-    assert_eq!(s.threshold.value, Some(80.0));
-    let m = s.method("cadent").unwrap();
-    // Episode 5 is the first at 100; it ends at 5·10 + 10 = 60 steps.
-    assert_eq!(m.steps_to_threshold, Some(Crossing::Reached(60)));
-    assert_eq!(m.episodes_to_threshold, Some(5));
-    assert_eq!(
-        s.method("no_transfer").unwrap().steps_to_threshold,
-        Some(Crossing::Reached(110))
-    );
+    let s = summarize_env(&env, &cfg_declared(80.0)).unwrap();
+    assert_eq!(s.protocol.threshold, Some(80.0));
+    assert_eq!(s.protocol.horizon, 60);
+    let ca = s.method("cadent").unwrap();
+    let times: Vec<(u64, bool)> = ca
+        .time_to_threshold
+        .iter()
+        .map(|o| (o.time, o.reached))
+        .collect();
+    assert_eq!(times, [(30, true), (50, true), (70, true), (100, false)]);
+    let sv = ca.survival.as_ref().unwrap();
+    assert_eq!((sv.reached, sv.runs, sv.median), (3, 4, Some(50)));
+    assert!(close(sv.rmst.estimate, 50.0), "{:?}", sv.rmst);
+    let survival: Vec<(u64, f64)> = sv.km.iter().map(|k| (k.time, k.survival)).collect();
+    assert_eq!(survival, [(30, 0.75), (50, 0.5), (70, 0.25)]);
+    let nt = s.method("no_transfer").unwrap();
+    let sv = nt.survival.as_ref().unwrap();
+    assert_eq!((sv.reached, sv.runs, sv.median), (2, 3, Some(80)));
+    assert!(close(sv.rmst.estimate, 160.0 / 3.0), "{:?}", sv.rmst);
+    let scores = &ca.score.as_ref().unwrap().per_seed;
+    for (x, want) in scores.iter().zip([2.0 / 3.0, 1.0 / 3.0, 0.0, 0.0]) {
+        assert!(close(*x, want), "{scores:?}");
+    }
+    let scores = &nt.score.as_ref().unwrap().per_seed;
+    for (x, want) in scores.iter().zip([0.5, 0.0, 0.0]) {
+        assert!(close(*x, want), "{scores:?}");
+    }
     let c = s.comparison("cadent", "no_transfer").unwrap();
-    let r = c.sample_efficiency_ratio.unwrap();
-    assert!(close(r.estimate, 60.0 / 110.0));
-    assert_eq!((r.low, r.high), (r.estimate, r.estimate), "identical seeds");
-    assert!(close(c.fewer_samples.unwrap().estimate, 50.0 / 110.0));
-    assert_eq!(
-        c.resamples_method_censored + c.resamples_baseline_censored,
-        0
+    assert!(close(c.rmst_ratio.unwrap().estimate, 0.9375));
+    assert!(close(c.fewer_samples.unwrap().estimate, 0.0625));
+    assert!(close(c.median_ratio.unwrap().estimate, 0.625));
+    assert_eq!((c.method_reached, c.baseline_reached), ((3, 4), (2, 3)));
+    assert_eq!(c.reached_text(), "3/4 vs 2/3");
+    assert!(close(
+        c.probability_of_improvement.unwrap().estimate,
+        7.0 / 12.0
+    ));
+    // Every resample refits both curves: the interval holds the estimate.
+    let r = c.rmst_ratio.unwrap();
+    assert!(
+        r.low <= r.estimate && r.estimate <= r.high && r.low < r.high,
+        "{r:?}"
     );
+}
+
+/// Identical seeds give a degenerate interval; all seeds reaching the
+/// threshold is never reported as a bound.
+#[test]
+fn every_seed_reaching_gives_observed_medians() {
+    let env = env_of(vec![
+        rise("cadent", 0, Some(60), 10),
+        rise("cadent", 1, Some(60), 10),
+        rise("no_transfer", 0, Some(100), 10),
+        rise("no_transfer", 1, Some(100), 10),
+    ]);
+    let s = summarize_env(&env, &cfg_declared(80.0)).unwrap();
+    let sv = s.method("no_transfer").unwrap().survival.clone().unwrap();
+    assert_eq!((sv.reached, sv.median), (2, Some(100)));
+    let c = s.comparison("cadent", "no_transfer").unwrap();
+    let r = c.rmst_ratio.unwrap();
+    assert!(close(r.estimate, 0.6));
+    assert_eq!((r.low, r.high), (r.estimate, r.estimate), "identical seeds");
+    assert!(close(c.median_ratio.unwrap().estimate, 0.6));
     let claim = s
         .claims
         .iter()
         .find(|c| c.claim.contains("fewer samples") && c.baseline == "no_transfer")
         .unwrap();
-    assert_eq!(claim.verdict, Verdict::Supported);
+    assert!(claim
+        .notes
+        .iter()
+        .any(|n| n.contains("reached the threshold: CADENT 2/2, No Transfer 2/2")));
+    let md = cadent::analysis::report::markdown(&[s], None, &[None], false);
+    assert!(!md.contains("not reached by half ("), "{md}");
 }
 
 #[test]
@@ -342,25 +384,18 @@ fn a_curve_that_never_crosses_is_censored_at_its_end() {
         run("no_transfer", 0, &flat, &[30; 10]),
         run("no_transfer", 1, &flat, &[30; 10]),
     ]);
-    let s = summarize_env(&env, &cfg()).unwrap();
-    assert_eq!(
-        s.method("no_transfer").unwrap().steps_to_threshold,
-        Some(Crossing::Censored(300))
-    );
-    let c = s.comparison("cadent", "no_transfer").unwrap();
-    assert!(c.baseline_censored && !c.method_censored);
-    assert_eq!(c.resamples_baseline_censored, 200);
-    // cadent reaches at 40 steps; the ratio is a bound: ≤ 40/300.
-    assert!(close(
-        c.sample_efficiency_ratio.unwrap().estimate,
-        40.0 / 300.0
-    ));
-    let claim = s
-        .claims
+    let s = summarize_env(&env, &cfg_declared(80.0)).unwrap();
+    let nt = s.method("no_transfer").unwrap();
+    assert!(nt
+        .time_to_threshold
         .iter()
-        .find(|c| c.claim.contains("fewer samples"))
-        .unwrap();
-    assert!(claim.notes.iter().any(|n| n.contains("never reached")));
+        .all(|o| o.time == 300 && !o.reached));
+    assert_eq!(nt.survival.as_ref().unwrap().median, None);
+    let c = s.comparison("cadent", "no_transfer").unwrap();
+    assert_eq!((c.method_reached, c.baseline_reached), ((2, 2), (0, 2)));
+    // H = 100; cadent reaches at 40, no_transfer is below throughout: 40/100.
+    assert!(close(c.rmst_ratio.unwrap().estimate, 0.4));
+    assert_eq!(c.median_ratio, None);
     // Success 100% vs 0%: the steps claim says the step counts are not comparable.
     let steps_claim = s
         .claims
@@ -377,12 +412,11 @@ fn a_curve_that_never_crosses_is_censored_at_its_end() {
     );
 }
 
-/// When a claim's subject never reaches the threshold, the fewer-samples
-/// value is a bound (its total steps) and the note says so; claims are
-/// checked for `cadent` and `cadent_additive` side by side, ablation claims
-/// for `cadent` only.
+/// When a claim's subject never reaches the threshold its RMST is the
+/// horizon and the claim is contradicted; claims are checked for `cadent`
+/// and `cadent_additive` side by side, ablation claims for `cadent` only.
 #[test]
-fn a_subject_that_never_reaches_the_threshold_gives_a_bound() {
+fn a_subject_that_never_reaches_the_threshold_is_contradicted() {
     let up: Vec<f64> = (0..10).map(|e| if e < 3 { 0.0 } else { 100.0 }).collect();
     let flat = vec![0.0; 10];
     let env = env_of(vec![
@@ -395,14 +429,11 @@ fn a_subject_that_never_reaches_the_threshold_gives_a_bound() {
         run("cadent_ad_only", 0, &up, &[20; 10]),
         run("cadent_ad_only", 1, &up, &[20; 10]),
     ]);
-    let s = summarize_env(&env, &cfg()).unwrap();
+    let s = summarize_env(&env, &cfg_declared(80.0)).unwrap();
+    assert_eq!(s.protocol.horizon, 100);
     let c = s.comparison("cadent", "no_transfer").unwrap();
-    assert!(c.method_censored && !c.baseline_censored);
-    // cadent is censored at its 300 steps; no_transfer reaches at 80: ≥ 300/80.
-    assert!(close(
-        c.sample_efficiency_ratio.unwrap().estimate,
-        300.0 / 80.0
-    ));
+    // cadent: below the threshold to H = 100; no_transfer reaches at 80.
+    assert!(close(c.rmst_ratio.unwrap().estimate, 100.0 / 80.0));
     let fewer = |m: &str, b: &str| {
         s.claims
             .iter()
@@ -414,7 +445,7 @@ fn a_subject_that_never_reaches_the_threshold_gives_a_bound() {
         claim
             .notes
             .iter()
-            .any(|n| n.contains("CADENT never reached the threshold: the value is a bound")),
+            .any(|n| n.contains("reached the threshold: CADENT 0/2, No Transfer 2/2")),
         "{:?}",
         claim.notes
     );
@@ -425,7 +456,6 @@ fn a_subject_that_never_reaches_the_threshold_gives_a_bound() {
     // cadent_additive reaches it at 40 steps: half of no_transfer's 80.
     let add = fewer("cadent_additive", "no_transfer");
     assert!(close(add.measured.unwrap().estimate, 0.5));
-    assert!(add.notes.iter().all(|n| !n.contains("never reached")));
     // Side by side, in claim order: cadent's row right before cadent_additive's.
     let rows: Vec<&str> = s
         .claims
@@ -444,17 +474,18 @@ fn a_subject_that_never_reaches_the_threshold_gives_a_bound() {
 }
 
 #[test]
-fn flat_results_have_no_threshold_and_no_ratio() {
+fn without_a_declared_threshold_steps_to_threshold_is_not_measured() {
     let flat = vec![1.0; 10];
     let env = env_of(vec![
         run("cadent", 0, &flat, &[10; 10]),
         run("no_transfer", 0, &flat, &[10; 10]),
     ]);
     let s = summarize_env(&env, &cfg()).unwrap();
-    assert_eq!(s.threshold.value, None);
-    assert!(s.warnings.iter().any(|w| w.contains("undefined")));
+    assert_eq!(s.protocol.threshold, None);
+    assert!(s.warnings.iter().any(|w| w.contains("no threshold")));
     let c = s.comparison("cadent", "no_transfer").unwrap();
-    assert_eq!(c.sample_efficiency_ratio, None);
+    assert_eq!(c.rmst_ratio, None);
+    assert_eq!(c.probability_of_improvement, None, "no return range either");
     let claim = s
         .claims
         .iter()
@@ -507,11 +538,20 @@ fn q_out_of_range_is_reported_not_hidden() {
 #[test]
 fn invalid_options_are_rejected_by_name() {
     let bad = StatsConfig {
-        threshold_fraction: 1.5,
+        threshold: Some(f64::NAN),
         ..StatsConfig::default()
     };
     let e = bad.validate().unwrap_err();
-    assert!(e.is_input() && e.to_string().contains("threshold_fraction"));
+    assert!(e.is_input() && e.to_string().contains("`threshold`"), "{e}");
+    let bad = StatsConfig {
+        return_range: Some((1.0, f64::INFINITY)),
+        ..StatsConfig::default()
+    };
+    assert!(bad
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("return_range"));
     let bad = StatsConfig {
         bootstrap_resamples: 0,
         ..StatsConfig::default()
@@ -548,6 +588,8 @@ fn summary_only() -> ReportOptions {
     ReportOptions {
         stats: StatsConfig {
             bootstrap_resamples: 300,
+            threshold: Some(40.0),
+            return_range: Some((-20.0, 100.0)),
             ..StatsConfig::default()
         },
         figures: false,
@@ -567,16 +609,21 @@ fn synthetic_tree_summary_and_claims() {
     let nt = s.method("no_transfer").unwrap();
     let ca = s.method("cadent").unwrap();
     assert!((nt.final_return.mean - 100.0).abs() < 2.0);
-    // Learns half-way at 20% of the episodes instead of 50%: it needs far
-    // fewer episodes and steps to reach the threshold.
-    let (ec, en) = (
-        ca.episodes_to_threshold.unwrap(),
-        nt.episodes_to_threshold.unwrap(),
+    // Learns half-way at 20% of the episodes instead of 50%: every seed of
+    // both reaches the threshold, cadent far sooner.
+    let (mc, mn) = (
+        ca.survival.as_ref().unwrap().median.unwrap(),
+        nt.survival.as_ref().unwrap().median.unwrap(),
     );
-    assert!(ec < en && en - ec > 40, "{ec} vs {en}");
+    assert!(mc * 2 < mn, "{mc} vs {mn}");
+    assert_eq!(ca.survival.as_ref().unwrap().reached, 3);
     let c = s.comparison("cadent", "no_transfer").unwrap();
+    // The RMST is truncated at the horizon (the shortest run), so its
+    // ratio is less extreme than the ratio of medians; both exclude "equal".
     let fewer = c.fewer_samples.unwrap();
-    assert!(fewer.low > 0.4 && fewer.estimate < 0.9, "{fewer:?}");
+    assert!(fewer.low > 0.2 && fewer.estimate < 0.9, "{fewer:?}");
+    let median = c.median_ratio.unwrap();
+    assert!(median.high < 0.6, "{median:?}");
     let steps = c.steps_per_episode_reduction.unwrap();
     // Final steps per episode 30 vs 50.
     assert!((steps.estimate - 0.4).abs() < 0.03, "{steps:?}");
@@ -784,6 +831,57 @@ fn an_unsolved_teacher_is_a_warning() {
         .warnings
         .iter()
         .any(|w| w.contains("greedy success 0.4 < target 0.95")));
-    let md = cadent::analysis::report::markdown(&[s], &[None], false);
+    let md = cadent::analysis::report::markdown(&[s], None, &[None], false);
     assert!(md.contains("greedy success 40%, target 95%, **not solved**, 3,000 training episodes"));
+}
+
+/// The jumpstart is read from the greedy evaluations before training when
+/// every seed of both methods has one (hand-computed: cadent's greedy
+/// returns 5 and 7, no_transfer's 1 and 1, so +5; their training returns
+/// would give another value), and from the first training episodes
+/// otherwise.
+#[test]
+fn the_jumpstart_uses_the_greedy_evaluations_before_training() {
+    let greedy = |ret: f64| {
+        Some(vec![
+            EvalRow {
+                episode: 0,
+                cumulative_steps: 0,
+                ret,
+                success_rate: 0.0,
+                steps: 10.0,
+            },
+            EvalRow {
+                episode: 5,
+                cumulative_steps: 50,
+                ret: 99.0,
+                success_rate: 1.0,
+                steps: 10.0,
+            },
+        ])
+    };
+    let with = |mut r: RunData, ret: f64| {
+        r.eval = greedy(ret);
+        r
+    };
+    let runs = vec![
+        with(run("cadent", 0, &[-3.0; 10], &[10; 10]), 5.0),
+        with(run("cadent", 1, &[-3.0; 10], &[10; 10]), 7.0),
+        with(run("no_transfer", 0, &[-4.0; 10], &[10; 10]), 1.0),
+        with(run("no_transfer", 1, &[-4.0; 10], &[10; 10]), 1.0),
+    ];
+    let s = summarize_env(&env_of(runs.clone()), &cfg()).unwrap();
+    let c = s.comparison("cadent", "no_transfer").unwrap();
+    assert!(c.jumpstart_greedy);
+    assert_eq!(c.jumpstart.unwrap().estimate, 5.0);
+    // Resamples of {5, 7} − {1, 1}: between 4 and 6.
+    let j = c.jumpstart.unwrap();
+    assert!(j.low >= 4.0 && j.high <= 6.0, "{j:?}");
+    // One seed without an evaluation at episode 0: training returns, −3 − (−4).
+    let mut runs = runs;
+    runs[1].eval = None;
+    let s = summarize_env(&env_of(runs), &cfg()).unwrap();
+    let c = s.comparison("cadent", "no_transfer").unwrap();
+    assert!(!c.jumpstart_greedy);
+    assert_eq!(c.jumpstart.unwrap().estimate, 1.0);
 }

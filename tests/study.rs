@@ -164,3 +164,158 @@ fn a_two_key_grid_reports_every_cell_and_draws_a_heatmap_per_method() {
     }
     assert!(env.join("sweep-target.slip+target.max_steps.md").is_file());
 }
+
+/// `cadent misleading` end to end on a small budget: both teachers act
+/// alone on the target through χ (the greedy return a misleading source must
+/// lower), every method's gain is measured with each, and good − misleading
+/// is reported per seed with its interval. The teacher-alone figures are
+/// replayed here from the saved teachers.
+#[test]
+fn misleading_measures_the_mapped_teachers_on_the_target_and_their_difference() {
+    use cadent::learn::mapped::MappedTeacher;
+    use cadent::learn::student::evaluate_greedy;
+    use cadent::store::{read_teacher_with_q, Layout};
+    let d = tempfile::tempdir().unwrap();
+    let out = ok(
+        d.path(),
+        &[
+            "misleading",
+            "dungeon_quest",
+            "--source-set",
+            "source.map=dungeon_quest_source_moved.txt",
+            "--method",
+            "q_reuse",
+            "--seeds",
+            "3",
+            "--episodes",
+            "10",
+            "--out",
+            "out",
+        ],
+    )
+    .stdout;
+    let env = d.path().join("out/dungeon_quest");
+    let r: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(env.join("misleading.json")).unwrap()).unwrap();
+    let cells = r["cells"].as_array().unwrap();
+    assert_eq!(cells.len(), 2);
+    let alone = |c: &serde_json::Value| -> Vec<f64> {
+        c["teacher_on_target"]["per_seed"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect()
+    };
+    // Replay: the saved teacher of each cell, greedy through χ on the target.
+    let replay = |layout: Layout, overrides: &[String]| -> Vec<f64> {
+        let cfg = cadent::EnvConfig::load("dungeon_quest", overrides).unwrap();
+        let (artifact, q) = read_teacher_with_q(&layout, "dungeon_quest")
+            .unwrap()
+            .unwrap();
+        let m = MappedTeacher::new(&q, cfg.mapping_table().unwrap(), artifact.tau);
+        let table = cadent::learn::QTable::from_values(
+            m.n_states(),
+            m.n_q(),
+            m.n_actions(),
+            m.values().to_vec(),
+        );
+        let mut e = cfg.build(cadent::env::Variant::Target).unwrap();
+        let n = cfg.file.learning.eval_episodes;
+        (0..3)
+            .map(|seed| {
+                evaluate_greedy(&mut *e, &cfg, &table, seed, 0, n)
+                    .unwrap()
+                    .ret
+            })
+            .collect()
+    };
+    let good = alone(&cells[0]);
+    assert_eq!(good, replay(Layout::new(d.path().join("out")), &[]));
+    let teachers: Vec<_> = std::fs::read_dir(env.join("teachers"))
+        .unwrap()
+        .flatten()
+        .collect();
+    assert_eq!(teachers.len(), 1, "one teacher for the changed source");
+    let bad = alone(&cells[1]);
+    assert_eq!(
+        bad,
+        replay(
+            Layout::new(teachers[0].path()),
+            &["source.map=dungeon_quest_source_moved.txt".to_string()]
+        )
+    );
+    // good − misleading, paired by seed.
+    let diff = &r["difference"];
+    let per_seed: Vec<f64> = diff["teacher_on_target"]["per_seed"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let want: Vec<f64> = good.iter().zip(&bad).map(|(g, b)| g - b).collect();
+    assert_eq!(per_seed, want);
+    let gains = diff["gains"].as_array().unwrap();
+    assert_eq!(gains.len(), 1);
+    assert_eq!(gains[0][0], "q_reuse");
+    for needle in [
+        "teacher alone on the target",
+        "good − misleading, teacher alone:",
+        "good − misleading, q_reuse:",
+    ] {
+        assert!(out.contains(needle), "{needle}:\n{out}");
+    }
+    let md = std::fs::read_to_string(env.join("misleading.md")).unwrap();
+    assert!(
+        md.contains("| teacher alone (greedy return through χ) |"),
+        "{md}"
+    );
+    assert!(md.contains("good − misleading |"), "{md}");
+}
+
+/// Greedy evaluation, hand-computed: on a one-row corridor with no slip, a
+/// table whose greedy action is `noop` everywhere stands still until the
+/// step limit, so each of its episodes returns 12 step costs and fails; one
+/// whose greedy action is `interact` does the same on the start tile, which
+/// holds nothing.
+#[test]
+fn greedy_evaluation_on_a_hand_computed_case() {
+    use cadent::learn::student::evaluate_greedy;
+    let d = tempfile::tempdir().unwrap();
+    let map = d.path().join("tiny.txt");
+    std::fs::write(&map, "#######\n#SKCPD#\n#######\n").unwrap();
+    let cfg = cadent::EnvConfig::load(
+        "dungeon_quest",
+        &[
+            format!("target.map={}", map.display()),
+            "target.slip=0".into(),
+            "target.max_steps=12".into(),
+        ],
+    )
+    .unwrap();
+    let mut e = cfg.build(cadent::env::Variant::Target).unwrap();
+    let n_s = cfg
+        .state_space(cadent::env::Variant::Target)
+        .unwrap()
+        .n_states();
+    let (n_q, n_a) = (cfg.dfa.n_states(), 6);
+    let prefer = |a: usize| {
+        let mut t = cadent::learn::QTable::new(n_s, n_q, n_a, 0.0);
+        for s in 0..n_s {
+            for q in 0..n_q {
+                t.set(s, q, a, 1.0);
+            }
+        }
+        t
+    };
+    let step = cfg.file.rewards.step;
+    let twelve = (0..12).fold(0.0, |r, _| r + step);
+    for a in [4, 5] {
+        let row = evaluate_greedy(&mut *e, &cfg, &prefer(a), 3, 0, 4).unwrap();
+        assert_eq!(
+            (row.ret, row.success_rate, row.steps),
+            (twelve, 0.0, 12.0),
+            "action {a}"
+        );
+    }
+}

@@ -79,6 +79,34 @@ fn every_tuned_method_gets_the_same_budget_on_disjoint_seeds() {
         }
     }
     assert_eq!(r.trials.len(), 3 * tuned.len(), "no other method is tuned");
+    // Trial 0 is every method switched off (its strengths at exactly 0),
+    // trial 1 the file's values; every trial counts its steps.
+    let cfg = cadent::EnvConfig::load("dungeon_quest", &[]).unwrap();
+    for t in &r.trials {
+        let current = cfg.file.transfer.for_method(t.method);
+        for (k, v) in &t.values {
+            let p = cadent::method::hyper::param(k).unwrap();
+            match t.trial {
+                0 if p.is_strength() => assert_eq!(*v, 0.0, "{} {k}", t.method),
+                0 | 1 => assert_eq!(*v, (p.get)(&current), "{} {k}", t.method),
+                _ => {}
+            }
+        }
+        assert!(t
+            .values
+            .iter()
+            .any(|(k, _)| cadent::method::hyper::param(k).unwrap().is_strength()));
+        assert_eq!(t.is_off(), t.trial == 0);
+        assert!(
+            t.samples >= 2 * 15,
+            "{} trial {}: {} steps",
+            t.method,
+            t.trial,
+            t.samples
+        );
+    }
+    let refs: Vec<Method> = r.references.iter().map(|t| t.method).collect();
+    assert_eq!(refs, [Method::Crm], "the untuned baselines are references");
     // The runs on disk: the same episodes and seeds for every trial.
     let env = d.path().join("T/dungeon_quest/tune");
     let mut runs = 0;
@@ -95,7 +123,7 @@ fn every_tuned_method_gets_the_same_budget_on_disjoint_seeds() {
         );
         runs += 1;
     }
-    assert_eq!(runs, (3 * tuned.len() + 1) * 2, "trials and the reference");
+    assert_eq!(runs, (3 * tuned.len() + 2) * 2, "trials and the references");
 }
 
 #[test]
@@ -133,7 +161,8 @@ fn the_same_search_gives_the_same_bytes_resumed_or_not_with_any_threads() {
     ok(a.path(), TUNE);
     assert_eq!(json(a.path()), before);
     assert_eq!(run_files(a.path()), run_files(b.path()));
-    // Another search seed draws other trials (trial 0 stays the file's values).
+    // Another search seed draws other trials (trial 0 stays off and trial 1
+    // the file's values).
     let c = tempfile::tempdir().unwrap();
     let rc = tune(c.path(), &["--search-seed", "7"]);
     let cad = |r: &TuneReport, k: usize| {
@@ -145,7 +174,8 @@ fn the_same_search_gives_the_same_bytes_resumed_or_not_with_any_threads() {
             .clone()
     };
     assert_eq!(cad(&ra, 0), cad(&rc, 0));
-    assert_ne!(cad(&ra, 1), cad(&rc, 1));
+    assert_eq!(cad(&ra, 1), cad(&rc, 1));
+    assert_ne!(cad(&ra, 2), cad(&rc, 2));
 }
 
 #[test]
@@ -173,6 +203,7 @@ fn trial(method: Method, k: usize, mean: f64, disqualified: bool) -> Trial {
         standard_error: 0.0,
         disqualified,
         final_success: 0.0,
+        samples: 0,
     }
 }
 
@@ -198,7 +229,8 @@ fn a_real_disqualified_trial_is_flagged_and_passed_over() {
     // On a one-corridor map the automaton transitions happen every episode.
     // With λ_AD = 1 and a gate held shut (V_0 = 50, η = 0.001, θ = 0.5),
     // CADENT's Q grows by α·r_AD at every visit of those pairs without bound
-    // (docs/METHODS.md §8): trial 0 leaves the allowed range.
+    // (docs/METHODS.md §8): trial 1 (the file's values) leaves the allowed
+    // range; trial 0 (off: λ_AD = λ_PD = 0) does not.
     let d = tempfile::tempdir().unwrap();
     std::fs::write(d.path().join("tiny.txt"), "#######\n#SKCPD#\n#######\n").unwrap();
     let base: Vec<&str> = TUNE
@@ -228,12 +260,52 @@ fn a_real_disqualified_trial_is_flagged_and_passed_over() {
             "transfer.cadent.theta=0.5",
         ],
     );
+    let t1 = r.trials.iter().find(|t| t.trial == 1).unwrap();
+    assert!(t1.disqualified, "{t1:?}");
     let t0 = r.trials.iter().find(|t| t.trial == 0).unwrap();
-    assert!(t0.disqualified, "{t0:?}");
+    assert!(!t0.disqualified, "{t0:?}");
     let best = r.trials.iter().filter(|t| !t.disqualified).count();
     assert!(best > 0, "some drawn trial stays in range");
     for (m, i) in &r.best {
         assert_eq!(*m, Method::Cadent);
         assert!(!r.trials[*i].disqualified);
+    }
+}
+
+/// `q_reuse` with β = 0 starts from a zero table: it is `no_transfer`
+/// exactly, so its search's trial 0 reproduces the reference byte for byte;
+/// and the printed `[selection]` lists every reference and chosen trial.
+#[test]
+fn the_off_trial_of_q_reuse_is_no_transfer_and_the_selection_is_printed() {
+    let d = tempfile::tempdir().unwrap();
+    let args: Vec<&str> = TUNE
+        .iter()
+        .copied()
+        .chain(["--method", "q_reuse"])
+        .collect();
+    let out = ok(d.path(), &args).stdout;
+    let t = d.path().join("T/dungeon_quest/tune");
+    for seed in [10000, 10001] {
+        let csv = |rel: &str| std::fs::read_to_string(t.join(rel)).unwrap();
+        assert_eq!(
+            csv(&format!(
+                "q_reuse/trial-0/dungeon_quest/q_reuse/seed-{seed}.csv"
+            )),
+            csv(&format!(
+                "no_transfer/dungeon_quest/no_transfer/seed-{seed}.csv"
+            )),
+            "seed {seed}"
+        );
+    }
+    for needle in [
+        "[selection]",
+        "runs = \"tuning seeds 10000–10001, 15 episodes, target variant\"",
+        "[selection.score]",
+        "no_transfer = ",
+        "crm = ",
+        "q_reuse = ",
+        "[selection.samples]",
+    ] {
+        assert!(out.contains(needle), "tune output lacks {needle}:\n{out}");
     }
 }

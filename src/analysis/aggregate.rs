@@ -42,106 +42,16 @@
 //!   `env/method/<statistic>`.
 
 use super::diagnostics::{self, GateSummary, GreedySummary};
-use super::results::{EnvResults, RunData};
+pub use super::options::StatsConfig;
+use super::prepared::Prepared;
+use super::results::RunData;
 use super::score;
-use super::stats::{self, fnv1a, Interval, MeanSe, StepCurve};
+use super::stats::{self, fnv1a, Interval, MeanSe};
 use super::survival::{KaplanMeier, KmStep, Observation};
-use crate::error::{Error, Result};
 use crate::method::table as methods;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-
-/// How statistics are computed (documented in this module and in
-/// [`super::compare`]). Written into every `summary.json`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct StatsConfig {
-    /// Smoothing window as a fraction of the episodes, in (0, 1]; at least one episode.
-    pub smoothing_fraction: f64,
-    /// Length of the initial and final segments as a fraction of the episodes, in (0, 1].
-    pub segment_fraction: f64,
-    /// Bootstrap resamples per comparison, in [1, 1000000].
-    pub bootstrap_resamples: usize,
-    /// Seed of the bootstrap generators (ChaCha8).
-    pub bootstrap_seed: u64,
-    /// Confidence level of the intervals, in (0, 1).
-    pub confidence_level: f64,
-    /// Points of the common cumulative-steps grid of the curves, in [2, 100000].
-    pub grid_points: usize,
-    /// Replaces the environment file's `[evaluation] threshold` (finite).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub threshold: Option<f64>,
-    /// Replaces the file's `[evaluation] return_min, return_max` (finite, min < max).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub return_range: Option<(f64, f64)>,
-}
-
-impl Default for StatsConfig {
-    fn default() -> Self {
-        StatsConfig {
-            smoothing_fraction: 0.1,
-            segment_fraction: 0.1,
-            bootstrap_resamples: 2000,
-            bootstrap_seed: 0,
-            confidence_level: 0.95,
-            grid_points: 200,
-            threshold: None,
-            return_range: None,
-        }
-    }
-}
-
-impl StatsConfig {
-    /// Checks every value; errors name the option and its allowed range.
-    pub fn validate(&self) -> Result<()> {
-        let frac = |name: &str, v: f64| {
-            if v.is_finite() && v > 0.0 && v <= 1.0 {
-                Ok(())
-            } else {
-                Err(Error::Input(format!(
-                    "statistics option `{name}`: {v} is out of range: must be in (0, 1]"
-                )))
-            }
-        };
-        frac("smoothing_fraction", self.smoothing_fraction)?;
-        frac("segment_fraction", self.segment_fraction)?;
-        if !(self.confidence_level.is_finite()
-            && self.confidence_level > 0.0
-            && self.confidence_level < 1.0)
-        {
-            return Err(Error::Input(format!(
-                "statistics option `confidence_level`: {} is out of range: must be in (0, 1)",
-                self.confidence_level
-            )));
-        }
-        if !(1..=1_000_000).contains(&self.bootstrap_resamples) {
-            return Err(Error::Input(format!(
-                "statistics option `bootstrap_resamples`: {} is out of range: must be an integer in [1, 1000000]",
-                self.bootstrap_resamples
-            )));
-        }
-        if !(2..=100_000).contains(&self.grid_points) {
-            return Err(Error::Input(format!(
-                "statistics option `grid_points`: {} is out of range: must be an integer in [2, 100000]",
-                self.grid_points
-            )));
-        }
-        if let Some(t) = self.threshold.filter(|t| !t.is_finite()) {
-            return Err(Error::Input(format!(
-                "statistics option `threshold`: {t} is not a finite number"
-            )));
-        }
-        if let Some((lo, hi)) = self.return_range {
-            if !(lo.is_finite() && hi.is_finite() && lo < hi) {
-                return Err(Error::Input(format!(
-                    "statistics option `return_range`: [{lo}, {hi}] must be two finite numbers, the first below the second"
-                )));
-            }
-        }
-        Ok(())
-    }
-}
 
 /// Mean ± standard error over seeds per episode (and smoothed), and on the
 /// environment's cumulative-steps grid.
@@ -282,38 +192,6 @@ pub struct Protocol {
     pub horizon_run: String,
 }
 
-/// Per-method data prepared once and shared by the point estimates and
-/// every bootstrap resample ([`super::compare`]).
-pub(super) struct Prepared {
-    pub(super) name: String,
-    pub(super) runs: Vec<RunData>,
-    /// Smoothed-return step curve per seed.
-    pub(super) curves: Vec<StepCurve>,
-    pub(super) initial: Vec<f64>,
-    pub(super) final_return: Vec<f64>,
-    pub(super) final_steps: Vec<f64>,
-    pub(super) segment: usize,
-    /// Greedy return before any training per seed, when every seed was
-    /// evaluated at episode 0 (the jumpstart's basis, [`super::compare`]).
-    pub(super) greedy_initial: Option<Vec<f64>>,
-    /// Per seed: its time to threshold (empty without a threshold).
-    pub(super) observations: Vec<Observation>,
-    /// Per seed: its normalized score to the horizon (empty without a range).
-    pub(super) scores: Vec<f64>,
-}
-
-impl Prepared {
-    /// The observations of the seeds at `idx` (a bootstrap resample).
-    pub(super) fn observations_at(&self, idx: &[usize]) -> Vec<Observation> {
-        idx.iter().map(|&i| self.observations[i]).collect()
-    }
-
-    /// The scores of the seeds at `idx`.
-    pub(super) fn scores_at(&self, idx: &[usize]) -> Vec<f64> {
-        idx.iter().map(|&i| self.scores[i]).collect()
-    }
-}
-
 impl MethodSummary {
     /// Legend label with the out-of-range flag when a seed is flagged.
     pub fn legend_label(&self) -> String {
@@ -328,139 +206,6 @@ impl MethodSummary {
             )
         }
     }
-}
-
-/// The runs of each method in `names`, cut to the common length of its
-/// seeds (with a warning when they differ).
-pub(super) fn used_runs(
-    env: &EnvResults,
-    names: &[String],
-    warnings: &mut Vec<String>,
-) -> Vec<(String, Vec<RunData>)> {
-    let mut used = Vec::new();
-    for name in names {
-        let runs = &env.methods[name];
-        let min = runs.iter().map(RunData::len).min().unwrap();
-        let max = runs.iter().map(RunData::len).max().unwrap();
-        if min != max {
-            warnings.push(format!(
-                "{name}: seeds have between {min} and {max} episodes; statistics use the first {min} of each"
-            ));
-        }
-        used.push((
-            name.clone(),
-            runs.iter().map(|r| r.truncated(min)).collect(),
-        ));
-    }
-    used
-}
-
-/// The smoothing window for the environment: from the largest episode count.
-pub(super) fn smoothing_window(used: &[(String, Vec<RunData>)], cfg: &StatsConfig) -> usize {
-    let n_max = used.iter().map(|(_, r)| r[0].len()).max().unwrap();
-    stats::window_for(n_max, cfg.smoothing_fraction)
-}
-
-/// Step curves and per-seed segment statistics of one method; its times to
-/// `threshold` when there is one (scores come later, with the horizon:
-/// [`set_scores`]).
-pub(super) fn prepare(
-    name: String,
-    runs: Vec<RunData>,
-    window: usize,
-    threshold: Option<f64>,
-    cfg: &StatsConfig,
-) -> Prepared {
-    let segment = stats::window_for(runs[0].len(), cfg.segment_fraction);
-    let curves: Vec<StepCurve> = runs
-        .iter()
-        .map(|r| {
-            StepCurve::new(
-                r.cumulative_steps.clone(),
-                stats::moving_average(&r.returns, window),
-            )
-        })
-        .collect();
-    let observations = match threshold {
-        Some(t) => curves
-            .iter()
-            .map(|c| match c.crossing(t).reached() {
-                Some(x) => Observation::reached(x),
-                None => Observation::censored(c.end()),
-            })
-            .collect(),
-        None => Vec::new(),
-    };
-    let steps_f = |r: &RunData| r.steps.iter().map(|&s| s as f64).collect::<Vec<_>>();
-    let greedy_initial = runs
-        .iter()
-        .map(|r| {
-            r.eval
-                .as_ref()
-                .and_then(|e| e.first())
-                .filter(|e| e.episode == 0)
-                .map(|e| e.ret)
-        })
-        .collect::<Option<Vec<f64>>>();
-    Prepared {
-        greedy_initial,
-        initial: runs
-            .iter()
-            .map(|r| stats::initial_mean(&r.returns, cfg.segment_fraction))
-            .collect(),
-        final_return: runs
-            .iter()
-            .map(|r| stats::final_mean(&r.returns, cfg.segment_fraction))
-            .collect(),
-        final_steps: runs
-            .iter()
-            .map(|r| stats::final_mean(&steps_f(r), cfg.segment_fraction))
-            .collect(),
-        name,
-        runs,
-        curves,
-        segment,
-        observations,
-        scores: Vec::new(),
-    }
-}
-
-/// The horizon `H` (smallest total step count of any run) and its run.
-pub(super) fn horizon(prepared: &[Prepared]) -> (u64, String) {
-    prepared
-        .iter()
-        .flat_map(|p| p.runs.iter())
-        .map(|r| (r.total_steps(), format!("{} seed {}", r.method, r.seed)))
-        .min_by(|a, b| a.0.cmp(&b.0))
-        .unwrap_or((0, String::new()))
-}
-
-/// Every run's normalized score to `horizon` over `range`.
-pub(super) fn set_scores(p: &mut Prepared, horizon: u64, range: (f64, f64)) {
-    p.scores = p
-        .runs
-        .iter()
-        .map(|r| {
-            score::normalized_score(&r.cumulative_steps, &r.returns, horizon, range)
-                .unwrap_or(0.0)
-        })
-        .collect();
-}
-
-/// The grid of cumulative steps the curves are sampled on: `points` steps
-/// up to the longest run of any method.
-pub(super) fn grid(prepared: &[Prepared], points: usize) -> Vec<u64> {
-    let grid_end = prepared
-        .iter()
-        .flat_map(|p| p.curves.iter().map(StepCurve::end))
-        .max()
-        .unwrap_or(0);
-    let mut grid: Vec<u64> = (1..=points as u64)
-        .map(|k| ((grid_end as u128 * k as u128) / points as u128) as u64)
-        .filter(|&x| x > 0)
-        .collect();
-    grid.dedup();
-    grid
 }
 
 /// Below this mean trust at the reward-carrying updates, the gate counts as locked.
@@ -660,8 +405,7 @@ fn survival_summary(p: &Prepared, env: &str, horizon: u64, cfg: &StatsConfig) ->
         reached: km.reached(),
         runs: km.n,
         median,
-        median_interval: median
-            .and_then(|m| stats::percentile_interval(m as f64, &medians, level)),
+        median_interval: median.and_then(|m| stats::percentile_interval(m as f64, &medians, level)),
         rmst: stats::percentile_interval(km.rmst(horizon), &rmst_values, level)
             .expect("every resample has an RMST"),
         km: km.steps,
@@ -741,9 +485,7 @@ pub(super) fn summarize_method(
         survival: protocol
             .threshold
             .map(|_| survival_summary(p, env, protocol.horizon, cfg)),
-        score: protocol
-            .return_range
-            .map(|_| score_summary(p, env, cfg)),
+        score: protocol.return_range.map(|_| score_summary(p, env, cfg)),
         q_out_of_range_seeds: seeds_where(RunData::q_out_of_range),
         seeds_without_manifest: seeds_where(|r| r.manifest.is_none()),
         q_max_abs: facts.q_max_abs,

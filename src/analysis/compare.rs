@@ -29,7 +29,8 @@
 //!   comparison's interval does not depend on which other methods are present,
 //!   nor on the number of threads the comparisons run on (rayon).
 
-use super::aggregate::{Prepared, StatsConfig};
+use super::options::StatsConfig;
+use super::prepared::Prepared;
 use super::score;
 use super::stats::{self, fnv1a, Interval};
 use super::survival::KaplanMeier;
@@ -76,7 +77,10 @@ impl Comparison {
     pub fn reached_text(&self) -> String {
         format!(
             "{}/{} vs {}/{}",
-            self.method_reached.0, self.method_reached.1, self.baseline_reached.0, self.baseline_reached.1
+            self.method_reached.0,
+            self.method_reached.1,
+            self.baseline_reached.0,
+            self.baseline_reached.1
         )
     }
 }
@@ -150,8 +154,11 @@ pub(super) fn compare(
     let thresholded = !m.observations.is_empty() && !b.observations.is_empty();
     let km = |p: &Prepared, idx: &[usize]| KaplanMeier::fit(&p.observations_at(idx));
     let rmst_ratio = |im: &[usize], ib: &[usize]| -> Option<f64> {
+        if !thresholded {
+            return None;
+        }
         let d = km(b, ib).rmst(horizon);
-        (thresholded && d > 0.0).then(|| km(m, im).rmst(horizon) / d)
+        (d > 0.0).then(|| km(m, im).rmst(horizon) / d)
     };
     let median_ratio = |im: &[usize], ib: &[usize]| -> Option<f64> {
         if !thresholded {

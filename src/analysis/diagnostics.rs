@@ -2,7 +2,7 @@
 //! (`learning.eval_every`) and the manifests' diagnostics (Q-table range,
 //! trust-gate telemetry, docs/METHODS.md §8), aggregated over seeds.
 
-use super::aggregate::Prepared;
+use super::prepared::Prepared;
 use super::results::RunManifest;
 use super::stats::{self, MeanSe};
 use crate::learn::telemetry::GateTelemetry;

@@ -1,5 +1,5 @@
 //! Experiment results on disk ([`results`]), their statistics ([`stats`],
-//! [`aggregate`], [`compare`]), the paper's claims ([`claims`]), the summary
+//! [`prepared`], [`aggregate`], [`compare`]), the paper's claims ([`claims`]), the summary
 //! of an environment ([`summary`], the entry point) and the text of
 //! `summary.md` ([`report`]). Nothing here draws or writes figures: that is
 //! [`crate::plot`], and writing a whole report is
@@ -10,13 +10,16 @@ pub mod aggregate;
 pub mod claims;
 pub mod compare;
 pub mod diagnostics;
+pub mod options;
+pub mod prepared;
+pub mod protocol;
 pub mod report;
 pub mod results;
-pub mod protocol;
-pub mod stats;
+pub mod run_csv;
 pub mod score;
-pub mod survival;
+pub mod stats;
 pub mod summary;
+pub mod survival;
 pub mod synthetic;
 
 pub use results::{load_results, EnvResults, ResultsTree, RunData};

@@ -8,7 +8,7 @@
 //! between the methods' worst start and best finish moved whenever a method
 //! was added or removed ([`crate::evaluation`]).
 
-use super::aggregate::StatsConfig;
+use super::options::StatsConfig;
 use super::results::EnvResults;
 use crate::config::{evaluation_defaults, EnvConfig, EnvFile};
 use crate::evaluation::{ResolvedEvaluation, Selection};
@@ -43,7 +43,10 @@ fn env_file(env: &EnvResults, warnings: &mut Vec<String>) -> Option<(EnvFile, St
                 env.env
             ));
         }
-        return Some(((*first).clone(), "the environment file of the runs".to_string()));
+        return Some((
+            (*first).clone(),
+            "the environment file of the runs".to_string(),
+        ));
     }
     EnvConfig::load(&env.env, &[])
         .ok()
@@ -51,7 +54,10 @@ fn env_file(env: &EnvResults, warnings: &mut Vec<String>) -> Option<(EnvFile, St
         .map(|c| {
             (
                 c.file,
-                format!("the built-in `{}` file (the runs have no manifests)", env.env),
+                format!(
+                    "the built-in `{}` file (the runs have no manifests)",
+                    env.env
+                ),
             )
         })
 }

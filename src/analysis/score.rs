@@ -38,7 +38,7 @@ pub fn normalized_score(
     horizon: u64,
     (min, max): (f64, f64),
 ) -> Option<f64> {
-    if horizon == 0 || !(max > min) {
+    if horizon == 0 || !(min.is_finite() && max.is_finite() && min < max) {
         return None;
     }
     let mut area = 0.0;

@@ -1,7 +1,7 @@
 //! Statistics primitives for learning curves: mean ± standard error, moving
-//! averages, final/initial performance, interquartile mean, threshold
-//! crossings on per-episode and per-cumulative-step curves, and a seeded
-//! two-sample percentile bootstrap.
+//! averages, final/initial performance, interquartile mean, a run's
+//! threshold crossing on its cumulative-step curve, and a seeded two-sample
+//! percentile bootstrap.
 //!
 //! Everything here is a pure function of its inputs (the bootstrap takes its
 //! generator explicitly), sums run in a fixed order, and nothing allocates
@@ -30,11 +30,12 @@
 //! - **Step curve**: a run's (smoothed) return as a function of cumulative
 //!   environment steps `x`: the value of the last episode that had finished by
 //!   step `x` (`cumulative_steps[i] ≤ x`); undefined before the first episode
-//!   ends. The mean of several step curves is defined on
-//!   `[max_r first_end_r, min_r total_steps_r]`, where every run has data.
-//! - **Threshold crossing** of a step curve or their mean: the first
-//!   cumulative step in that domain at which the value is ≥ the threshold. A
-//!   curve that never gets there is *censored* at the end of its domain.
+//!   ends.
+//! - **Threshold crossing** of a run's step curve: the first cumulative step
+//!   at which its value is ≥ the threshold. A run that never gets there is
+//!   *censored* at its total steps ([`super::survival`] takes it from there:
+//!   the statistics of times to threshold are per run, never read off a
+//!   mean curve).
 //! - **Bootstrap**: two independent samples (the seeds of two methods) are
 //!   each resampled with replacement, a statistic is recomputed per resample,
 //!   and the 2.5% and 97.5% quantiles of its values form the 95% percentile
@@ -209,18 +210,6 @@ pub fn quantile_sorted(sorted: &[f64], p: f64) -> Option<f64> {
     Some(sorted[lo] + (h - lo as f64) * (sorted[hi] - sorted[lo]))
 }
 
-/// First index at which `xs[i] >= threshold`.
-pub fn first_crossing(xs: &[f64], threshold: f64) -> Option<usize> {
-    xs.iter().position(|&x| x >= threshold)
-}
-
-/// The threshold on a normalized scale: `low + fraction·(high − low)`, where
-/// `low` is the worst initial and `high` the best final performance. `None`
-/// when `high ≤ low` (nothing improved, so there is no level to reach).
-pub fn normalized_threshold(low: f64, high: f64, fraction: f64) -> Option<f64> {
-    (high > low).then_some(low + fraction * (high - low))
-}
-
 /// A run's value as a function of cumulative steps (see "Step curve" in the
 /// module doc). Episodes of zero steps share their end with the episode
 /// before; the last of them holds the value at that step.
@@ -259,119 +248,13 @@ impl StepCurve {
         self.index_at(x).map(|i| self.values[i])
     }
 
-    /// First cumulative step at which this run's value is ≥ `threshold`.
-    pub fn crossing(&self, threshold: f64) -> Crossing {
-        match self.values.iter().position(|&v| v >= threshold) {
-            Some(i) => Crossing::Reached(self.ends[i]),
-            None => Crossing::Censored(self.end()),
-        }
-    }
-}
-
-/// Where a curve reaches a threshold.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Crossing {
-    /// Reached at this cumulative step.
-    Reached(u64),
-    /// Never reached; the curve ends at this cumulative step.
-    Censored(u64),
-}
-
-impl Crossing {
-    /// The step (the censoring point for a censored curve).
-    pub fn steps(self) -> u64 {
-        match self {
-            Crossing::Reached(x) | Crossing::Censored(x) => x,
-        }
-    }
-
-    pub fn reached(self) -> Option<u64> {
-        match self {
-            Crossing::Reached(x) => Some(x),
-            Crossing::Censored(_) => None,
-        }
-    }
-
-    pub fn is_censored(self) -> bool {
-        matches!(self, Crossing::Censored(_))
-    }
-}
-
-/// Domain `[start, end]` on which the mean of `curves` is defined; `None` if
-/// empty (some run ends before another's first episode has finished).
-pub fn common_domain(curves: &[&StepCurve]) -> Option<(u64, u64)> {
-    let start = curves.iter().map(|c| c.start()).max()?;
-    let end = curves.iter().map(|c| c.end()).min()?;
-    (start <= end).then_some((start, end))
-}
-
-/// Mean over `curves` at cumulative step `x` (`None` outside the common
-/// domain). Curves may repeat (bootstrap resamples).
-pub fn mean_at(curves: &[&StepCurve], x: u64) -> Option<f64> {
-    let mut sum = 0.0;
-    for c in curves {
-        if x > c.end() {
-            return None;
-        }
-        sum += c.value_at(x)?;
-    }
-    Some(sum / curves.len() as f64)
-}
-
-/// First cumulative step at which the mean of `curves` is ≥ `threshold`,
-/// searched exactly over every episode end in the common domain; censored at
-/// the end of that domain. `None` when the curves have no common domain.
-pub fn mean_crossing(curves: &[&StepCurve], threshold: f64) -> Option<Crossing> {
-    let (start, end) = common_domain(curves)?;
-    // The mean cannot reach the threshold before some run does: start the
-    // exact scan at the earliest single-run crossing (a cheap pass over the
-    // values), or stop at once if no run ever reaches it.
-    let earliest = curves
-        .iter()
-        .filter_map(|c| {
-            c.values
-                .iter()
-                .position(|&v| v >= threshold)
-                .map(|i| c.ends[i])
-        })
-        .min();
-    let from = match earliest {
-        Some(x) if x <= end => x.max(start),
-        _ => return Some(Crossing::Censored(end)),
-    };
-    let n = curves.len() as f64;
-    // idx[r] = last episode of run r finished by the current step x.
-    let mut idx: Vec<usize> = curves
-        .iter()
-        .map(|c| {
-            c.index_at(from)
-                .expect("from is at or after every first end")
-        })
-        .collect();
-    let mut x = from;
-    loop {
-        let sum: f64 = curves.iter().zip(&idx).map(|(c, &i)| c.values[i]).sum();
-        if sum / n >= threshold {
-            return Some(Crossing::Reached(x));
-        }
-        // The next episode end among all runs.
-        let next = curves
+    /// First cumulative step at which this run's value is ≥ `threshold`
+    /// (`None`: never; the run is censored at [`StepCurve::end`]).
+    pub fn crossing(&self, threshold: f64) -> Option<u64> {
+        self.values
             .iter()
-            .zip(&idx)
-            .filter_map(|(c, &i)| c.ends.get(i + 1).copied())
-            .min();
-        match next {
-            Some(nx) if nx <= end => {
-                x = nx;
-                for (c, i) in curves.iter().zip(idx.iter_mut()) {
-                    while c.ends.get(*i + 1).is_some_and(|&e| e <= x) {
-                        *i += 1;
-                    }
-                }
-            }
-            _ => return Some(Crossing::Censored(end)),
-        }
+            .position(|&v| v >= threshold)
+            .map(|i| self.ends[i])
     }
 }
 
@@ -495,53 +378,5 @@ mod tests {
         assert!(differs_from_of > 0);
         let x = [-0.6900000000000261, -0.10000000000000142];
         assert_ne!(MeanSe::of(&x).se, MeanSe::of_by_variance(&x).se);
-    }
-
-    #[test]
-    fn mean_crossing_agrees_with_brute_force_on_random_curves() {
-        use rand::SeedableRng;
-        let mut rng = ChaCha8Rng::seed_from_u64(5);
-        for _ in 0..300 {
-            let n_runs = rng.random_range(1..5);
-            let curves: Vec<StepCurve> = (0..n_runs)
-                .map(|_| {
-                    let n = rng.random_range(1..12);
-                    let mut end = 0;
-                    let ends = (0..n)
-                        .map(|_| {
-                            end += rng.random_range(0..6);
-                            end
-                        })
-                        .collect();
-                    let values = (0..n).map(|_| rng.random_range(0..5) as f64).collect();
-                    StepCurve::new(ends, values)
-                })
-                .collect();
-            let refs: Vec<&StepCurve> = curves.iter().collect();
-            let t = rng.random_range(0..6) as f64 * 0.75;
-            let Some((s, e)) = common_domain(&refs) else {
-                assert_eq!(mean_crossing(&refs, t), None);
-                continue;
-            };
-            let brute = (s..=e)
-                .find(|&x| mean_at(&refs, x).unwrap() >= t)
-                .map_or(Crossing::Censored(e), Crossing::Reached);
-            assert_eq!(mean_crossing(&refs, t), Some(brute), "{curves:?} t={t}");
-        }
-    }
-
-    #[test]
-    fn mean_crossing_agrees_with_brute_force() {
-        let a = StepCurve::new(vec![3, 5, 9, 12, 20], vec![0.0, 1.0, 2.0, 5.0, 6.0]);
-        let b = StepCurve::new(vec![4, 6, 7, 15, 18], vec![1.0, 0.0, 3.0, 3.0, 9.0]);
-        let curves = [&a, &b];
-        for t in [-1.0, 0.5, 1.0, 2.0, 2.5, 4.0, 5.0, 7.0, 100.0] {
-            let fast = mean_crossing(&curves, t).unwrap();
-            let (s, e) = common_domain(&curves).unwrap();
-            let brute = (s..=e)
-                .find(|&x| mean_at(&curves, x).unwrap() >= t)
-                .map_or(Crossing::Censored(e), Crossing::Reached);
-            assert_eq!(fast, brute, "threshold {t}");
-        }
     }
 }

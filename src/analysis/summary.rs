@@ -17,16 +17,17 @@
 //! threshold, flagged Q-tables, single seeds, an unsolved teacher). The
 //! definitions are in `docs/METHODS.md` §7 and in the module docs above.
 
-use super::aggregate::{self, Prepared};
+use super::aggregate;
 pub use super::aggregate::{seeds_text, MethodCurves, MethodSummary, Protocol, StatsConfig};
 use super::claims::check_claims;
 pub use super::claims::{ClaimCheck, ClaimUnit, Verdict};
 use super::compare::compare_all;
 pub use super::compare::Comparison;
+use super::prepared::{self, Prepared};
 use super::results::{EnvResults, TeacherInfo};
-use crate::evaluation::Selection;
 pub use super::stats::fnv1a;
 use crate::error::{Error, Result};
+use crate::evaluation::Selection;
 use crate::method::table::{self as methods, Role};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -119,17 +120,17 @@ pub fn summarize_env(env: &EnvResults, cfg: &StatsConfig) -> Result<EnvSummary> 
             env.env
         )));
     }
-    let used = aggregate::used_runs(env, &names, &mut warnings);
-    let window = aggregate::smoothing_window(&used, cfg);
+    let used = prepared::used_runs(env, &names, &mut warnings);
+    let window = prepared::smoothing_window(&used, cfg);
     let declared = super::protocol::declared(env, cfg, &mut warnings);
     let mut prepared: Vec<Prepared> = used
         .into_iter()
-        .map(|(name, runs)| aggregate::prepare(name, runs, window, declared.threshold, cfg))
+        .map(|(name, runs)| prepared::prepare(name, runs, window, declared.threshold, cfg))
         .collect();
-    let (horizon, horizon_run) = aggregate::horizon(&prepared);
+    let (horizon, horizon_run) = prepared::horizon(&prepared);
     if let Some(range) = declared.return_range {
         for p in &mut prepared {
-            aggregate::set_scores(p, horizon, range);
+            prepared::set_scores(p, horizon, range);
         }
     }
     let protocol = Protocol {
@@ -140,7 +141,7 @@ pub fn summarize_env(env: &EnvResults, cfg: &StatsConfig) -> Result<EnvSummary> 
         horizon,
         horizon_run,
     };
-    let grid = aggregate::grid(&prepared, cfg.grid_points);
+    let grid = prepared::grid(&prepared, cfg.grid_points);
     let external = external_methods(env);
     let mut methods: Vec<MethodSummary> = prepared
         .iter()

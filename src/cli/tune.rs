@@ -21,7 +21,7 @@ pub struct TuneArgs {
     /// Methods to tune, comma-separated or repeated [default: every method with a search space].
     #[arg(long = "method", value_name = "METHOD[,METHOD…]", value_delimiter = ',', value_parser = method_parser())]
     pub methods: Vec<Method>,
-    /// Trials per method (trial 0 is the file's current values): the same budget for every method.
+    /// Trials per method (trial 0: the transfer strength at 0, "off"; trial 1: the file's current values): the same budget for every method.
     #[arg(long, default_value_t = 24, value_parser = positive::<usize>)]
     pub trials: usize,
     /// Seed of the random search.
@@ -72,15 +72,16 @@ pub fn run(a: TuneArgs) -> Result<()> {
         "{:<12} {:>5} {:>10} {:>8} {:>7}  values",
         "METHOD", "TRIAL", "SCORE", "±SE", "FINAL_SR"
     );
-    let nt = &report.no_transfer;
-    println!(
-        "{:<12} {:>5} {:>10.3} {:>8.3} {:>7.2}  (reference)",
-        Method::NoTransfer.name(),
-        "-",
-        nt.mean,
-        nt.standard_error,
-        nt.final_success
-    );
+    for r in std::iter::once(&report.no_transfer).chain(&report.references) {
+        println!(
+            "{:<12} {:>5} {:>10.3} {:>8.3} {:>7.2}  (reference)",
+            r.method.name(),
+            "-",
+            r.mean,
+            r.standard_error,
+            r.final_success
+        );
+    }
     for (m, i) in &report.best {
         let t = &report.trials[*i];
         let vals: Vec<String> = t
@@ -89,13 +90,14 @@ pub fn run(a: TuneArgs) -> Result<()> {
             .map(|(k, v)| format!("{k}={}", tune::round_sig(*v)))
             .collect();
         println!(
-            "{:<12} {:>5} {:>10.3} {:>8.3} {:>7.2}  {}",
+            "{:<12} {:>5} {:>10.3} {:>8.3} {:>7.2}  {}{}",
             m.name(),
             t.trial,
             t.mean,
             t.standard_error,
             t.final_success,
-            vals.join(" ")
+            vals.join(" "),
+            if t.is_off() { "  (off)" } else { "" }
         );
     }
     let dq = report.trials.iter().filter(|t| t.disqualified).count();
@@ -106,9 +108,10 @@ pub fn run(a: TuneArgs) -> Result<()> {
         println!("wrote {}", f.display());
     }
     println!(
-        "\nall trials in {}; paste into the environment file:\n\n{}",
+        "\nall trials in {}; paste into the environment file:\n\n{}\n{}",
         path.display(),
-        tune::toml_snippet(&report)
+        tune::toml_snippet(&report),
+        tune::selection_snippet(&report)
     );
     Ok(())
 }

@@ -185,9 +185,12 @@ pub struct TraceRecord {
     pub phi: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub phi_next: Option<f64>,
-    /// `potential_gated`: `U(s, q)` after this update's step.
+    /// `potential_gated`, `shaping_gated`: `U(s, q)` after this update's step.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub teacher_residual: Option<f64>,
+    /// `potential_gated`: `ω_T(s', q')` after this update (0 after a terminating step).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub trust_next: Option<f64>,
     /// Mapped policy methods: `π_T(a | χ(s), q)`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pi_t: Option<f64>,
@@ -233,6 +236,7 @@ impl TraceRecord {
             phi: u.phi,
             phi_next: u.phi_next,
             teacher_residual: u.teacher_residual,
+            trust_next: u.trust_next,
             pi_t: u.pi_t,
             counterfactual: u.counterfactual,
         }

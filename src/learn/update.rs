@@ -20,7 +20,8 @@
 //! | `q_reuse` | as `no_transfer`, from a table that starts at `β·Q_T(χ(s), q, a)` |
 //! | `policy_reuse` | as `no_transfer`; acts on the teacher with probability `ψ·υ^episode` ([`Learner::act_as`]) |
 //! | `potential_mapped` | `Q += α (r + F + γ max Q(s') − Q)`, `F = λ_Φ(γΦ(s',q') − Φ(s,q))`, `Φ(s,q) = max_a Q_T(χ(s),q,a)`, `Φ(s',q') = 0` after a terminating step |
-//! | `potential_gated` | as `potential_mapped` with `F` scaled by `ω_T = σ(−k(U − θ))`, `U(s,q) ← (1−η)U + η·∣r + γΦ(s',q') − Φ(s,q)∣` |
+//! | `potential_gated` | `Q += α (r + F + γ max Q(s') − Q)`, `F = λ_Φ(γΦ̃(s',q') − Φ̃(s,q))` with the gated potential `Φ̃ = ω_T·Φ`, `ω_T = σ(−k(U − θ))` read before (at `s`) and after (at `s'`) `U(s,q) ← (1−η)U + η·∣r + γΦ(s',q') − Φ(s,q)∣`; `Φ̃(s',q') = 0` after a terminating step |
+//! | `shaping_gated` | as `potential_mapped` with `F` scaled by `ω_T(s,q)` after the `U` step (the difference gated: not potential-based) |
 //! | `pd_mapped`, `cadent_mapped`, `cadent_additive_mapped` | as `pd`, `cadent`, `cadent_additive` with `π_T(a ∣ χ(s), q)` in `g_PD` |
 //!
 //! Gated methods read the volatility the `volatility` key chooses: the
@@ -88,8 +89,11 @@ pub struct UpdateInfo {
     /// step) of the mapped potential methods.
     pub phi: Option<f64>,
     pub phi_next: Option<f64>,
-    /// `potential_gated`: `U(s, q)` after this update's step.
+    /// `potential_gated`, `shaping_gated`: `U(s, q)` after this update's step.
     pub teacher_residual: Option<f64>,
+    /// `potential_gated`: the trust `ω_T(s', q')` of the next state after
+    /// this update (0 after a terminating step); `trust` is `ω_T(s, q)` before it.
+    pub trust_next: Option<f64>,
     /// Mapped policy methods: `π_T(a | χ(s), q)` (`None` without advice there).
     pub pi_t: Option<f64>,
     /// A counterfactual update (CRM): the automaton state `q` of the
@@ -131,7 +135,7 @@ pub struct Learner {
     teacher: Option<Guidance>,
     /// The teacher's Q-table through the inter-task mapping (mapped methods).
     mapped: Option<Arc<MappedTeacher>>,
-    /// `U(s, q)` of `potential_gated`, at `s·|Q| + q` (empty otherwise).
+    /// `U(s, q)` of `potential_gated` and `shaping_gated`, at `s·|Q| + q` (empty otherwise).
     residual: Vec<f64>,
     /// `policy_reuse`: the probability `ψ·υ^episode` of acting on the
     /// teacher in the current episode ([`Learner::begin_episode`]).
@@ -339,6 +343,14 @@ impl Learner {
     /// `U(s, q)` of `potential_gated` (empty for other methods).
     pub fn teacher_residuals(&self) -> &[f64] {
         &self.residual
+    }
+
+    /// Sets `U(s, q)` of `potential_gated` / `shaping_gated` (one value per
+    /// `s·|Q| + q`): with `eta = 0` the trust is then frozen at chosen values,
+    /// which is how the tests check that the gated potential telescopes.
+    pub fn set_teacher_residuals(&mut self, u: Vec<f64>) {
+        assert_eq!(u.len(), self.residual.len(), "one residual per (s, q)");
+        self.residual = u;
     }
 
     /// [`Learner::act_as`] for the learner's own method.
@@ -571,10 +583,11 @@ impl Learner {
                 info.delta_q = delta;
                 info.intrinsic = shaping;
             }
-            Method::PotentialMapped | Method::PotentialGated => {
+            Method::PotentialMapped | Method::ShapingGated => {
                 // F = λ_Φ(γΦ(s',q') − Φ(s,q)) with the state potential
                 // Φ(s,q) = max_a Q_T(χ(s),q,a), Φ := 0 after a terminating
-                // step; potential_gated scales it by ω_T(s,q).
+                // step; shaping_gated scales the difference by ω_T(s,q)
+                // (not potential-based: docs/METHODS.md §9).
                 let m = self.mapped.as_ref().expect("checked in with_mapped");
                 let phi = m.potential(t.s, t.q);
                 let phi_next = if t.terminated {
@@ -600,6 +613,47 @@ impl Learner {
                 let delta = t.r + shaping + bootstrap - q_before;
                 info.td_error = delta;
                 info.trust = omega;
+                info.r_ad = shaping;
+                info.phi = Some(phi);
+                info.phi_next = Some(phi_next);
+                info.delta_q = delta;
+                info.intrinsic = shaping;
+            }
+            Method::PotentialGated => {
+                // Potential-based shaping with the gated potential
+                // Φ̃(s,q) = ω_T(s,q)·Φ(s,q): F = λ_Φ(γΦ̃(s',q') − Φ̃(s,q)),
+                // Φ̃ := 0 after a terminating step. As a potential that
+                // changes over time (Devlin & Kudenko 2012), Φ̃(s,q) is read
+                // with the trust before this update and Φ̃(s',q') with the
+                // trust after it, so the shaping along any path telescopes
+                // and a closed loop earns nothing; the terminating step pays
+                // back −λ_Φ·Φ̃(s,q) whatever the trust.
+                let m = self.mapped.as_ref().expect("checked in with_mapped");
+                let nq = self.q.n_q();
+                let phi = m.potential(t.s, t.q);
+                let phi_next = if t.terminated {
+                    0.0
+                } else {
+                    m.potential(t.s_next, t.q_next)
+                };
+                let i = t.s * nq + t.q;
+                let omega = trust_gate(self.residual[i], transfer.k, transfer.theta);
+                let eta = transfer.eta;
+                let step = gamma * phi_next - phi;
+                let u = (1.0 - eta) * self.residual[i] + eta * (t.r + step).abs();
+                self.residual[i] = u;
+                let omega_next = if t.terminated {
+                    0.0
+                } else {
+                    let j = t.s_next * nq + t.q_next;
+                    trust_gate(self.residual[j], transfer.k, transfer.theta)
+                };
+                let shaping = transfer.lambda_phi * (gamma * omega_next * phi_next - omega * phi);
+                let delta = t.r + shaping + bootstrap - q_before;
+                info.teacher_residual = Some(u);
+                info.td_error = delta;
+                info.trust = omega;
+                info.trust_next = Some(omega_next);
                 info.r_ad = shaping;
                 info.phi = Some(phi);
                 info.phi_next = Some(phi_next);

@@ -258,6 +258,19 @@ fn is_default<T: Default + PartialEq>(v: &T) -> bool {
     *v == T::default()
 }
 
+/// The hyperparameters that scale how much of the teacher (or of the
+/// automaton) a method takes in: at exactly 0 the method's transfer channel
+/// is off (β of `q_reuse`, ψ of `policy_reuse`, λ_Φ, λ_PD, λ_AD, and w0 of
+/// `ad_blend`). Trial 0 of every search sets them to 0 (`cadent tune`).
+pub const STRENGTHS: &[&str] = &["lambda_ad", "lambda_pd", "w0", "beta", "psi", "lambda_phi"];
+
+impl Param {
+    /// One of [`STRENGTHS`].
+    pub fn is_strength(&self) -> bool {
+        STRENGTHS.contains(&self.name)
+    }
+}
+
 /// The hyperparameter called `name`.
 pub fn param(name: &str) -> Option<&'static Param> {
     PARAMS.iter().find(|p| p.name == name)

@@ -20,10 +20,12 @@ pub enum Role {
     /// A method beyond the paper whose results the paper's claims are also
     /// checked for, beside the proposed method's.
     Extension,
-    /// A transfer method that reads the teacher's Q-table through the
-    /// inter-task mapping χ (value or policy reuse, a state potential, the
-    /// state-mapped policy prior): compared with the reference, and in the
-    /// strongest-baseline table, but not a subject of the paper's claims.
+    /// A transfer method of this project that reads the teacher's Q-table
+    /// through the inter-task mapping χ (the teacher-gated potential and
+    /// shaping, the mapped CADENT variants): on the transfer side of the
+    /// headline comparison, but not a subject of the paper's claims. The
+    /// classic mapped transfers (value and policy reuse, the mapped state
+    /// potential, the mapped policy prior) are prior art: [`Role::Baseline`].
     Mapped,
 }
 

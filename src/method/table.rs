@@ -255,7 +255,7 @@ method_table! {
     QReuse => MethodInfo {
         name: "q_reuse",
         display: "Q reuse (mapped)",
-        role: Role::Mapped,
+        role: Role::Baseline,
         tactics: Tactics::ValuePrior,
         table: Some("q_reuse"),
         search: &["beta"],
@@ -267,7 +267,7 @@ method_table! {
     PolicyReuse => MethodInfo {
         name: "policy_reuse",
         display: "π-reuse (mapped)",
-        role: Role::Mapped,
+        role: Role::Baseline,
         tactics: Tactics::Reuse,
         table: Some("policy_reuse"),
         search: &["psi", "upsilon"],
@@ -279,7 +279,7 @@ method_table! {
     PotentialMapped => MethodInfo {
         name: "potential_mapped",
         display: "State potential (mapped)",
-        role: Role::Mapped,
+        role: Role::Baseline,
         tactics: Tactics::Potential,
         table: Some("potential_mapped"),
         search: &["lambda_phi"],
@@ -297,14 +297,29 @@ method_table! {
         table: Some("potential_gated"),
         search: &["lambda_phi", "k", "theta", "eta"],
         color: (0, 0, 0),
-        describe: "potential_mapped with the shaping at (s,q) scaled by ω_T = σ(−k(U − θ)), U = EMA of the teacher's Bellman residual on the student's transitions",
+        describe: "potential-based shaping with the gated potential Φ̃(s,q) = ω_T(s,q)·Φ(s,q), ω_T = σ(−k(U − θ)), U = EMA of the teacher's Bellman residual on the student's transitions",
+        ..DEFAULT
+    },
+    /// The state-potential shaping with its difference scaled by the trust
+    /// in the teacher (not potential-based; `potential_gated` before it was
+    /// made potential-based, kept under its true name).
+    ShapingGated => MethodInfo {
+        name: "shaping_gated",
+        display: "State shaping, teacher-gated",
+        role: Role::Mapped,
+        tactics: Tactics::Potential,
+        gate: Gate::Teacher,
+        table: Some("shaping_gated"),
+        search: &["lambda_phi", "k", "theta", "eta"],
+        color: (90, 90, 90),
+        describe: "shaping r + ω_T(s,q)·λ_Φ(γΦ(s',q') − Φ(s,q)): the teacher-gated difference (not potential-based: a loop can earn, a closed gate at the goal hides −λΦ)",
         ..DEFAULT
     },
     /// PD with the state-mapped teacher policy.
     PdMapped => MethodInfo {
         name: "pd_mapped",
         display: "PD (mapped)",
-        role: Role::Mapped,
+        role: Role::Baseline,
         policy: true,
         tactics: Tactics::Policy,
         table: Some("pd_mapped"),
@@ -590,8 +605,8 @@ mod tests {
         for m in METHODS {
             assert_eq!(
                 m.gate == Gate::Teacher,
-                m.name == "potential_gated",
-                "{}: only potential_gated has the teacher gate",
+                ["potential_gated", "shaping_gated"].contains(&m.name),
+                "{}: only potential_gated and shaping_gated have the teacher gate",
                 m.name
             );
             assert!(
@@ -634,7 +649,7 @@ mod tests {
         let names_of = |v: &[Method]| v.iter().map(|m| m.name()).collect::<Vec<_>>();
         assert_eq!(
             names_of(&Method::tuned()).join(" "),
-            "ad ad_blend ad_potential pd cadent cadent_additive q_reuse policy_reuse potential_mapped potential_gated pd_mapped cadent_mapped cadent_additive_mapped"
+            "ad ad_blend ad_potential pd cadent cadent_additive q_reuse policy_reuse potential_mapped potential_gated shaping_gated pd_mapped cadent_mapped cadent_additive_mapped"
         );
         // Every tuned method has a table of its own, named after it.
         assert_eq!(tables(), names_of(&Method::tuned()));

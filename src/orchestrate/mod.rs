@@ -2,7 +2,8 @@
 //! parallel with resume ([`runner`]), the domain-shift sweep over one target
 //! key ([`sweep`]) and the studies over several keys, either side of the
 //! transfer, sampled contexts and the misleading teacher ([`study`],
-//! figures in [`study_figures`]), the
+//! figures in [`study_figures`], the teacher acting alone on the target in
+//! [`teacher_on_target`]), the
 //! equal-budget hyperparameter search ([`tune`]), and writing the report of a
 //! results directory ([`report`]: summaries, figures, `summary.md`).
 
@@ -14,4 +15,5 @@ pub mod shard;
 pub mod study;
 pub mod study_figures;
 pub mod sweep;
+pub mod teacher_on_target;
 pub mod tune;

@@ -86,8 +86,9 @@ pub fn write_report_with(dir: &Path, opts: &ReportOptions) -> Result<Report> {
     let across = crate::analysis::across::across(&report.summaries, &opts.stats);
     if let Some(a) = &across {
         let path = dir.join("across.json");
-        let mut json = serde_json::to_string_pretty(a)
-            .map_err(|e| Error::Other(format!("serializing the scores across environments: {e}")))?;
+        let mut json = serde_json::to_string_pretty(a).map_err(|e| {
+            Error::Other(format!("serializing the scores across environments: {e}"))
+        })?;
         json.push('\n');
         atomic_write(&path, json.as_bytes())?;
         report.files.push(path);

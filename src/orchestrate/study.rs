@@ -39,6 +39,7 @@ use crate::config::EnvConfig;
 use crate::error::{Error, Result};
 use crate::method::Method;
 use crate::orchestrate::runner::{self, ObtainedTeacher, RunRequest, TeacherRequest};
+use crate::orchestrate::teacher_on_target::{self, TeacherOnTarget};
 use crate::store::{atomic_write, Layout};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -212,6 +213,13 @@ impl StudyPlan {
         }
     }
 
+    /// Where each cell's teacher acting alone on the target is saved
+    /// (beside the plan, [`teacher_on_target`]).
+    pub fn teacher_path(&self, layout: &Layout) -> PathBuf {
+        self.path(layout)
+            .with_file_name(format!("teacher-on-target-{}.json", self.name))
+    }
+
     /// Where the report is written.
     pub fn report_path(&self, layout: &Layout) -> PathBuf {
         match self.kind {
@@ -382,6 +390,17 @@ pub fn run_study(
         let h = c.teacher_hash();
         teachers.iter().find(|(x, _)| *x == h).map(|(_, t)| t)
     };
+    // Each cell's mapped teacher acting alone on its target (no learning).
+    let mut on_target: Vec<(String, TeacherOnTarget)> = Vec::new();
+    if plan.methods.iter().any(|m| m.info().uses_mapping()) {
+        for (cell, c) in plan.cells.iter().zip(cfgs) {
+            if let Some(t) = teacher_of(c) {
+                if let Some(v) = teacher_on_target::evaluate(c, t, &plan.seeds)? {
+                    on_target.push((cell.label.clone(), v));
+                }
+            }
+        }
+    }
     let mut jobs = Vec::new();
     for (cell, c) in plan.cells.iter().zip(cfgs) {
         jobs.extend(runner::plan(
@@ -395,6 +414,10 @@ pub fn run_study(
     }
     let json = serde_json::to_string_pretty(plan).expect("serializable");
     atomic_write(&plan.path(layout), json.as_bytes())?;
+    if !on_target.is_empty() {
+        let json = serde_json::to_string_pretty(&on_target).expect("serializable");
+        atomic_write(&plan.teacher_path(layout), json.as_bytes())?;
+    }
     for (h, t) in &teachers {
         let c = &sources.iter().find(|(x, _)| x == h).expect("a source").1;
         t.save(c, &teacher_layout(layout, base, c))?;
@@ -489,6 +512,21 @@ pub struct CellResult {
     /// The reference's mean return over all episodes.
     pub reference_return: MeanSe,
     pub points: Vec<CellPoint>,
+    /// The cell's mapped teacher acting alone on its target (greedy through
+    /// χ, no learning), when the study has mapped methods.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub teacher_on_target: Option<TeacherOnTarget>,
+}
+
+/// The misleading-teacher study's differences, good − misleading, paired
+/// by seed, each with its 95% bootstrap interval.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MisleadingDifference {
+    /// The mapped teacher's greedy target return, good − misleading: a
+    /// misleading source must make this clearly positive.
+    pub teacher_on_target: Option<Gain>,
+    /// Per method: its gain with the good teacher − with the misleading one.
+    pub gains: Vec<(Method, Gain)>,
 }
 
 /// The whole study (`sweep-<name>.json`, `misleading.json`).
@@ -496,6 +534,9 @@ pub struct CellResult {
 pub struct StudyReport {
     pub plan: StudyPlan,
     pub cells: Vec<CellResult>,
+    /// The misleading-teacher study: good − misleading.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub difference: Option<MisleadingDifference>,
 }
 
 /// The paired gain of `m` over the reference with a bootstrap interval.
@@ -523,6 +564,15 @@ fn gain(per_seed: Vec<f64>, tag: &str, cfg: &StatsConfig) -> Gain {
 /// The study's report from its plan and the runs on disk.
 pub fn report_from_disk(layout: &Layout, plan: &StudyPlan) -> Result<StudyReport> {
     let cfg = StatsConfig::default();
+    let on_target: Vec<(String, TeacherOnTarget)> = match std::fs::read(plan.teacher_path(layout)) {
+        Ok(bytes) => serde_json::from_slice(&bytes).map_err(|e| {
+            Error::Input(format!(
+                "{}: not a teacher-on-target record: {e}",
+                plan.teacher_path(layout).display()
+            ))
+        })?,
+        Err(_) => Vec::new(),
+    };
     let mut cells = Vec::with_capacity(plan.cells.len());
     for c in &plan.cells {
         let l = plan.cell_layout(layout, c);
@@ -584,12 +634,52 @@ pub fn report_from_disk(layout: &Layout, plan: &StudyPlan) -> Result<StudyReport
             teacher,
             reference_return: MeanSe::of(&ref_returns),
             points,
+            teacher_on_target: on_target
+                .iter()
+                .find(|(l, _)| *l == c.label)
+                .map(|(_, v)| v.clone()),
         });
     }
+    let difference = (plan.kind == StudyKind::Misleading && cells.len() == 2)
+        .then(|| misleading_difference(&plan.env, &cells[0], &cells[1], &cfg));
     Ok(StudyReport {
         plan: plan.clone(),
         cells,
+        difference,
     })
+}
+
+/// Good − misleading per seed, for the teacher alone and every method's gain.
+fn misleading_difference(
+    env: &str,
+    good: &CellResult,
+    bad: &CellResult,
+    cfg: &StatsConfig,
+) -> MisleadingDifference {
+    let paired = |a: &[f64], b: &[f64], tag: &str| {
+        let d = a.iter().zip(b).map(|(x, y)| x - y).collect();
+        gain(d, &format!("{env}/good-misleading/{tag}"), cfg)
+    };
+    let teacher_on_target = good
+        .teacher_on_target
+        .as_ref()
+        .zip(bad.teacher_on_target.as_ref())
+        .map(|(g, b)| paired(&g.per_seed, &b.per_seed, "teacher"));
+    let gains = good
+        .points
+        .iter()
+        .filter_map(|p| {
+            let q = bad.points.iter().find(|q| q.method == p.method)?;
+            Some((
+                p.method,
+                paired(&p.gain.per_seed, &q.gain.per_seed, p.method.name()),
+            ))
+        })
+        .collect();
+    MisleadingDifference {
+        teacher_on_target,
+        gains,
+    }
 }
 
 /// The teacher a cell's runs used, from their manifests' teacher reference.
@@ -641,6 +731,37 @@ pub fn table(r: &StudyReport) -> String {
                 ratio,
                 p.final_success.mean
             ));
+        }
+    }
+    for c in &r.cells {
+        if let Some(t) = &c.teacher_on_target {
+            s.push_str(&format!(
+                "{}: teacher alone on the target (greedy through χ, {} episodes per seed): return {:.2}, success {:.2}\n",
+                c.label,
+                t.episodes,
+                t.mean(),
+                t.mean_success()
+            ));
+        }
+    }
+    if let Some(d) = &r.difference {
+        let text = |g: &Gain| match &g.interval {
+            Some(i) => format!("{:+.2} [{:+.2}, {:+.2}]", g.mean, i.low, i.high),
+            None => format!("{:+.2}", g.mean),
+        };
+        if let Some(g) = &d.teacher_on_target {
+            s.push_str(&format!(
+                "good − misleading, teacher alone: {}{}\n",
+                text(g),
+                if g.includes_zero() {
+                    " (the interval includes 0: this source does not measurably mislead)"
+                } else {
+                    ""
+                }
+            ));
+        }
+        for (m, g) in &d.gains {
+            s.push_str(&format!("good − misleading, {m}: {}\n", text(g)));
         }
     }
     s

@@ -419,18 +419,40 @@ pub fn markdown(r: &StudyReport) -> String {
     let seeds = plan.seeds.len();
     if plan.kind == StudyKind::Misleading {
         s.push_str(&format!(
-            "Transfer gain on `{}`: mean return over all episodes minus `{reference}`'s, paired by seed ({seeds} seeds), 95% bootstrap CI; bold where the CI excludes 0.\n\n",
+            "Transfer gain on `{}`: mean return over all episodes minus `{reference}`'s, paired by seed ({seeds} seeds), 95% bootstrap CI; bold where the CI excludes 0. The first row is the mapped teacher acting alone on the target (its greedy policy through χ, no learning): a misleading source must lower it. The last column is good − misleading, paired by seed.\n\n",
             plan.env
         ));
+        let diff = r.difference.as_ref();
         s.push_str("| method |");
         for c in &r.cells {
             s.push_str(&format!(" {} |", c.label));
+        }
+        if diff.is_some() {
+            s.push_str(" good − misleading |");
         }
         s.push_str("\n|---|");
         for _ in &r.cells {
             s.push_str("---|");
         }
+        if diff.is_some() {
+            s.push_str("---|");
+        }
         s.push('\n');
+        if r.cells.iter().any(|c| c.teacher_on_target.is_some()) {
+            s.push_str("| teacher alone (greedy return through χ) |");
+            for c in &r.cells {
+                s.push_str(&c.teacher_on_target.as_ref().map_or(" — |".into(), |t| {
+                    format!(" {:.2} (success {:.2}) |", t.mean(), t.mean_success())
+                }));
+            }
+            if let Some(d) = diff {
+                s.push_str(&format!(
+                    " {} |",
+                    d.teacher_on_target.as_ref().map_or("—".into(), gain_cell)
+                ));
+            }
+            s.push('\n');
+        }
         for m in plan.methods.iter().filter(|&&m| m != reference) {
             s.push_str(&format!("| `{m}` |"));
             for c in &r.cells {
@@ -438,6 +460,13 @@ pub fn markdown(r: &StudyReport) -> String {
                 s.push_str(&format!(
                     " {} |",
                     g.map_or("—".into(), |p| gain_cell(&p.gain))
+                ));
+            }
+            if let Some(d) = diff {
+                let g = d.gains.iter().find(|(x, _)| x == m);
+                s.push_str(&format!(
+                    " {} |",
+                    g.map_or("—".into(), |(_, g)| gain_cell(g))
                 ));
             }
             s.push('\n');
@@ -448,6 +477,9 @@ pub fn markdown(r: &StudyReport) -> String {
                 " {:.2} ± {:.2} |",
                 c.reference_return.mean, c.reference_return.se
             ));
+        }
+        if diff.is_some() {
+            s.push_str(" |");
         }
         s.push('\n');
         for c in &r.cells {

@@ -4,11 +4,19 @@
 //!
 //! Protocol of [`tune`]:
 //! - every tuned method (the method table's rows with a search space) gets the
-//!   same number of trials; trial 0 is the file's current values, the others
-//!   are drawn by seeded random search from [`space`] (log-uniform where the
+//!   same number of trials. Trial 0 is the method switched *off*: every
+//!   transfer strength it searches ([`hyper::STRENGTHS`]: β, ψ, λ_Φ, λ_PD,
+//!   λ_AD, w0) at exactly 0, its other values the file's, so a search can
+//!   answer "this channel does not help here" instead of stopping at the
+//!   bottom of a range. Trial 1 is the file's current values. The others are
+//!   drawn by seeded random search from [`space`] (log-uniform where the
 //!   scale is unknown), each method from its own generator (seeded by the
 //!   search seed and the method's name), so adding a method leaves the
 //!   others' trials unchanged;
+//! - the untuned methods that need no teacher (`no_transfer`, `crm`) run on
+//!   the same seeds as references, so that every baseline has a tuning score
+//!   and "strongest baseline" and "best transfer method" can be chosen on
+//!   these seeds rather than on the evaluation's ([`selection_snippet`]);
 //! - each trial runs the method on the target variant for the file's episode
 //!   budget on tuning seeds `10000..10000+S`, disjoint from the evaluation
 //!   seeds `0..N` of `run` and `experiment` (which refuse N > 10000), so the
@@ -21,6 +29,8 @@
 //!   the reward-per-episode curve, which rewards sample efficiency), mean ± SE
 //!   over seeds; a trial whose Q-table left the range the rewards allow in any
 //!   seed is disqualified (shown, never selected);
+//! - each trial records the environment steps its runs used, so the cost of
+//!   a method's search is known (`[selection] samples`);
 //! - the best trial per method is reported as a `[transfer.<method>]` table,
 //!   and [`sensitivity_figures`] draw every trial's score against each searched
 //!   value. The CADENT ablations use `cadent`'s table, so they are not tuned.
@@ -70,6 +80,17 @@ pub struct Trial {
     pub disqualified: bool,
     /// Mean final success rate (last 10% of episodes) over seeds.
     pub final_success: f64,
+    /// Environment steps of the trial's runs, summed over seeds (0 in
+    /// searches recorded before this was kept).
+    #[serde(default)]
+    pub samples: u64,
+}
+
+impl Trial {
+    /// Trial 0: the method with its transfer strength at exactly 0.
+    pub fn is_off(&self) -> bool {
+        self.trial == 0 && self.method != Method::reference() && !space(self.method).is_empty()
+    }
 }
 
 /// The whole search.
@@ -83,6 +104,9 @@ pub struct TuneReport {
     pub search_seed: u64,
     /// The `no_transfer` reference score on the same seeds.
     pub no_transfer: Trial,
+    /// The other untuned references (`crm`) on the same seeds.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub references: Vec<Trial>,
     pub trials: Vec<Trial>,
     /// Best trial index into `trials` per tuned method.
     pub best: Vec<(Method, usize)>,
@@ -108,16 +132,33 @@ pub struct Candidate {
     pub table: Option<TransferOverride>,
 }
 
-/// `no_transfer`'s reference, then every method's trials: trial 0 is the
-/// file's current values, the others are drawn from the method's own
-/// generator.
+/// The untuned methods run as references on the tuning seeds:
+/// `no_transfer` first, then every other method with no search space that
+/// needs no teacher and is not an ablation (`crm`).
+pub fn reference_methods() -> Vec<Method> {
+    let mut out = vec![Method::reference()];
+    out.extend(Method::ALL.iter().copied().filter(|m| {
+        *m != Method::reference()
+            && space(*m).is_empty()
+            && !m.needs_teacher()
+            && m.info().role == crate::method::Role::Baseline
+    }));
+    out
+}
+
+/// The references ([`reference_methods`]), then every method's trials:
+/// trial 0 off (strengths at 0), trial 1 the file's current values, the
+/// others drawn from the method's own generator.
 pub fn candidates(cfg: &EnvConfig, opts: &TuneOptions) -> Vec<Candidate> {
-    let mut out = vec![Candidate {
-        method: Method::reference(),
-        trial: 0,
-        values: vec![],
-        table: None,
-    }];
+    let mut out: Vec<Candidate> = reference_methods()
+        .into_iter()
+        .map(|method| Candidate {
+            method,
+            trial: 0,
+            values: vec![],
+            table: None,
+        })
+        .collect();
     for &m in &opts.methods {
         let mut rng = ChaCha8Rng::seed_from_u64(derive_seed(opts.search_seed, fnv1a(m.name()), 0));
         let dims = space(m);
@@ -132,10 +173,10 @@ pub fn candidates(cfg: &EnvConfig, opts: &TuneOptions) -> Vec<Candidate> {
             let mut values = Vec::new();
             for p in &dims {
                 let d = p.search.expect("searched hyperparameters have a range");
-                let v = if trial == 0 {
-                    (p.get)(&current)
-                } else {
-                    d.at(rng.random::<f64>())
+                let v = match trial {
+                    0 if p.is_strength() => 0.0,
+                    0 | 1 => (p.get)(&current),
+                    _ => d.at(rng.random::<f64>()),
                 };
                 (p.set)(&mut o, v);
                 values.push((p.name.to_string(), v));
@@ -154,7 +195,7 @@ pub fn candidates(cfg: &EnvConfig, opts: &TuneOptions) -> Vec<Candidate> {
 /// The results tree of one candidate's runs.
 pub fn trial_dir(layout: &Layout, env: &str, c: &Candidate) -> PathBuf {
     let base = layout.env_dir(env).join("tune").join(c.method.name());
-    if c.method == Method::reference() {
+    if space(c.method).is_empty() {
         base
     } else {
         base.join(format!("trial-{}", c.trial))
@@ -257,7 +298,12 @@ pub fn report_from_disk(layout: &Layout, plan: &TunePlanFile) -> Result<TuneRepo
         let tree = Layout::new(trial_dir(layout, &plan.env, &c));
         trials.push(score(&plan.env, &c, &tree, &plan.seeds)?);
     }
-    let no_transfer = trials.remove(0);
+    let n_ref = trials
+        .iter()
+        .take_while(|t| space(t.method).is_empty())
+        .count();
+    let mut references: Vec<Trial> = trials.drain(..n_ref).collect();
+    let no_transfer = references.remove(0);
     let best = select_best(&trials, &plan.methods);
     Ok(TuneReport {
         env: plan.env.clone(),
@@ -267,6 +313,7 @@ pub fn report_from_disk(layout: &Layout, plan: &TunePlanFile) -> Result<TuneRepo
         episodes: plan.episodes,
         search_seed: plan.search_seed,
         no_transfer,
+        references,
         trials,
         best,
     })
@@ -275,11 +322,12 @@ pub fn report_from_disk(layout: &Layout, plan: &TunePlanFile) -> Result<TuneRepo
 /// A candidate's trial from its runs' CSVs (the score) and manifests.
 fn score(env: &str, c: &Candidate, tree: &Layout, seeds: &[u64]) -> Result<Trial> {
     let mut scores = Vec::with_capacity(seeds.len());
-    let (mut disqualified, mut final_success) = (false, 0.0);
+    let (mut disqualified, mut final_success, mut samples) = (false, 0.0, 0);
     for &seed in seeds {
         let m = c.method;
         let run = read_run_csv(&tree.run_csv(env, m, seed), m.name(), seed)?;
         scores.push(stats::mean(&run.returns));
+        samples += run.total_steps();
         let d = read_manifest(&tree.run_manifest(env, m, seed))?.diagnostics;
         disqualified |= d.q_out_of_range;
         final_success += d.final_success_rate;
@@ -294,6 +342,7 @@ fn score(env: &str, c: &Candidate, tree: &Layout, seeds: &[u64]) -> Result<Trial
         standard_error: score.se,
         disqualified,
         final_success: final_success / seeds.len() as f64,
+        samples,
     })
 }
 
@@ -425,8 +474,13 @@ pub fn toml_snippet(r: &TuneReport) -> String {
     let mut s = String::new();
     for (m, i) in &r.best {
         let t = &r.trials[*i];
+        let off = if t.is_off() {
+            "; trial 0: off, the transfer strength at 0 wins"
+        } else {
+            ""
+        };
         s.push_str(&format!(
-            "# chosen by `cadent tune {}`: mean return {:.3} ± {:.3} (no_transfer {:.3})\n[transfer.{}]\n",
+            "# chosen by `cadent tune {}`: mean return {:.3} ± {:.3} (no_transfer {:.3}){off}\n[transfer.{}]\n",
             r.env,
             t.mean,
             t.standard_error,
@@ -439,6 +493,56 @@ pub fn toml_snippet(r: &TuneReport) -> String {
         s.push('\n');
     }
     s
+}
+
+/// The `[selection]` table to paste into the environment file: the tuning
+/// score of every reference and of every method's chosen trial (what the
+/// report picks "strongest baseline" and "best transfer method" by, on
+/// these seeds and not on the evaluation's), the steps each method's search
+/// used, and the methods whose search chose trial 0 (off).
+pub fn selection_snippet(r: &TuneReport) -> String {
+    let seeds = match (r.seeds.first(), r.seeds.last()) {
+        (Some(a), Some(b)) if a != b => format!("seeds {a}–{b}"),
+        (Some(a), _) => format!("seed {a}"),
+        _ => "no seeds".to_string(),
+    };
+    let mut s = format!(
+        "# chosen by `cadent tune {}` ({} trials per method, trial 0 off)\n[selection]\nruns = \"tuning {seeds}, {} episodes, target variant\"\n",
+        r.env, r.trials_per_method, r.episodes
+    );
+    let chosen: Vec<&Trial> = r.best.iter().map(|(_, i)| &r.trials[*i]).collect();
+    let off: Vec<String> = chosen
+        .iter()
+        .filter(|t| t.is_off())
+        .map(|t| format!("\"{}\"", t.method.name()))
+        .collect();
+    if !off.is_empty() {
+        s.push_str(&format!("off = [{}]\n", off.join(", ")));
+    }
+    let refs = std::iter::once(&r.no_transfer).chain(&r.references);
+    s.push_str("\n[selection.score]\n");
+    for t in refs.clone().chain(chosen.iter().copied()) {
+        s.push_str(&format!("{} = {}\n", t.method.name(), round_score(t.mean)));
+    }
+    s.push_str("\n[selection.samples]\n");
+    for t in refs {
+        s.push_str(&format!("{} = {}\n", t.method.name(), t.samples));
+    }
+    for (m, _) in &r.best {
+        let total: u64 = r
+            .trials
+            .iter()
+            .filter(|t| t.method == *m)
+            .map(|t| t.samples)
+            .sum();
+        s.push_str(&format!("{} = {total}\n", m.name()));
+    }
+    s
+}
+
+/// A tuning score as pasted: 3 decimals.
+fn round_score(v: f64) -> f64 {
+    (v * 1000.0).round() / 1000.0
 }
 
 /// A tuned value as pasted: 3 significant digits, and for a decay in

@@ -392,4 +392,3 @@ fn figure_links(s: &mut String, e: &EnvSummary, dfa: Option<&DfaStatus>) {
         }
     }
 }
-

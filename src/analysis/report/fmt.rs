@@ -60,7 +60,6 @@ pub(super) fn label(e: &EnvSummary, name: &str) -> String {
     )
 }
 
-
 /// Steps as a grouped integer.
 pub(super) fn steps(x: f64) -> String {
     group(x.round() as i64)

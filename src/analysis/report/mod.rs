@@ -149,7 +149,11 @@ fn headline_section(s: &mut String, summaries: &[EnvSummary], across: Option<&Ac
     let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
     for e in summaries {
         let Some(b) = &e.strongest_baseline else {
-            let _ = writeln!(s, "| {} | — | — | — | — | — | — | — | no `[selection]` |", e.env);
+            let _ = writeln!(
+                s,
+                "| {} | — | — | — | — | — | — | — | no `[selection]` |",
+                e.env
+            );
             continue;
         };
         let c = &b.comparison;
@@ -206,7 +210,11 @@ fn across_section(s: &mut String, across: Option<&Across>) {
         a.environments.join(", "),
         a.reference
     );
-    let _ = writeln!(s, "| Method | Runs | Score IQM [95% CI] | P(method > {}) [95% CI] |", a.reference);
+    let _ = writeln!(
+        s,
+        "| Method | Runs | Score IQM [95% CI] | P(method > {}) [95% CI] |",
+        a.reference
+    );
     let _ = writeln!(s, "|---|---|---|---|");
     for m in &a.methods {
         let _ = writeln!(
