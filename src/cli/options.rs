@@ -70,6 +70,11 @@ pub struct RunOpts {
     /// the parts' directories with `cadent merge`.
     #[arg(long, value_name = "I/N", value_parser = shard)]
     pub shard: Option<Shard>,
+    /// Runs of one physics environment stepped in lockstep through one
+    /// shared world (default: the runner's choice; 1: a world per run).
+    /// Every run's results are the same whatever N.
+    #[arg(long, value_name = "N", value_parser = positive::<usize>)]
+    pub batch: Option<usize>,
 }
 
 impl RunOpts {
@@ -98,6 +103,7 @@ impl RunOpts {
             force: self.force,
             threads: self.threads,
             shard: self.shard,
+            batch: self.batch,
             part_root: self.shard.map(|_| self.out.clone()),
             ..Default::default()
         }

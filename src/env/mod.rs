@@ -22,6 +22,7 @@ pub mod checker;
 pub mod context;
 pub mod dispatch;
 pub mod grid;
+pub mod lockstep;
 pub mod rapier;
 pub mod registry;
 pub mod variants;

@@ -175,15 +175,30 @@ fn indexed_step<E: Env + ?Sized>(
     q: usize,
     a: usize,
 ) -> Result<(Transition, bool, Labels)> {
+    let step = env.step_indexed(a)?;
+    debug_assert!(step.state < env.spec().n_states);
+    indexed_transition(dfa, s, q, a, step)
+}
+
+/// The transition of action `a` in `(s, q)` that gave `step`: checks the
+/// reward and advances the DFA on the step's labels. Returns the
+/// transition, whether the step was truncated, and its labels.
+#[inline(always)]
+pub fn indexed_transition(
+    dfa: &Dfa,
+    s: usize,
+    q: usize,
+    a: usize,
+    step: IndexedStep,
+) -> Result<(Transition, bool, Labels)> {
     let IndexedStep {
         state,
         reward,
         terminated,
         truncated,
         labels,
-    } = env.step_indexed(a)?;
+    } = step;
     check_reward(reward)?;
-    debug_assert!(state < env.spec().n_states);
     // Most steps report no label.
     let q_next = if labels.is_empty() {
         q
@@ -302,17 +317,72 @@ fn learn_loop<E: Env + ?Sized, const N: usize>(
     act: impl Fn(&Learner, usize, usize, f64, &mut ChaCha8Rng) -> (usize, bool),
     update: impl Fn(&mut Learner, &Transition) -> UpdateInfo,
 ) -> Result<EpisodeStats> {
-    let (mut s, mut q) = indexed_reset(env, dfa, env_seed)?;
-    let mut st = EpisodeStats::default();
-    let reuse = learner.method.info().tactics == crate::method::Tactics::Reuse;
+    let (s, q) = indexed_reset(env, dfa, env_seed)?;
+    let mut cur = LearnCursor::new(learner.method, s, q);
     loop {
-        let (a, reused) = act(learner, s, q, epsilon, rng);
-        let (tr, truncated, labels) = indexed_step(env, dfa, s, q, a)?;
+        let (a, reused) = act(learner, cur.s, cur.q, epsilon, rng);
+        let (tr, truncated, labels) = indexed_step(env, dfa, cur.s, cur.q, a)?;
+        if cur.learn(
+            learner,
+            dfa,
+            (tr, truncated, labels),
+            reused,
+            &mut on_update,
+            &update,
+        )? {
+            break;
+        }
+    }
+    Ok(cur.finish(dfa))
+}
+
+/// A learning episode in progress: the current product state and what the
+/// episode did so far. [`learn_episode`] drives one through its own
+/// environment; the runs of [`crate::learn::lockstep`] drive theirs through
+/// a shared world, one step at a time, with the same code per step.
+#[derive(Clone, Debug)]
+pub struct LearnCursor {
+    /// The current environment state index.
+    pub s: usize,
+    /// The current DFA state.
+    pub q: usize,
+    st: EpisodeStats,
+    /// `policy_reuse`: record whether each action was the teacher's.
+    reuse: bool,
+}
+
+impl LearnCursor {
+    /// An episode of `method` starting in `(s, q)`.
+    pub fn new(method: Method, s: usize, q: usize) -> Self {
+        LearnCursor {
+            s,
+            q,
+            st: EpisodeStats::default(),
+            reuse: method.info().tactics == crate::method::Tactics::Reuse,
+        }
+    }
+
+    /// The update of one step (the transition, whether it was truncated
+    /// and its labels, as [`indexed_transition`] gives them; `reused`:
+    /// the action was the teacher's), with the counterfactual updates of
+    /// CRM after it. `on_update` sees every update. Returns whether the
+    /// episode ended.
+    #[inline(always)]
+    pub fn learn(
+        &mut self,
+        learner: &mut Learner,
+        dfa: &Dfa,
+        (tr, truncated, labels): (Transition, bool, Labels),
+        reused: bool,
+        on_update: &mut impl FnMut(u64, &Transition, &UpdateInfo),
+        update: &impl Fn(&mut Learner, &Transition) -> UpdateInfo,
+    ) -> Result<bool> {
+        let st = &mut self.st;
         let mut info = update(learner, &tr);
         if !info.q_after.is_finite() {
             return Err(non_finite_q(info.q_after, tr.s, tr.q, tr.a, learner.method));
         }
-        if reuse {
+        if self.reuse {
             info.reused = Some(reused);
         }
         on_update(st.steps, &tr, &info);
@@ -341,12 +411,18 @@ fn learn_loop<E: Env + ?Sized, const N: usize>(
             }
         }
         if st.record(&tr, tr.terminated, truncated) {
-            break;
+            return Ok(true);
         }
-        (s, q) = (tr.s_next, tr.q_next);
+        (self.s, self.q) = (tr.s_next, tr.q_next);
+        Ok(false)
     }
-    st.success = dfa.is_accepting(st.final_q);
-    Ok(st)
+
+    /// The statistics of the ended episode.
+    pub fn finish(self, dfa: &Dfa) -> EpisodeStats {
+        let mut st = self.st;
+        st.success = dfa.is_accepting(st.final_q);
+        st
+    }
 }
 
 /// The error for a non-finite Q-value (by value: references would make the

@@ -4,6 +4,7 @@
 pub mod counterfactual;
 pub mod episode;
 pub mod knowledge;
+pub mod lockstep;
 pub mod mapped;
 pub mod qtable;
 pub mod student;

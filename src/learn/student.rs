@@ -313,90 +313,189 @@ pub fn run_student(
     trace: Option<&mut dyn Write>,
     mut progress: impl FnMut(u64),
 ) -> Result<RunOutcome> {
-    let Teaching {
-        knowledge: teacher,
-        mapped,
-    } = teaching;
-    let info = method.info();
-    if (info.automaton != AutomatonTerm::None || info.policy && info.tactics == Tactics::None)
-        && teacher.is_none()
-    {
-        return Err(Error::Other(format!("method {method} needs a teacher")));
-    }
-    if info.uses_mapping() && mapped.is_none() {
-        return Err(Error::Other(format!(
-            "method {method} needs the teacher's Q-table through the inter-task mapping"
-        )));
-    }
-    let f = &cfg.file;
+    let mut run = StudentState::new(cfg, method, seed, episodes, teaching)?;
     let mut env = cfg.build(Variant::Target)?;
-    let spec = env.spec().clone();
-    let hp = Hyper::new(&f.learning, &f.transfer.for_method(method));
-    let (lo, hi) = spec.return_bounds;
-    let q_allowed = q_allowed_range(cfg, method, teacher.as_deref(), mapped.as_deref(), lo, hi);
-    let mut learner = Learner::with_mapped(
-        method,
-        hp,
-        spec.n_states,
-        cfg.dfa.n_states(),
-        spec.n_actions(),
-        teacher,
-        mapped,
-    );
-    if info.counterfactual || f.learning.counterfactual {
-        learner.set_counterfactual(Some(f.rewards));
-    }
-    let eps = Epsilon {
-        start: f.learning.epsilon_start,
-        end: f.learning.epsilon_end,
-        decay: f.learning.epsilon_decay_episodes,
-    };
-    let mut rng = ChaCha8Rng::seed_from_u64(derive_seed(seed, streams::AGENT, 0));
     let mut tracer = Tracer {
         out: trace,
         error: None,
     };
-    let mut log = RunLog::new(method, episodes);
-    let mut gate = method
-        .is_gated()
-        .then(|| GateSums::new(f.rewards.subgoal.abs(), method.info().td_gated));
-    let every = f.learning.eval_every;
-    let mut eval = (every > 0).then(|| Evaluator::new(cfg, seed));
-    for ep in 0..episodes {
-        if let Some(e) = &mut eval {
-            if ep.is_multiple_of(every) {
-                e.evaluate(cfg, &learner.q, ep, log.cumulative)?;
-            }
-        }
-        learner.begin_episode(ep);
+    while let Some(next) = run.next_episode()? {
+        let ep = next.episode;
+        let gate = &mut run.gate;
         let st = learn_episode(
             &mut *env,
             &cfg.dfa,
-            &mut learner,
-            eps.at(ep),
-            derive_seed(seed, streams::ENV, ep),
-            &mut rng,
+            &mut run.learner,
+            next.epsilon,
+            next.env_seed,
+            &mut run.rng,
             |t, tr, u| {
                 tracer.record(|| TraceRecord::new(method, seed, ep, t, tr, u));
-                if let (Some(g), false) = (&mut gate, u.counterfactual) {
-                    g.add(tr.r, u.td_error, u.trust);
-                }
+                add_to_gate(gate, tr, u);
             },
         )?;
         if let Some(e) = tracer.error.take() {
             return Err(Error::io("writing the trace", e));
         }
-        log.episode(ep, &st, cfg.dfa.state_name(st.final_q));
+        run.end_episode(&st);
         progress(ep);
     }
-    if let Some(e) = &mut eval {
-        if episodes.is_multiple_of(every) {
-            e.evaluate(cfg, &learner.q, episodes, log.cumulative)?;
-        }
+    run.finish()
+}
+
+/// Adds one update to the gate's telemetry (gated methods, real updates).
+#[inline(always)]
+pub(crate) fn add_to_gate(gate: &mut Option<GateSums>, tr: &Transition, u: &UpdateInfo) {
+    if let (Some(g), false) = (gate, u.counterfactual) {
+        g.add(tr.r, u.td_error, u.trust);
     }
-    let mut out = log.finish(&learner, q_allowed, gate.map(|g| g.finish()));
-    out.eval = eval.map(|e| e.rows);
-    Ok(out)
+}
+
+/// The next episode of a [`StudentState`].
+#[derive(Clone, Copy, Debug)]
+pub struct NextEpisode {
+    pub episode: u64,
+    pub epsilon: f64,
+    /// The seed of the episode's environment start.
+    pub env_seed: u64,
+}
+
+/// One student run between its episodes: the learner, its generator, the
+/// rows so far and the greedy evaluations. [`run_student`] runs its
+/// episodes on an environment of its own; [`crate::learn::lockstep`] runs
+/// those of several runs through one shared world. Either way the episode
+/// sequence is the same: `next_episode`, the episode, `end_episode`, until
+/// `next_episode` gives `None`, then `finish`.
+pub struct StudentState<'a> {
+    cfg: &'a EnvConfig,
+    pub(crate) method: Method,
+    episodes: u64,
+    q_allowed: (f64, f64),
+    pub(crate) learner: Learner,
+    /// The agent's generator (ε-greedy draws and ties).
+    pub(crate) rng: ChaCha8Rng,
+    log: RunLog,
+    pub(crate) gate: Option<GateSums>,
+    eval: Option<Evaluator>,
+    eps: Epsilon,
+    seed: u64,
+    /// The next episode's index.
+    ep: u64,
+}
+
+impl<'a> StudentState<'a> {
+    /// A run of `method` with `seed` for `episodes` episodes, before its
+    /// first episode. Refuses a method without the teacher it needs.
+    pub fn new(
+        cfg: &'a EnvConfig,
+        method: Method,
+        seed: u64,
+        episodes: u64,
+        teaching: Teaching,
+    ) -> Result<Self> {
+        let Teaching {
+            knowledge: teacher,
+            mapped,
+        } = teaching;
+        let info = method.info();
+        if (info.automaton != AutomatonTerm::None || info.policy && info.tactics == Tactics::None)
+            && teacher.is_none()
+        {
+            return Err(Error::Other(format!("method {method} needs a teacher")));
+        }
+        if info.uses_mapping() && mapped.is_none() {
+            return Err(Error::Other(format!(
+                "method {method} needs the teacher's Q-table through the inter-task mapping"
+            )));
+        }
+        let f = &cfg.file;
+        let spec = cfg.build(Variant::Target)?.spec().clone();
+        let hp = Hyper::new(&f.learning, &f.transfer.for_method(method));
+        let (lo, hi) = spec.return_bounds;
+        let q_allowed = q_allowed_range(cfg, method, teacher.as_deref(), mapped.as_deref(), lo, hi);
+        let mut learner = Learner::with_mapped(
+            method,
+            hp,
+            spec.n_states,
+            cfg.dfa.n_states(),
+            spec.n_actions(),
+            teacher,
+            mapped,
+        );
+        if info.counterfactual || f.learning.counterfactual {
+            learner.set_counterfactual(Some(f.rewards));
+        }
+        let every = f.learning.eval_every;
+        Ok(StudentState {
+            cfg,
+            method,
+            episodes,
+            q_allowed,
+            learner,
+            rng: ChaCha8Rng::seed_from_u64(derive_seed(seed, streams::AGENT, 0)),
+            log: RunLog::new(method, episodes),
+            gate: method
+                .is_gated()
+                .then(|| GateSums::new(f.rewards.subgoal.abs(), method.info().td_gated)),
+            eval: (every > 0).then(|| Evaluator::new(cfg, seed)),
+            eps: Epsilon {
+                start: f.learning.epsilon_start,
+                end: f.learning.epsilon_end,
+                decay: f.learning.epsilon_decay_episodes,
+            },
+            seed,
+            ep: 0,
+        })
+    }
+
+    /// The next episode (after the greedy evaluation due before it), or
+    /// `None` when the run has had all its episodes.
+    pub fn next_episode(&mut self) -> Result<Option<NextEpisode>> {
+        let ep = self.ep;
+        if ep >= self.episodes {
+            return Ok(None);
+        }
+        let every = self.cfg.file.learning.eval_every;
+        if let Some(e) = &mut self.eval {
+            if ep.is_multiple_of(every) {
+                e.evaluate(self.cfg, &self.learner.q, ep, self.log.cumulative)?;
+            }
+        }
+        self.learner.begin_episode(ep);
+        Ok(Some(NextEpisode {
+            episode: ep,
+            epsilon: self.eps.at(ep),
+            env_seed: derive_seed(self.seed, streams::ENV, ep),
+        }))
+    }
+
+    /// Records the episode [`Self::next_episode`] gave.
+    pub fn end_episode(&mut self, st: &EpisodeStats) {
+        self.log
+            .episode(self.ep, st, self.cfg.dfa.state_name(st.final_q));
+        self.ep += 1;
+    }
+
+    /// The run's rows, diagnostics and evaluations (after the evaluation
+    /// due at the end).
+    pub fn finish(mut self) -> Result<RunOutcome> {
+        let every = self.cfg.file.learning.eval_every;
+        if let Some(e) = &mut self.eval {
+            if self.episodes.is_multiple_of(every) {
+                e.evaluate(
+                    self.cfg,
+                    &self.learner.q,
+                    self.episodes,
+                    self.log.cumulative,
+                )?;
+            }
+        }
+        let mut out = self
+            .log
+            .finish(&self.learner, self.q_allowed, self.gate.map(|g| g.finish()));
+        out.eval = self.eval.map(|e| e.rows);
+        Ok(out)
+    }
 }
 
 /// Greedy evaluations of one run: its own environment, its own episode

@@ -6,6 +6,7 @@
 //! equal-budget hyperparameter search ([`tune`]), and writing the report of a
 //! results directory ([`report`]: summaries, figures, `summary.md`).
 
+pub mod batch;
 pub mod merge;
 pub mod part;
 pub mod report;

@@ -11,12 +11,12 @@ use crate::env::Variant;
 use crate::error::{Error, Result};
 use crate::learn::knowledge::TeacherKnowledge;
 use crate::learn::mapped::MappedTeacher;
-use crate::learn::student::{csv_text, eval_csv_text, run_student, Teaching};
+use crate::learn::student::{csv_text, eval_csv_text, run_student, RunOutcome, Teaching};
 use crate::learn::teacher::{train_teacher, TeacherArtifact, TeacherOptions, TEACHER_FORMAT};
 use crate::learn::QTable;
 use crate::method::{AutomatonTerm, Method};
-use crate::orchestrate::part;
 use crate::orchestrate::shard::Shard;
+use crate::orchestrate::{batch, part};
 use crate::store::{
     self, atomic_write, run_hash, sha256_hex, Layout, RunManifest, RunState, TeacherRef,
 };
@@ -184,6 +184,10 @@ pub struct RunRequest {
     pub quiet: bool,
     /// Run only this part of the planned runs (`--shard I/N`).
     pub shard: Option<Shard>,
+    /// Runs of one physics environment stepped in lockstep through one
+    /// shared world (`None`: the runner's choice, [`batch::BATCH_RUNS`];
+    /// 1: a world per run). The results are the same whatever the value.
+    pub batch: Option<usize>,
     /// With `shard`: the `--out` directory whose `parts/` records the plan
     /// (see [`crate::orchestrate::part`]).
     pub part_root: Option<PathBuf>,
@@ -192,7 +196,7 @@ pub struct RunRequest {
 impl Job {
     /// Estimated cost for scheduling: episodes × step limit × the
     /// environment's step cost (0 for a finished run that is only reused).
-    fn cost(&self, req: &RunRequest) -> f64 {
+    pub(crate) fn cost(&self, req: &RunRequest) -> f64 {
         if self.reuse.is_some() && req.trace.is_none() {
             return 0.0;
         }
@@ -221,7 +225,7 @@ pub struct RunReport {
 /// One planned (environment, method, seed) run, with the results tree it
 /// lands in.
 pub struct Job {
-    cfg: Arc<EnvConfig>,
+    pub(crate) cfg: Arc<EnvConfig>,
     layout: Layout,
     /// The target variant's step limit (for the cost estimate).
     max_steps: usize,
@@ -229,11 +233,11 @@ pub struct Job {
     /// The teacher's Q-table through the inter-task mapping (mapped methods).
     mapped: Option<Arc<MappedTeacher>>,
     teacher: Option<TeacherRef>,
-    method: Method,
-    seed: u64,
+    pub(crate) method: Method,
+    pub(crate) seed: u64,
     hash: String,
     /// A finished run with the same identity, reused unless forced.
-    reuse: Option<RunManifest>,
+    pub(crate) reuse: Option<RunManifest>,
 }
 
 /// Plans every (method, seed) of one environment: checks the teacher fits,
@@ -403,14 +407,16 @@ pub fn execute(jobs: &[Job], req: &RunRequest) -> Result<Vec<RunReport>> {
             p.with_file_name(format!(".{name}.part-{i}-{}", std::process::id()))
         })
     };
-    // Longest runs first (a work queue over the jobs sorted by estimated
-    // cost), so no thread is left with one long run at the end; the results
-    // keep the plan's order.
-    let mut order: Vec<usize> = (0..jobs.len()).collect();
+    // Longest work first (a work queue over the units, a run or a batch of
+    // runs sharing one world, sorted by estimated cost), so no thread is
+    // left with one long unit at the end; the results keep the plan's
+    // order. Threads take whole batches.
+    let units = batch::units(&jobs, req);
+    let unit_cost = |u: &[usize]| -> f64 { u.iter().map(|&i| jobs[i].cost(req)).sum() };
+    let mut order: Vec<usize> = (0..units.len()).collect();
     order.sort_by(|&a, &b| {
-        jobs[b]
-            .cost(req)
-            .total_cmp(&jobs[a].cost(req))
+        unit_cost(&units[b])
+            .total_cmp(&unit_cost(&units[a]))
             .then(a.cmp(&b))
     });
     let next = std::sync::atomic::AtomicUsize::new(0);
@@ -420,14 +426,23 @@ pub fn execute(jobs: &[Job], req: &RunRequest) -> Result<Vec<RunReport>> {
         for _ in 0..pool.current_num_threads() {
             scope.spawn(|_| loop {
                 let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                let Some(&i) = order.get(k) else { break };
-                let job = &jobs[i];
-                let r = run_job(job, trace_part(i), &pb);
-                if job.reuse.is_none() || req.trace.is_some() {
-                    let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-                    pb.set_message(format!("{d}/{n_todo} runs"));
+                let Some(&u) = order.get(k) else { break };
+                let unit = &units[u];
+                let results = match unit.as_slice() {
+                    &[i] => vec![run_job(jobs[i], trace_part(i), &pb)],
+                    batch => {
+                        let js: Vec<&Job> = batch.iter().map(|&i| jobs[i]).collect();
+                        batch::run(&js, &pb)
+                    }
+                };
+                for (&i, r) in unit.iter().zip(results) {
+                    let job = &jobs[i];
+                    if job.reuse.is_none() || req.trace.is_some() {
+                        let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                        pb.set_message(format!("{d}/{n_todo} runs"));
+                    }
+                    *slots[i].lock().expect("no poisoned slot") = Some(r);
                 }
-                *slots[i].lock().expect("no poisoned slot") = Some(r);
             });
         }
     });
@@ -520,60 +535,85 @@ fn run_job(job: &Job, trace: Option<PathBuf>, pb: &ProgressBar) -> Result<RunRep
         job.method,
         job.seed,
         episodes,
-        Teaching {
-            knowledge: job.knowledge.clone(),
-            mapped: job.mapped.clone(),
-        },
+        job.teaching(),
         trace_file.as_mut().map(|w| w as &mut dyn Write),
         |_| pb.inc(1),
     )?;
     if let Some(mut w) = trace_file {
         w.flush().map_err(|e| Error::io("writing the trace", e))?;
     }
-    let csv = csv_text(&out.rows);
-    let csv_sha256 = sha256_hex(csv.as_bytes());
-    let eval_csv = out.eval.as_deref().map(eval_csv_text);
-    let eval_csv_sha256 = eval_csv.as_deref().map(|t| sha256_hex(t.as_bytes()));
-    if let Some(old) = &job.reuse {
-        // Traced again only: the finished files stay as they are, and the
-        // recomputation must agree with them.
-        if old.csv_sha256 != csv_sha256 || old.eval_csv_sha256 != eval_csv_sha256 {
-            return Err(Error::Other(format!(
+    job.write(out, start.elapsed().as_secs_f64())
+}
+
+impl Job {
+    /// What the run's method may read of its teacher.
+    pub(crate) fn teaching(&self) -> Teaching {
+        Teaching {
+            knowledge: self.knowledge.clone(),
+            mapped: self.mapped.clone(),
+        }
+    }
+
+    /// Writes a computed run's CSVs and manifest (`wall_time_s`: the
+    /// run's share of the time it took); for a finished run traced again,
+    /// checks the recomputation against its files instead.
+    pub(crate) fn write(&self, out: RunOutcome, wall_time_s: f64) -> Result<RunReport> {
+        let job = self;
+        let cfg = &job.cfg;
+        let env = cfg.name().to_string();
+        let report = |computed, manifest| RunReport {
+            env: env.clone(),
+            method: job.method,
+            seed: job.seed,
+            computed,
+            manifest,
+        };
+        let episodes = cfg.file.learning.episodes;
+        let csv = csv_text(&out.rows);
+        let csv_sha256 = sha256_hex(csv.as_bytes());
+        let eval_csv = out.eval.as_deref().map(eval_csv_text);
+        let eval_csv_sha256 = eval_csv.as_deref().map(|t| sha256_hex(t.as_bytes()));
+        if let Some(old) = &job.reuse {
+            // Traced again only: the finished files stay as they are, and the
+            // recomputation must agree with them.
+            if old.csv_sha256 != csv_sha256 || old.eval_csv_sha256 != eval_csv_sha256 {
+                return Err(Error::Other(format!(
                 "recomputing {} seed {} for the trace gave a different CSV than the finished run: results are not reproducible",
                 job.method, job.seed
             )));
+            }
+            return Ok(report(false, old.clone()));
         }
-        return Ok(report(false, old.clone()));
-    }
-    let manifest = RunManifest {
-        format: "cadent-run/1".into(),
-        crate_version: env!("CARGO_PKG_VERSION").into(),
-        env: env.clone(),
-        method: job.method.name().to_string(),
-        seed: job.seed,
-        episodes,
-        run_hash: job.hash.clone(),
-        config_hash: cfg.hash(),
-        teacher: job.teacher.clone(),
-        csv_sha256,
-        eval_csv_sha256,
-        wall_time_s: start.elapsed().as_secs_f64(),
-        diagnostics: out.diagnostics,
-        config: cfg.file.clone(),
-        external: None,
-    };
-    let layout = &job.layout;
-    atomic_write(&layout.run_csv(&env, job.method, job.seed), csv.as_bytes())?;
-    if let Some(e) = &eval_csv {
+        let manifest = RunManifest {
+            format: "cadent-run/1".into(),
+            crate_version: env!("CARGO_PKG_VERSION").into(),
+            env: env.clone(),
+            method: job.method.name().to_string(),
+            seed: job.seed,
+            episodes,
+            run_hash: job.hash.clone(),
+            config_hash: cfg.hash(),
+            teacher: job.teacher.clone(),
+            csv_sha256,
+            eval_csv_sha256,
+            wall_time_s,
+            diagnostics: out.diagnostics,
+            config: cfg.file.clone(),
+            external: None,
+        };
+        let layout = &job.layout;
+        atomic_write(&layout.run_csv(&env, job.method, job.seed), csv.as_bytes())?;
+        if let Some(e) = &eval_csv {
+            atomic_write(
+                &layout.run_eval_csv(&env, job.method, job.seed),
+                e.as_bytes(),
+            )?;
+        }
+        let json = serde_json::to_string_pretty(&manifest).expect("serializable");
         atomic_write(
-            &layout.run_eval_csv(&env, job.method, job.seed),
-            e.as_bytes(),
+            &layout.run_manifest(&env, job.method, job.seed),
+            json.as_bytes(),
         )?;
+        Ok(report(true, manifest))
     }
-    let json = serde_json::to_string_pretty(&manifest).expect("serializable");
-    atomic_write(
-        &layout.run_manifest(&env, job.method, job.seed),
-        json.as_bytes(),
-    )?;
-    Ok(report(true, manifest))
 }

@@ -61,6 +61,17 @@ pub struct MountainCarCollection {
     world: World,
     /// The pipeline is a workspace (not `Clone`): one per env, reused.
     pipeline: PhysicsPipeline,
+    /// Everything of the episode besides the rover's body.
+    episode: Episode,
+}
+
+/// The state of one episode besides the rover's body (battery, items,
+/// step count), and the rules of a control step on it: one piece of code
+/// for [`MountainCarCollection`] and the shared world of
+/// [`super::lockstep`], so a rover steps the same whether it is alone in
+/// its world or not.
+#[derive(Clone, Debug)]
+pub(crate) struct Episode {
     /// Remaining engine-on control steps.
     battery: u64,
     /// Items collected so far (0..=4); the next one to collect is `collected`.
@@ -68,7 +79,156 @@ pub struct MountainCarCollection {
     steps: usize,
     /// `None` before the first reset; `Some(true)` after the episode ended.
     done: Option<bool>,
+    /// The rover's last readout `(x, y, vx, vy, ω)`.
     last: [f64; 5],
+}
+
+/// One control step in progress: what [`Episode::begin`] decided and what
+/// the physics steps added so far.
+pub(crate) struct ControlStep {
+    had_charge: bool,
+    /// The horizontal engine force of the step (N), when the engine pushes.
+    pub force: Option<f32>,
+    labels: Labels,
+    reward: f64,
+    /// The episode terminated during the step (its remaining physics steps
+    /// are not run).
+    pub terminated: bool,
+}
+
+impl Episode {
+    /// Before the first reset.
+    pub(crate) fn before_reset() -> Self {
+        Episode {
+            battery: 0,
+            collected: 0,
+            steps: 0,
+            done: None,
+            last: [0.0; 5],
+        }
+    }
+
+    /// An episode starting with the rover at rest, read as `start`.
+    pub(crate) fn start(p: &Params, start: [f64; 5]) -> Self {
+        Episode {
+            battery: initial_charge(p),
+            collected: 0,
+            steps: 0,
+            done: Some(false),
+            last: start,
+        }
+    }
+
+    /// The error for a step outside a running episode.
+    pub(crate) fn check_running(&self) -> Result<(), EnvError> {
+        match self.done {
+            None => Err(EnvError::NotReset),
+            Some(true) => Err(EnvError::EpisodeOver),
+            Some(false) => Ok(()),
+        }
+    }
+
+    /// Starts a control step with the engine pushing `push · engine_force`
+    /// (`push` in `[-1, 1]`; any non-zero push uses one battery unit).
+    pub(crate) fn begin(&mut self, p: &Params, push: f32) -> ControlStep {
+        let had_charge = self.battery > 0;
+        let force = if push != 0.0 && had_charge {
+            self.battery -= 1;
+            Some(push * p.physics.engine_force as f32)
+        } else {
+            None
+        };
+        ControlStep {
+            had_charge,
+            force,
+            labels: Labels::new(),
+            reward: p.rewards.step,
+            terminated: false,
+        }
+    }
+
+    /// After one physics step that left the rover at `s`: checks it is
+    /// finite and collects the items it reached. `Ok(true)` when the
+    /// episode terminated (the control step's remaining physics steps are
+    /// not run).
+    pub(crate) fn physics_step(
+        &mut self,
+        p: &Params,
+        world: &World,
+        s: [f64; 5],
+        cs: &mut ControlStep,
+    ) -> Result<bool, EnvError> {
+        if let Some(i) = s.iter().position(|v| !v.is_finite()) {
+            self.done = Some(true);
+            return Err(EnvError::NonFinite {
+                what: format!("rover {}", OBS_NAMES[i]),
+                value: s[i],
+            });
+        }
+        self.last = s;
+        while self.collected < N_ITEMS && world.overlaps(self.collected, s[0], s[1]) {
+            cs.labels.push(self.collected);
+            if self.collected == N_ITEMS - 1 {
+                cs.reward += p.rewards.completion;
+                cs.terminated = true;
+            } else {
+                cs.reward += p.rewards.subgoal;
+                if self.collected == 0 {
+                    self.battery = p.battery.capacity;
+                }
+            }
+            self.collected += 1;
+        }
+        Ok(cs.terminated)
+    }
+
+    /// Ends the control step: battery labels and failure, the step limit.
+    pub(crate) fn end(&mut self, p: &Params, cs: ControlStep) -> Step {
+        let ControlStep {
+            had_charge,
+            mut labels,
+            mut reward,
+            mut terminated,
+            ..
+        } = cs;
+        if had_charge && self.battery == 0 {
+            labels.push(BATTERY_EMPTY);
+            if p.battery.on_empty == OnEmpty::Fail && !terminated {
+                reward += p.rewards.failure;
+                terminated = true;
+            }
+        }
+        self.steps += 1;
+        let truncated = !terminated && self.steps >= p.max_steps;
+        if terminated || truncated {
+            self.done = Some(true);
+        }
+        Step {
+            obs: self.obs(p),
+            reward,
+            terminated,
+            truncated,
+            labels,
+        }
+    }
+
+    /// The observation of the episode's state.
+    pub(crate) fn obs(&self, p: &Params) -> Obs {
+        let s = &self.last;
+        // ceil(4 · battery / capacity): 0 only when empty.
+        let level = ((4 * self.battery).div_ceil(p.battery.capacity)) as f64;
+        Obs::from_slice(&[
+            s[0],
+            s[1],
+            s[2],
+            s[3],
+            s[4],
+            level,
+            (self.collected > 0) as u8 as f64,
+            (self.collected > 1) as u8 as f64,
+            (self.collected > 2) as u8 as f64,
+        ])
+    }
 }
 
 impl MountainCarCollection {
@@ -115,11 +275,7 @@ impl MountainCarCollection {
             template,
             world,
             pipeline: PhysicsPipeline::new(),
-            battery: 0,
-            collected: 0,
-            steps: 0,
-            done: None,
-            last: [0.0; 5],
+            episode: Episode::before_reset(),
         }
     }
 
@@ -140,22 +296,17 @@ impl MountainCarCollection {
 
     /// Remaining engine-on control steps.
     pub fn battery(&self) -> u64 {
-        self.battery
+        self.episode.battery
     }
 
     /// Starts an episode with the rover at rest above `x` (the seeded reset draws `x`).
     pub fn reset_at(&mut self, x: f64) -> Obs {
-        let r = self.params.physics.rover_radius;
-        let y = self.terrain.rest_y(x, r);
+        let (x, y) = start_position(&self.params, &self.terrain, x);
         self.world.physics.clone_from(&self.template.physics);
         let b = &mut self.world.physics.bodies[self.world.rover];
-        b.set_translation(Vector::new(x as f32, y as f32), true);
-        self.battery = initial_charge(&self.params);
-        self.collected = 0;
-        self.steps = 0;
-        self.done = Some(false);
-        self.last = self.world.rover_state();
-        self.obs()
+        b.set_translation(Vector::new(x, y), true);
+        self.episode = Episode::start(&self.params, self.world.rover_state());
+        self.episode.obs(&self.params)
     }
 
     /// A world built from scratch with the rover at rest above `x`, as
@@ -164,31 +315,25 @@ impl MountainCarCollection {
         let r = self.params.physics.rover_radius;
         build_world(&self.params, &self.terrain, (x, self.terrain.rest_y(x, r)))
     }
+}
 
-    fn battery_level(&self) -> f64 {
-        let cap = self.params.battery.capacity;
-        // ceil(4 · battery / capacity): 0 only when empty.
-        ((4 * self.battery).div_ceil(cap)) as f64
-    }
+/// The rover's start above `x`, in f32 as it is given to rapier.
+pub(crate) fn start_position(p: &Params, t: &Terrain, x: f64) -> (f32, f32) {
+    (x as f32, t.rest_y(x, p.physics.rover_radius) as f32)
+}
 
-    fn obs(&self) -> Obs {
-        let s = &self.last;
-        Obs::from_slice(&[
-            s[0],
-            s[1],
-            s[2],
-            s[3],
-            s[4],
-            self.battery_level(),
-            (self.collected > 0) as u8 as f64,
-            (self.collected > 1) as u8 as f64,
-            (self.collected > 2) as u8 as f64,
-        ])
+/// The episode start `x` that the reset seed draws.
+pub(crate) fn start_x(p: &Params, seed: u64) -> f64 {
+    let (lo, hi) = p.start_x;
+    if hi > lo {
+        ChaCha8Rng::seed_from_u64(seed).random_range(lo..hi)
+    } else {
+        lo
     }
 }
 
 /// Where the template's rover waits: above the walls, touching nothing.
-fn park_position(p: &Params, t: &Terrain) -> (f64, f64) {
+pub(crate) fn park_position(p: &Params, t: &Terrain) -> (f64, f64) {
     let r = p.physics.rover_radius;
     (
         0.5 * (t.x_min + t.x_max),
@@ -206,18 +351,12 @@ impl Env for MountainCarCollection {
     }
 
     fn reset(&mut self, seed: u64) -> Obs {
-        let (lo, hi) = self.params.start_x;
-        let x = if hi > lo {
-            ChaCha8Rng::seed_from_u64(seed).random_range(lo..hi)
-        } else {
-            lo
-        };
-        self.reset_at(x)
+        self.reset_at(start_x(&self.params, seed))
     }
 
     fn step(&mut self, action: usize) -> Result<Step, EnvError> {
         self.spec.check_action(action)?;
-        self.check_running()?;
+        self.episode.check_running()?;
         self.advance(PUSH[action])
     }
 
@@ -233,7 +372,7 @@ impl Env for MountainCarCollection {
     /// `[-1, 1]` (see the Action Space of [`super`]).
     fn step_continuous(&mut self, action: &[f64]) -> Result<Step, EnvError> {
         check_continuous(action, 1)?;
-        self.check_running()?;
+        self.episode.check_running()?;
         // `+ 0.0` turns −0 into +0 (no push, like `none`).
         self.advance(action[0].clamp(-1.0, 1.0) as f32 + 0.0)
     }
@@ -274,78 +413,26 @@ impl Env for MountainCarCollection {
 }
 
 impl MountainCarCollection {
-    /// The error for a step outside a running episode.
-    fn check_running(&self) -> Result<(), EnvError> {
-        match self.done {
-            None => Err(EnvError::NotReset),
-            Some(true) => Err(EnvError::EpisodeOver),
-            Some(false) => Ok(()),
-        }
-    }
-
     /// One control step with the engine pushing `push · engine_force`
     /// (`push` in `[-1, 1]`; any non-zero push uses one battery unit).
     fn advance(&mut self, push: f32) -> Result<Step, EnvError> {
-        let had_charge = self.battery > 0;
+        let p = &self.params;
+        let mut cs = self.episode.begin(p, push);
         {
             let b = &mut self.world.physics.bodies[self.world.rover];
             b.reset_forces(false);
-            if push != 0.0 && had_charge {
-                let f = push * self.params.physics.engine_force as f32;
+            if let Some(f) = cs.force {
                 b.add_force(Vector::new(f, 0.0), true);
-                self.battery -= 1;
             }
         }
-        let mut labels = Labels::new();
-        let mut reward = self.params.rewards.step;
-        let mut terminated = false;
-        for _ in 0..self.params.physics.substeps {
+        for _ in 0..p.physics.substeps {
             self.world.physics.step(&mut self.pipeline);
             let s = self.world.rover_state();
-            if let Some(i) = s.iter().position(|v| !v.is_finite()) {
-                self.done = Some(true);
-                return Err(EnvError::NonFinite {
-                    what: format!("rover {}", OBS_NAMES[i]),
-                    value: s[i],
-                });
-            }
-            self.last = s;
-            while self.collected < N_ITEMS && self.world.overlaps(self.collected, s[0], s[1]) {
-                labels.push(self.collected);
-                if self.collected == N_ITEMS - 1 {
-                    reward += self.params.rewards.completion;
-                    terminated = true;
-                } else {
-                    reward += self.params.rewards.subgoal;
-                    if self.collected == 0 {
-                        self.battery = self.params.battery.capacity;
-                    }
-                }
-                self.collected += 1;
-            }
-            if terminated {
+            if self.episode.physics_step(p, &self.world, s, &mut cs)? {
                 break;
             }
         }
-        if had_charge && self.battery == 0 {
-            labels.push(BATTERY_EMPTY);
-            if self.params.battery.on_empty == OnEmpty::Fail && !terminated {
-                reward += self.params.rewards.failure;
-                terminated = true;
-            }
-        }
-        self.steps += 1;
-        let truncated = !terminated && self.steps >= self.params.max_steps;
-        if terminated || truncated {
-            self.done = Some(true);
-        }
-        Ok(Step {
-            obs: self.obs(),
-            reward,
-            terminated,
-            truncated,
-            labels,
-        })
+        Ok(self.episode.end(p, cs))
     }
 }
 

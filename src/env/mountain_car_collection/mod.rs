@@ -144,6 +144,7 @@
 
 pub mod config;
 pub mod env;
+pub mod lockstep;
 pub mod world;
 
 pub use config::{parse, OnEmpty, Params, VariantFile, OBS_NAMES};

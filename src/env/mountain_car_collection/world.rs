@@ -117,6 +117,52 @@ pub fn y_ceiling(p: &Params, t: &Terrain) -> f64 {
         + r
 }
 
+/// The rover's body at rest at `at`: what every episode starts from (the
+/// one builder of the single-rover world and of the shared world of
+/// [`super::lockstep`]).
+pub fn rover_body(p: &Params, at: (f64, f64)) -> RigidBodyBuilder {
+    let ph = &p.physics;
+    RigidBodyBuilder::dynamic()
+        .translation(Vector::new(at.0 as f32, at.1 as f32))
+        .linear_damping(ph.linear_damping as f32)
+        .angular_damping(ph.angular_damping as f32)
+        .can_sleep(false)
+}
+
+/// The rover's disc.
+pub fn rover_collider(p: &Params) -> ColliderBuilder {
+    let ph = &p.physics;
+    ColliderBuilder::ball(ph.rover_radius as f32)
+        .mass(ph.mass as f32)
+        .friction(ph.friction as f32)
+        .restitution(ph.restitution as f32)
+}
+
+/// `dt`, solver iterations and the speed cap of a variant.
+pub fn integration_parameters(p: &Params) -> IntegrationParameters {
+    let ph = &p.physics;
+    IntegrationParameters {
+        dt: ph.dt as f32,
+        num_solver_iterations: ph.solver_iterations as usize,
+        normalized_max_linear_velocity: ph.max_speed as f32,
+        ..IntegrationParameters::default()
+    }
+}
+
+/// A rover body's `(x, y, vx, vy, angular velocity)` as f64.
+#[inline]
+pub fn body_state(b: &RigidBody) -> [f64; 5] {
+    let t = b.translation();
+    let v = b.linvel();
+    [
+        t.x as f64,
+        t.y as f64,
+        v.x as f64,
+        v.y as f64,
+        b.angvel() as f64,
+    ]
+}
+
 /// Builds the world from scratch with the rover at rest at `rover_at`.
 pub fn build_world(p: &Params, t: &Terrain, rover_at: (f64, f64)) -> World {
     let ph = &p.physics;
@@ -158,28 +204,10 @@ pub fn build_world(p: &Params, t: &Terrain, rover_at: (f64, f64)) -> World {
         item_centres[k] = (c.x as f64, c.y as f64);
     }
 
-    let rover = bodies.insert(
-        RigidBodyBuilder::dynamic()
-            .translation(Vector::new(rover_at.0 as f32, rover_at.1 as f32))
-            .linear_damping(ph.linear_damping as f32)
-            .angular_damping(ph.angular_damping as f32)
-            .can_sleep(false),
-    );
-    colliders.insert_with_parent(
-        ColliderBuilder::ball(r as f32)
-            .mass(ph.mass as f32)
-            .friction(ph.friction as f32)
-            .restitution(ph.restitution as f32),
-        rover,
-        &mut bodies,
-    );
+    let rover = bodies.insert(rover_body(p, rover_at));
+    colliders.insert_with_parent(rover_collider(p), rover, &mut bodies);
 
-    let params = IntegrationParameters {
-        dt: ph.dt as f32,
-        num_solver_iterations: ph.solver_iterations as usize,
-        normalized_max_linear_velocity: ph.max_speed as f32,
-        ..IntegrationParameters::default()
-    };
+    let params = integration_parameters(p);
 
     let reach = r as f32 + p.items.radius as f32;
     let gravity = Vector::new(0.0, -(ph.gravity as f32));
@@ -196,16 +224,7 @@ impl World {
     /// Rover `(x, y, vx, vy, angular velocity)` as f64.
     #[inline]
     pub fn rover_state(&self) -> [f64; 5] {
-        let b = &self.physics.bodies[self.rover];
-        let t = b.translation();
-        let v = b.linvel();
-        [
-            t.x as f64,
-            t.y as f64,
-            v.x as f64,
-            v.y as f64,
-            b.angvel() as f64,
-        ]
+        body_state(&self.physics.bodies[self.rover])
     }
 
     /// Whether the rover disc overlaps item `k`'s sensor disc at the current

@@ -1,0 +1,280 @@
+//! Runs of one rapier environment variant stepped in lockstep through one
+//! shared world: the [`Lockstep`] interface, the slot bookkeeping both
+//! rapier environments share ([`Slots`]), and [`build`], which gives an
+//! environment's lockstep version when it has one.
+//!
+//! A rapier pipeline step has a fixed cost that one body per world pays
+//! alone; a world holding one body per run (each filtered from the others'
+//! bodies by collision groups) pays it once for all of them. Every run
+//! still owns its episode state, its generators and its results: a slot's
+//! trajectory is the bits the same episode gives in a world of its own
+//! ([`crate::env::mountain_car_collection::MountainCarCollection`],
+//! [`crate::env::warehouse_robotics::WarehouseRobotics`], the reference
+//! path), whatever the other slots do. `docs/PHYSICS.md` (section 7) gives
+//! the facts about rapier this rests on:
+//!
+//! - **A reset clears the body's contacts first.** An episode's first step
+//!   needs the body without contact pairs, as in the primed template a
+//!   single-body world clones. A slot that resets first moves its body far
+//!   from everything for one control step ("parking", [`Slots::park`]):
+//!   rapier's broad phase then drops the body's pairs as they separate,
+//!   which also frees their solver colours (removing a body that still has
+//!   pairs would leave its colours taken); the parked body is then removed
+//!   and a freshly built one placed at the episode's start.
+//! - **Each body keeps its pair orientation.** A pair's colliders are
+//!   ordered by arena index, and the order decides which shape is first in
+//!   every contact computation; slots' colliders take the indices the body
+//!   has alone (the warehouse robot's below the walls', the rover's above
+//!   the ground's).
+//! - **Where rapier orders one body's constraints by something global, the
+//!   slot falls back to its own world.** Three such cases are known and
+//!   detected after every physics step ([`Fallback`]); the slot's episode is
+//!   then replayed in a world of its own from its start (the recorded
+//!   actions) and finished there. Detection is exact or conservative, so a
+//!   slot never delivers a step its own world would not give.
+
+use crate::env::{Env, EnvSpec, IndexedStep};
+use crate::error::EnvError;
+
+/// What one control step of a slot gave.
+pub type SlotStep = Result<IndexedStep, EnvError>;
+
+/// Episodes of one environment variant in lockstep: `slots()` independent
+/// episode streams over one physics world.
+pub trait Lockstep: Send {
+    /// The variant's description (that of its single-body environment).
+    fn spec(&self) -> &EnvSpec;
+
+    /// Number of slots.
+    fn slots(&self) -> usize;
+
+    /// Starts slot `k`'s next episode from `seed` and returns the start's
+    /// tabular index, or `None` while the slot's previous body is being
+    /// cleared from the world: call again (with the same seed) after the
+    /// next [`Lockstep::step`].
+    fn reset(&mut self, k: usize, seed: u64) -> Result<Option<usize>, EnvError>;
+
+    /// Sets slot `k`'s discrete action for the next step (validated first,
+    /// as [`Env::step`] does).
+    fn act(&mut self, k: usize, action: usize) -> Result<(), EnvError>;
+
+    /// One control step of every slot that has an action: `out[k]` gets
+    /// slot `k`'s result (`None` for slots without an action). The results
+    /// are those of [`Env::step_indexed`] on the slot's own world.
+    fn step(&mut self, out: &mut [Option<SlotStep>]);
+
+    /// Slot `k` runs no more episodes: its body leaves the world.
+    fn release(&mut self, k: usize);
+
+    /// How many control steps slots spent in their own world (replays and
+    /// the remainder of their episodes) and how many fallbacks each cause
+    /// triggered, since the start.
+    fn fallbacks(&self) -> FallbackCounts;
+}
+
+/// Why a slot left the shared world for its own (see the module
+/// documentation).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Fallback {
+    /// Two or more of the body's contact pairs began touching in the same
+    /// physics step: rapier colours them in contact-graph edge order, which
+    /// depends on the other bodies' pairs, and the colours order the
+    /// body's constraints.
+    SameStepContacts,
+    /// The body had two or more manifolds in rapier's overflow colour: their
+    /// solve order comes from a grouping over every body's overflow
+    /// manifolds.
+    OverflowManifolds,
+    /// A continuous-collision sweep of the body may have met two or more
+    /// targets: rapier casts them in broad-phase tree order, each cast
+    /// bounded by the earliest impact so far, so the result depends on the
+    /// order.
+    SweptTargets,
+    /// The step failed (a non-finite state): the body's own world gives the
+    /// error exactly as it would have happened there.
+    Error,
+}
+
+/// Fallback statistics of a lockstep environment.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FallbackCounts {
+    pub same_step_contacts: u64,
+    pub overflow_manifolds: u64,
+    pub swept_targets: u64,
+    pub errors: u64,
+    /// Control steps computed in slots' own worlds (replayed or continued).
+    pub own_world_steps: u64,
+    /// Control steps computed in the shared world.
+    pub shared_steps: u64,
+}
+
+impl FallbackCounts {
+    /// Counts one fallback.
+    pub fn add(&mut self, why: Fallback) {
+        match why {
+            Fallback::SameStepContacts => self.same_step_contacts += 1,
+            Fallback::OverflowManifolds => self.overflow_manifolds += 1,
+            Fallback::SweptTargets => self.swept_targets += 1,
+            Fallback::Error => self.errors += 1,
+        }
+    }
+
+    /// All fallbacks.
+    pub fn total(&self) -> u64 {
+        self.same_step_contacts + self.overflow_manifolds + self.swept_targets + self.errors
+    }
+}
+
+/// Where a slot's body is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Body<H> {
+    /// No body: a fresh one is built at the next reset.
+    None,
+    /// In an episode (or just after one), with contact pairs possibly.
+    Live(H),
+    /// Moved far from everything: the next physics step drops its pairs,
+    /// then it is removed ([`Slots::parked`]).
+    Parking(H),
+}
+
+/// Which world a slot's episode runs in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    /// Between episodes.
+    Idle,
+    /// In the shared world.
+    Shared,
+    /// In its own world until the episode ends.
+    Own,
+}
+
+/// The per-slot bookkeeping shared by the rapier lockstep environments:
+/// bodies, episode seeds, the actions taken so far (for a replay in the
+/// slot's own world) and the fallback counts.
+pub struct Slots<H> {
+    pub body: Vec<Body<H>>,
+    pub mode: Vec<Mode>,
+    /// The seed of each slot's current episode.
+    pub seed: Vec<u64>,
+    /// Actions of each slot's current episode so far (the last one is the
+    /// pending step's).
+    pub actions: Vec<Vec<u8>>,
+    /// Whether each slot has an action for the next step.
+    pub pending: Vec<bool>,
+    /// Each slot's own world, built at its first fallback.
+    pub own: Vec<Option<Box<dyn Env>>>,
+    pub counts: FallbackCounts,
+}
+
+impl<H: Copy> Slots<H> {
+    /// `n` slots without bodies.
+    pub fn new(n: usize) -> Self {
+        Slots {
+            body: vec![Body::None; n],
+            mode: vec![Mode::Idle; n],
+            seed: vec![0; n],
+            actions: vec![Vec::new(); n],
+            pending: vec![false; n],
+            own: (0..n).map(|_| None).collect(),
+            counts: FallbackCounts::default(),
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.body.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.body.is_empty()
+    }
+
+    /// Marks slot `k`'s live body as parking (the caller moved it away).
+    pub fn park(&mut self, k: usize) {
+        if let Body::Live(h) = self.body[k] {
+            self.body[k] = Body::Parking(h);
+        }
+    }
+
+    /// After a physics step: the bodies that were parking, now without
+    /// contact pairs, for the caller to remove (their slots have no body).
+    pub fn parked(&mut self) -> impl Iterator<Item = H> + '_ {
+        self.body.iter_mut().filter_map(|b| match *b {
+            Body::Parking(h) => {
+                *b = Body::None;
+                Some(h)
+            }
+            _ => None,
+        })
+    }
+
+    /// Records slot `k`'s action for the next step.
+    pub fn record(&mut self, k: usize, action: usize) {
+        self.actions[k].push(action as u8);
+        self.pending[k] = true;
+    }
+
+    /// Starts slot `k`'s episode from `seed` in the shared world.
+    pub fn begin(&mut self, k: usize, seed: u64) {
+        self.seed[k] = seed;
+        self.actions[k].clear();
+        self.pending[k] = false;
+        self.mode[k] = Mode::Shared;
+    }
+
+    /// Slot `k`'s episode ended (its body stays until the next reset).
+    pub fn end(&mut self, k: usize) {
+        self.mode[k] = Mode::Idle;
+    }
+
+    /// Replays slot `k`'s episode so far in its own world (`make` builds
+    /// that world the first time) and returns the result of the pending
+    /// step there; the slot then stays in its own world until the episode
+    /// ends. The caller parks the slot's shared body.
+    pub fn fall_back(
+        &mut self,
+        k: usize,
+        why: Fallback,
+        make: impl FnOnce() -> Box<dyn Env>,
+    ) -> Result<IndexedStep, EnvError> {
+        self.counts.add(why);
+        self.mode[k] = Mode::Own;
+        let env = self.own[k].get_or_insert_with(make);
+        env.reset(self.seed[k]);
+        let (last, before) = self.actions[k]
+            .split_last()
+            .expect("a fallback happens during a step");
+        for &a in before {
+            let s = env.step_indexed(a as usize)?;
+            debug_assert!(
+                !(s.terminated || s.truncated),
+                "replayed past the episode's end"
+            );
+        }
+        self.counts.own_world_steps += self.actions[k].len() as u64;
+        env.step_indexed(*last as usize)
+    }
+
+    /// One step of slot `k` in its own world.
+    pub fn own_step(&mut self, k: usize) -> Result<IndexedStep, EnvError> {
+        let a = *self.actions[k].last().expect("an action was set");
+        self.counts.own_world_steps += 1;
+        self.own[k]
+            .as_mut()
+            .expect("the slot fell back")
+            .step_indexed(a as usize)
+    }
+}
+
+/// The lockstep version of `env`'s variant with `slots` slots, when it has
+/// one (the rapier worlds); `None` otherwise.
+pub fn build(env: &mut dyn Env, slots: usize) -> Option<Box<dyn Lockstep>> {
+    use crate::env::mountain_car_collection::{self, MountainCarCollection};
+    let any = env.as_any_mut()?;
+    if let Some(e) = any.downcast_mut::<MountainCarCollection>() {
+        return Some(Box::new(mountain_car_collection::lockstep::Rovers::new(
+            e.params().clone(),
+            slots,
+        )));
+    }
+    None
+}

@@ -1,0 +1,241 @@
+//! Runs that share one rapier world (issue 21): every run's files are the
+//! bytes a world of its own gives, whatever the batch, its neighbours, the
+//! thread count; one world per run (`batch = 1`) is the reference path.
+
+use cadent::env::lockstep::{Lockstep, SlotStep};
+use cadent::env::mountain_car_collection::lockstep::Rovers;
+use cadent::env::mountain_car_collection::{self, MountainCarCollection};
+use cadent::orchestrate::runner::{self, RunRequest, TeacherRequest};
+use cadent::store::Layout;
+use cadent::{Env, EnvConfig, Method, Variant};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+fn config(overrides: &[&str]) -> EnvConfig {
+    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    EnvConfig::load("mountain_car_collection", &o).unwrap()
+}
+
+fn target_params(cfg: &EnvConfig) -> mountain_car_collection::Params {
+    mountain_car_collection::parse(&cfg.context())
+        .unwrap()
+        .take(Variant::Target)
+}
+
+/// Every file under `dir` (path → bytes), manifests without their wall time.
+fn tree(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    fn walk(root: &Path, d: &Path, out: &mut BTreeMap<String, Vec<u8>>) {
+        for e in std::fs::read_dir(d).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                walk(root, &p, out);
+                continue;
+            }
+            let mut bytes = std::fs::read(&p).unwrap();
+            let name = p.strip_prefix(root).unwrap().display().to_string();
+            if name.ends_with(".json") && !name.ends_with("teacher.json") {
+                let mut v: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
+                if let Some(o) = v.as_object_mut() {
+                    o.remove("wall_time_s");
+                }
+                bytes = serde_json::to_vec(&v).unwrap();
+            }
+            out.insert(name, bytes);
+        }
+    }
+    let mut out = BTreeMap::new();
+    walk(dir, dir, &mut out);
+    out
+}
+
+/// Every method × 2 seeds × 30 episodes on Mountain Car Collection, one
+/// world per run, then batched by 4 (the last batch short), by all 36 runs
+/// at once and on two threads: the same files, byte for byte. The runs'
+/// episodes end at different steps (random starts, 18 learners, a battery
+/// that fails the episode when it runs out).
+#[test]
+fn batched_runs_write_the_files_of_a_world_per_run() {
+    // A small battery that fails the episode when empty: episodes end at
+    // every length, and at different steps in neighbouring runs.
+    let cfg = config(&[
+        "learning.episodes=30",
+        "target.battery.capacity=60",
+        "target.battery.on_empty=\"fail\"",
+    ]);
+    let teacher_dir = tempfile::tempdir().unwrap();
+    let teacher = runner::obtain_teacher(
+        &cfg,
+        &Layout::new(teacher_dir.path()),
+        TeacherRequest {
+            episodes: Some(20),
+            ..Default::default()
+        },
+        true,
+    )
+    .unwrap();
+    let run = |batch: usize, threads: usize| {
+        let dir = tempfile::tempdir().unwrap();
+        let req = RunRequest {
+            methods: Method::ALL.to_vec(),
+            seeds: vec![0, 1],
+            threads: Some(threads),
+            quiet: true,
+            batch: Some(batch),
+            ..Default::default()
+        };
+        let reports =
+            runner::run_methods(&cfg, &Layout::new(dir.path()), Some(&teacher), &req).unwrap();
+        assert_eq!(reports.len(), 2 * Method::ALL.len());
+        tree(dir.path())
+    };
+    let reference = run(1, 1);
+    let csvs = reference.keys().filter(|k| k.ends_with(".csv")).count();
+    assert_eq!(csvs, 2 * 2 * Method::ALL.len(), "run and eval CSVs");
+    // The runs' episodes do not end together.
+    let steps: std::collections::BTreeSet<&str> = reference
+        .iter()
+        .filter(|(k, _)| k.ends_with(".csv") && !k.ends_with(".eval.csv"))
+        .flat_map(|(_, v)| std::str::from_utf8(v).unwrap().lines().skip(1))
+        .map(|row| row.split(',').nth(2).unwrap())
+        .collect();
+    assert!(steps.len() > 20, "episode lengths {steps:?}");
+    for (batch, threads) in [(4, 1), (36, 1), (5, 2)] {
+        let got = run(batch, threads);
+        assert_eq!(
+            got.keys().collect::<Vec<_>>(),
+            reference.keys().collect::<Vec<_>>()
+        );
+        for (k, v) in &reference {
+            assert!(
+                got[k] == *v,
+                "batch {batch}, {threads} threads: {k} differs from a world per run"
+            );
+        }
+    }
+}
+
+/// Drives `slots` rovers with random actions for `steps` control steps,
+/// each slot's episodes cut at random lengths (or ended by the world), and
+/// checks every step against the same episode in a single-rover
+/// environment. Returns the world's fallback counts.
+fn lockstep_matches_single(
+    world: &mut dyn Lockstep,
+    slots: usize,
+    steps: usize,
+    seed: u64,
+) -> cadent::env::lockstep::FallbackCounts {
+    let p = target_params(&config(&[]));
+    let mut refs: Vec<MountainCarCollection> = (0..slots)
+        .map(|_| MountainCarCollection::new(p.clone()))
+        .collect();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut episode_seed: Vec<Option<u64>> = (0..slots).map(|k| Some(k as u64 * 1000)).collect();
+    let mut running = vec![false; slots];
+    let mut out: Vec<Option<SlotStep>> = (0..slots).map(|_| None).collect();
+    let mut episodes = 0;
+    for _ in 0..steps {
+        let mut actions = vec![None; slots];
+        for k in 0..slots {
+            if let Some(s) = episode_seed[k] {
+                if let Some(i) = world.reset(k, s).unwrap() {
+                    assert_eq!(i, refs[k].reset_indexed(s).unwrap(), "slot {k}: start");
+                    running[k] = true;
+                    episode_seed[k] = None;
+                }
+            }
+            if running[k] {
+                let a = rng.random_range(0..3);
+                world.act(k, a).unwrap();
+                actions[k] = Some(a);
+            }
+        }
+        world.step(&mut out);
+        for k in 0..slots {
+            let Some(a) = actions[k] else {
+                assert!(out[k].is_none());
+                continue;
+            };
+            let got = out[k].take().expect("a slot with an action steps").unwrap();
+            let want = refs[k].step_indexed(a).unwrap();
+            assert_eq!(
+                (
+                    got.state,
+                    got.reward.to_bits(),
+                    got.terminated,
+                    got.truncated
+                ),
+                (
+                    want.state,
+                    want.reward.to_bits(),
+                    want.terminated,
+                    want.truncated
+                ),
+                "slot {k}"
+            );
+            assert_eq!(got.labels.as_slice(), want.labels.as_slice(), "slot {k}");
+            // Episodes also end early, at random: the other slots go on.
+            if got.terminated || got.truncated || rng.random_range(0..150) == 0 {
+                running[k] = false;
+                episodes += 1;
+                episode_seed[k] = Some(rng.random());
+                if !(got.terminated || got.truncated) {
+                    world.release(k);
+                }
+            }
+        }
+    }
+    assert!(episodes > slots, "{episodes} episodes");
+    world.fallbacks()
+}
+
+/// 12 rovers in one world, episodes of random lengths: every step is the
+/// single-rover environment's, and all of them came from the shared world.
+#[test]
+fn shared_rovers_step_as_single_rovers() {
+    let p = target_params(&config(&[]));
+    let mut world = Rovers::new(p, 12);
+    let counts = lockstep_matches_single(&mut world, 12, 2500, 3);
+    assert_eq!(counts.total(), 0, "{counts:?}");
+    assert_eq!(counts.own_world_steps, 0);
+    assert!(counts.shared_steps > 12 * 2000, "{counts:?}");
+}
+
+/// With the fallback forced at a rover's first contact, every episode is
+/// replayed in the slot's own world and finished there, with the same
+/// steps.
+#[test]
+fn fallback_to_an_own_world_gives_the_same_steps() {
+    let p = target_params(&config(&[]));
+    let mut world = Rovers::with_fallback_at(p, 5, 1);
+    let counts = lockstep_matches_single(&mut world, 5, 800, 4);
+    assert!(counts.overflow_manifolds > 5, "{counts:?}");
+    assert!(counts.own_world_steps > 5 * 600, "{counts:?}");
+}
+
+/// Runs that finish at different times leave the batch one by one; a
+/// released slot's body leaves the world and the others are unaffected
+/// (the reference run above covers whole runs; this covers `release`).
+#[test]
+fn a_released_slot_frees_its_body() {
+    let p = target_params(&config(&[]));
+    let mut world = Rovers::new(p, 3);
+    for k in 0..3 {
+        assert!(world.reset(k, k as u64).unwrap().is_some());
+    }
+    let bodies = |w: &Rovers| w.physics().bodies.len();
+    let before = bodies(&world);
+    world.release(1);
+    for k in [0, 2] {
+        world.act(k, 2).unwrap();
+    }
+    let mut out: Vec<Option<SlotStep>> = (0..3).map(|_| None).collect();
+    world.step(&mut out);
+    assert!(out[1].is_none());
+    assert_eq!(bodies(&world), before - 1);
+    assert!(matches!(
+        world.act(1, 0),
+        Err(cadent::EnvError::NotReset | cadent::EnvError::EpisodeOver)
+    ));
+}
