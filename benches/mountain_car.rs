@@ -18,12 +18,24 @@
 //!   25.7 k instructions, for an environment overhead of 0.3%.)
 //! - `mcc/reset_clone` vs `mcc/build_from_scratch`: an episode reset (clone of
 //!   the primed template) against building the world anew.
+//! - `mcc/env_step_batched/{8,16,32}`: one control step of every run of a
+//!   batch sharing one world ([`Rovers`], issue 21), each slot with its own
+//!   random actions and its own resets (an episode ends at the step limit or
+//!   by the world); `mcc/env_step_single` the same random policy on the
+//!   single-rover environment. Throughput is per run, so the per-run cost
+//!   is single vs batched in one run of this bench.
+//! - `mcc/bare_pipeline_batched/{8,16,32}`: rapier alone stepping the same
+//!   batched world (the rovers, random forces, the same physics steps).
 //! - `mountain_car/step`: the classic Gymnasium car (compare Gymnasium's
 //!   MountainCar-v0 at about 9 µs per step in Python; docs/PHYSICS.md).
 
-use cadent::env::mountain_car_collection::{self, MountainCarCollection, World};
+use cadent::env::lockstep::{Lockstep, SlotStep};
+use cadent::env::mountain_car_collection::lockstep::Rovers;
+use cadent::env::mountain_car_collection::{self, MountainCarCollection, World, PUSH};
 use cadent::{Env, EnvConfig, Variant};
-use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use rapier2d::prelude::{PhysicsPipeline, Vector};
 
 /// Pumps energy while in the valley, coasts outside it: keeps the rover
@@ -224,5 +236,96 @@ fn classic(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, mcc, classic);
+/// Batches of runs in one world against the single-rover environment, with
+/// the same random policy (target variant).
+fn mcc_batched(c: &mut Criterion) {
+    let cfg = EnvConfig::load("mountain_car_collection", &[]).unwrap();
+    let params = mountain_car_collection::parse(&cfg.context())
+        .unwrap()
+        .take(Variant::Target);
+    let mut g = c.benchmark_group("mcc");
+    g.throughput(Throughput::Elements(1));
+    let mut env = MountainCarCollection::new(params.clone());
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let mut seed = 0;
+    env.reset(seed);
+    g.bench_function("env_step_single", |b| {
+        b.iter(|| {
+            let s = env.step(rng.random_range(0..3)).unwrap();
+            if s.terminated || s.truncated {
+                seed += 1;
+                env.reset(seed);
+            }
+            black_box(s.reward)
+        })
+    });
+    for n in [8usize, 16, 32] {
+        g.throughput(Throughput::Elements(n as u64));
+        let mut world = Rovers::new(params.clone(), n);
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        let mut seeds: Vec<u64> = (0..n as u64).collect();
+        let mut running = vec![false; n];
+        let mut out: Vec<Option<SlotStep>> = (0..n).map(|_| None).collect();
+        g.bench_function(format!("env_step_batched/{n}"), |b| {
+            b.iter(|| {
+                for k in 0..n {
+                    if !running[k] {
+                        running[k] = world.reset(k, seeds[k]).unwrap().is_some();
+                    }
+                    if running[k] {
+                        world.act(k, rng.random_range(0..3)).unwrap();
+                    }
+                }
+                world.step(&mut out);
+                for k in 0..n {
+                    if let Some(s) = out[k].take() {
+                        let s = s.unwrap();
+                        if s.terminated || s.truncated {
+                            running[k] = false;
+                            seeds[k] += n as u64;
+                        }
+                    }
+                }
+            })
+        });
+        // rapier alone on that world: every slot's rover at its start,
+        // random pushes, the same physics steps per control step.
+        let mut full = Rovers::new(params.clone(), n);
+        for k in 0..n {
+            full.reset(k, k as u64)
+                .unwrap()
+                .expect("a fresh slot starts");
+        }
+        let mut ph = full.physics().clone();
+        let rovers: Vec<_> = ph
+            .bodies
+            .iter()
+            .filter(|(_, b)| b.is_dynamic())
+            .map(|(h, _)| h)
+            .collect();
+        assert_eq!(rovers.len(), n);
+        let force = params.physics.engine_force as f32;
+        let substeps = params.physics.substeps;
+        let mut pipeline = PhysicsPipeline::new();
+        g.bench_function(format!("bare_pipeline_batched/{n}"), |b| {
+            b.iter(|| {
+                for &h in &rovers {
+                    let body = &mut ph.bodies[h];
+                    body.reset_forces(false);
+                    let push = PUSH[rng.random_range(0..3)];
+                    if push != 0.0 {
+                        body.add_force(Vector::new(push * force, 0.0), true);
+                    }
+                }
+                for _ in 0..substeps {
+                    ph.step(&mut pipeline);
+                }
+                black_box(ph.bodies.len())
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, mcc, mcc_batched, classic);
 criterion_main!(benches);

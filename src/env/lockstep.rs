@@ -1,37 +1,39 @@
 //! Runs of one rapier environment variant stepped in lockstep through one
-//! shared world: the [`Lockstep`] interface, the slot bookkeeping both
-//! rapier environments share ([`Slots`]), and [`build`], which gives an
-//! environment's lockstep version when it has one.
+//! shared world: the [`Lockstep`] interface, the slot bookkeeping ([`Slots`]),
+//! and [`build`], which gives an environment's lockstep version when it has
+//! one (Mountain Car Collection's
+//! [`crate::env::mountain_car_collection::lockstep::Rovers`]).
 //!
 //! A rapier pipeline step has a fixed cost that one body per world pays
 //! alone; a world holding one body per run (each filtered from the others'
 //! bodies by collision groups) pays it once for all of them. Every run
 //! still owns its episode state, its generators and its results: a slot's
 //! trajectory is the bits the same episode gives in a world of its own
-//! ([`crate::env::mountain_car_collection::MountainCarCollection`],
-//! [`crate::env::warehouse_robotics::WarehouseRobotics`], the reference
-//! path), whatever the other slots do. `docs/PHYSICS.md` (section 7) gives
-//! the facts about rapier this rests on:
+//! ([`crate::env::mountain_car_collection::MountainCarCollection`], the
+//! reference path), whatever the other slots do. `docs/PHYSICS.md`
+//! (section 7) gives the facts about rapier this rests on:
 //!
 //! - **A reset clears the body's contacts first.** An episode's first step
 //!   needs the body without contact pairs, as in the primed template a
-//!   single-body world clones. A slot that resets first moves its body far
-//!   from everything for one control step ("parking", [`Slots::park`]):
-//!   rapier's broad phase then drops the body's pairs as they separate,
-//!   which also frees their solver colours (removing a body that still has
-//!   pairs would leave its colours taken); the parked body is then removed
-//!   and a freshly built one placed at the episode's start.
+//!   single-body world clones. A slot whose episode ends moves its body far
+//!   from everything ("parking", [`Slots::park`]): the next physics step's
+//!   broad phase drops the body's pairs (and their solver colours); the
+//!   parked body is then removed, and the slot's next episode
+//!   starts with a freshly built body at its start (the slot waits one
+//!   control step).
 //! - **Each body keeps its pair orientation.** A pair's colliders are
 //!   ordered by arena index, and the order decides which shape is first in
-//!   every contact computation; slots' colliders take the indices the body
-//!   has alone (the warehouse robot's below the walls', the rover's above
-//!   the ground's).
+//!   every contact computation; the slots' rovers take indices above the
+//!   ground's, as the rover alone does.
 //! - **Where rapier orders one body's constraints by something global, the
-//!   slot falls back to its own world.** Three such cases are known and
-//!   detected after every physics step ([`Fallback`]); the slot's episode is
-//!   then replayed in a world of its own from its start (the recorded
-//!   actions) and finished there. Detection is exact or conservative, so a
-//!   slot never delivers a step its own world would not give.
+//!   slot falls back to its own world.** A pair's first touching manifold
+//!   is solved in the pair's colour; its further manifolds go to rapier's
+//!   overflow colour, shared by every body, whose order comes from the
+//!   whole world's history. A body with two or more of them is detected
+//!   after every physics step ([`Fallback`]); the slot's episode is then
+//!   replayed in a world of its own from its start (the recorded actions)
+//!   and finished there, so a slot never delivers a step its own world
+//!   would not give.
 
 use crate::env::{Env, EnvSpec, IndexedStep};
 use crate::error::EnvError;
@@ -76,20 +78,10 @@ pub trait Lockstep: Send {
 /// documentation).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Fallback {
-    /// Two or more of the body's contact pairs began touching in the same
-    /// physics step: rapier colours them in contact-graph edge order, which
-    /// depends on the other bodies' pairs, and the colours order the
-    /// body's constraints.
-    SameStepContacts,
     /// The body had two or more manifolds in rapier's overflow colour: their
-    /// solve order comes from a grouping over every body's overflow
+    /// solve order comes from the order of every body's overflow
     /// manifolds.
     OverflowManifolds,
-    /// A continuous-collision sweep of the body may have met two or more
-    /// targets: rapier casts them in broad-phase tree order, each cast
-    /// bounded by the earliest impact so far, so the result depends on the
-    /// order.
-    SweptTargets,
     /// The step failed (a non-finite state): the body's own world gives the
     /// error exactly as it would have happened there.
     Error,
@@ -98,9 +90,7 @@ pub enum Fallback {
 /// Fallback statistics of a lockstep environment.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct FallbackCounts {
-    pub same_step_contacts: u64,
     pub overflow_manifolds: u64,
-    pub swept_targets: u64,
     pub errors: u64,
     /// Control steps computed in slots' own worlds (replayed or continued).
     pub own_world_steps: u64,
@@ -112,16 +102,14 @@ impl FallbackCounts {
     /// Counts one fallback.
     pub fn add(&mut self, why: Fallback) {
         match why {
-            Fallback::SameStepContacts => self.same_step_contacts += 1,
             Fallback::OverflowManifolds => self.overflow_manifolds += 1,
-            Fallback::SweptTargets => self.swept_targets += 1,
             Fallback::Error => self.errors += 1,
         }
     }
 
     /// All fallbacks.
     pub fn total(&self) -> u64 {
-        self.same_step_contacts + self.overflow_manifolds + self.swept_targets + self.errors
+        self.overflow_manifolds + self.errors
     }
 }
 
@@ -148,7 +136,7 @@ pub enum Mode {
     Own,
 }
 
-/// The per-slot bookkeeping shared by the rapier lockstep environments:
+/// The per-slot bookkeeping of a lockstep environment:
 /// bodies, episode seeds, the actions taken so far (for a replay in the
 /// slot's own world) and the fallback counts.
 pub struct Slots<H> {
