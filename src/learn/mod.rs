@@ -10,6 +10,7 @@ pub mod qtable;
 pub mod student;
 pub mod teacher;
 pub mod telemetry;
+pub mod trace;
 pub mod update;
 
 pub use crate::method::Method;
