@@ -34,6 +34,10 @@ fn transfer() -> Transfer {
 }
 
 fn hyper() -> Hyper {
+    hyper_with(&transfer())
+}
+
+fn hyper_with(t: &Transfer) -> Hyper {
     Hyper::new(
         &Learning {
             alpha: 0.3,
@@ -46,7 +50,7 @@ fn hyper() -> Hyper {
             eval_episodes: 1,
             counterfactual: false,
         },
-        &transfer(),
+        t,
     )
 }
 
@@ -379,6 +383,16 @@ fn phi(s: usize, q: usize) -> f64 {
     }
 }
 
+/// `(Φ(s,q), Φ(s',q'))` of a transition, `Φ(s',q') = 0` after a terminating step.
+fn potentials(t: &Transition) -> (f64, f64) {
+    let next = if t.terminated {
+        0.0
+    } else {
+        phi(t.s_next, t.q_next)
+    };
+    (phi(t.s, t.q), next)
+}
+
 #[test]
 fn q_reuse_starts_from_beta_times_the_mapped_teacher_then_q_learns() {
     let l = fresh(Method::QReuse, hyper());
@@ -489,14 +503,7 @@ fn shaping_gated_scales_the_shaping_difference_by_the_trust_in_the_teacher() {
     for round in 0..3 {
         for t in transitions() {
             let e = basics(&l, &t);
-            let (p, next) = (
-                phi(t.s, t.q),
-                if t.terminated {
-                    0.0
-                } else {
-                    phi(t.s_next, t.q_next)
-                },
-            );
+            let (p, next) = potentials(&t);
             // U ← (1−η)U + η|r + γΦ(s',q') − Φ(s,q)|; ω_T = σ(−k(U − θ)).
             let i = t.s * N_Q + t.q;
             u_tab[i] = (1.0 - x.eta) * u_tab[i] + x.eta * (t.r + 0.9 * next - p).abs();
@@ -528,14 +535,7 @@ fn potential_gated_shapes_with_the_gated_potential() {
     for round in 0..3 {
         for t in transitions() {
             let e = basics(&l, &t);
-            let (p, next) = (
-                phi(t.s, t.q),
-                if t.terminated {
-                    0.0
-                } else {
-                    phi(t.s_next, t.q_next)
-                },
-            );
+            let (p, next) = potentials(&t);
             let i = t.s * N_Q + t.q;
             let w = gate(u_tab[i]);
             u_tab[i] = (1.0 - x.eta) * u_tab[i] + x.eta * (t.r + 0.9 * next - p).abs();
@@ -584,21 +584,7 @@ fn potential_gated_telescopes_and_shaping_gated_does_not() {
     let frozen = |m: Method| {
         let mut t = transfer();
         t.eta = 0.0;
-        let h = Hyper::new(
-            &Learning {
-                alpha: 0.3,
-                gamma: 0.9,
-                epsilon_start: 1.0,
-                epsilon_end: 0.1,
-                epsilon_decay_episodes: 10,
-                episodes: 10,
-                eval_every: 0,
-                eval_episodes: 1,
-                counterfactual: false,
-            },
-            &t,
-        );
-        let mut l = fresh(m, h);
+        let mut l = fresh(m, hyper_with(&t));
         // U differs per (s, q): ω_T from about 0.99 down to about 0.0001.
         let u: Vec<f64> = (0..N_S * N_Q)
             .map(|i| 0.1 * i as f64 * i as f64 / 4.0)
