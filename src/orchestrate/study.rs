@@ -39,6 +39,7 @@ use crate::config::EnvConfig;
 use crate::error::{Error, Result};
 use crate::method::Method;
 use crate::orchestrate::runner::{self, ObtainedTeacher, RunRequest, TeacherRequest};
+use crate::orchestrate::teacher_on_target::{self, TeacherOnTarget};
 use crate::store::{atomic_write, Layout};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -212,6 +213,13 @@ impl StudyPlan {
         }
     }
 
+    /// Where each cell's teacher acting alone on the target is saved
+    /// (beside the plan, [`teacher_on_target`]).
+    pub fn teacher_path(&self, layout: &Layout) -> PathBuf {
+        self.path(layout)
+            .with_file_name(format!("teacher-on-target-{}.json", self.name))
+    }
+
     /// Where the report is written.
     pub fn report_path(&self, layout: &Layout) -> PathBuf {
         match self.kind {
@@ -382,6 +390,17 @@ pub fn run_study(
         let h = c.teacher_hash();
         teachers.iter().find(|(x, _)| *x == h).map(|(_, t)| t)
     };
+    // Each cell's mapped teacher acting alone on its target (no learning).
+    let mut on_target: Vec<(String, TeacherOnTarget)> = Vec::new();
+    if plan.methods.iter().any(|m| m.info().uses_mapping()) {
+        for (cell, c) in plan.cells.iter().zip(cfgs) {
+            if let Some(t) = teacher_of(c) {
+                if let Some(v) = teacher_on_target::evaluate(c, t, &plan.seeds)? {
+                    on_target.push((cell.label.clone(), v));
+                }
+            }
+        }
+    }
     let mut jobs = Vec::new();
     for (cell, c) in plan.cells.iter().zip(cfgs) {
         jobs.extend(runner::plan(
@@ -395,6 +414,10 @@ pub fn run_study(
     }
     let json = serde_json::to_string_pretty(plan).expect("serializable");
     atomic_write(&plan.path(layout), json.as_bytes())?;
+    if !on_target.is_empty() {
+        let json = serde_json::to_string_pretty(&on_target).expect("serializable");
+        atomic_write(&plan.teacher_path(layout), json.as_bytes())?;
+    }
     for (h, t) in &teachers {
         let c = &sources.iter().find(|(x, _)| x == h).expect("a source").1;
         t.save(c, &teacher_layout(layout, base, c))?;
@@ -447,26 +470,31 @@ impl Gain {
 pub struct CellPoint {
     pub method: Method,
     pub gain: Gain,
-    /// Steps to threshold, method / reference, with its 95% interval.
-    pub steps_ratio: Option<Interval>,
-    /// The method / the reference never reached the threshold (the ratio is a bound).
-    pub method_censored: bool,
-    pub reference_censored: bool,
+    /// Restricted mean steps below the threshold to the cell's horizon,
+    /// method / reference (RMST ratio), with its 95% interval.
+    pub rmst_ratio: Option<Interval>,
+    /// Seeds of the method / of the reference that reached the threshold, of how many.
+    pub method_reached: (usize, usize),
+    pub reference_reached: (usize, usize),
     /// Success rate over the last 10% of episodes, mean ± SE over seeds.
     pub final_success: MeanSe,
 }
 
 impl CellPoint {
-    /// The steps ratio as `est [low, high]`, `≥` / `≤` marking a bound
-    /// (the method / the reference never reached the threshold), `—` if none.
+    /// The RMST ratio as `est [low, high]` with the seeds that reached the
+    /// threshold (`k/n vs k/n`), `—` if none.
     pub fn ratio_text(&self) -> String {
-        self.steps_ratio.as_ref().map_or("—".into(), |i| {
-            let b = match (self.method_censored, self.reference_censored) {
-                (true, false) => "≥",
-                (false, true) => "≤",
-                _ => "",
-            };
-            format!("{b}{:.2} [{:.2}, {:.2}]", i.estimate, i.low, i.high)
+        self.rmst_ratio.as_ref().map_or("—".into(), |i| {
+            format!(
+                "{:.2} [{:.2}, {:.2}] ({}/{} vs {}/{})",
+                i.estimate,
+                i.low,
+                i.high,
+                self.method_reached.0,
+                self.method_reached.1,
+                self.reference_reached.0,
+                self.reference_reached.1
+            )
         })
     }
 }
@@ -484,6 +512,21 @@ pub struct CellResult {
     /// The reference's mean return over all episodes.
     pub reference_return: MeanSe,
     pub points: Vec<CellPoint>,
+    /// The cell's mapped teacher acting alone on its target (greedy through
+    /// χ, no learning), when the study has mapped methods.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub teacher_on_target: Option<TeacherOnTarget>,
+}
+
+/// The misleading-teacher study's differences, good − misleading, paired
+/// by seed, each with its 95% bootstrap interval.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MisleadingDifference {
+    /// The mapped teacher's greedy target return, good − misleading: a
+    /// misleading source must make this clearly positive.
+    pub teacher_on_target: Option<Gain>,
+    /// Per method: its gain with the good teacher − with the misleading one.
+    pub gains: Vec<(Method, Gain)>,
 }
 
 /// The whole study (`sweep-<name>.json`, `misleading.json`).
@@ -491,6 +534,9 @@ pub struct CellResult {
 pub struct StudyReport {
     pub plan: StudyPlan,
     pub cells: Vec<CellResult>,
+    /// The misleading-teacher study: good − misleading.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub difference: Option<MisleadingDifference>,
 }
 
 /// The paired gain of `m` over the reference with a bootstrap interval.
@@ -518,11 +564,20 @@ fn gain(per_seed: Vec<f64>, tag: &str, cfg: &StatsConfig) -> Gain {
 /// The study's report from its plan and the runs on disk.
 pub fn report_from_disk(layout: &Layout, plan: &StudyPlan) -> Result<StudyReport> {
     let cfg = StatsConfig::default();
+    let on_target: Vec<(String, TeacherOnTarget)> = match std::fs::read(plan.teacher_path(layout)) {
+        Ok(bytes) => serde_json::from_slice(&bytes).map_err(|e| {
+            Error::Input(format!(
+                "{}: not a teacher-on-target record: {e}",
+                plan.teacher_path(layout).display()
+            ))
+        })?,
+        Err(_) => Vec::new(),
+    };
     let mut cells = Vec::with_capacity(plan.cells.len());
     for c in &plan.cells {
         let l = plan.cell_layout(layout, c);
         let mut env = load_env(&l.env_dir(&plan.env))?;
-        // Only the study's methods: the threshold is over them.
+        // Only the study's methods (the horizon is over their runs).
         let names: Vec<&str> = plan.methods.iter().map(|m| m.name()).collect();
         env.methods.retain(|k, _| names.contains(&k.as_str()));
         for m in &plan.methods {
@@ -564,9 +619,9 @@ pub fn report_from_disk(layout: &Layout, plan: &StudyPlan) -> Result<StudyReport
             points.push(CellPoint {
                 method: m,
                 gain: gain(per_seed, &format!("{}/{}/{}", plan.env, c.label, m), &cfg),
-                steps_ratio: cmp.and_then(|c| c.sample_efficiency_ratio),
-                method_censored: cmp.is_some_and(|c| c.method_censored),
-                reference_censored: cmp.is_some_and(|c| c.baseline_censored),
+                rmst_ratio: cmp.and_then(|c| c.rmst_ratio),
+                method_reached: cmp.map_or((0, 0), |c| c.method_reached),
+                reference_reached: cmp.map_or((0, 0), |c| c.baseline_reached),
                 final_success: ms.final_success,
             });
         }
@@ -579,12 +634,52 @@ pub fn report_from_disk(layout: &Layout, plan: &StudyPlan) -> Result<StudyReport
             teacher,
             reference_return: MeanSe::of(&ref_returns),
             points,
+            teacher_on_target: on_target
+                .iter()
+                .find(|(l, _)| *l == c.label)
+                .map(|(_, v)| v.clone()),
         });
     }
+    let difference = (plan.kind == StudyKind::Misleading && cells.len() == 2)
+        .then(|| misleading_difference(&plan.env, &cells[0], &cells[1], &cfg));
     Ok(StudyReport {
         plan: plan.clone(),
         cells,
+        difference,
     })
+}
+
+/// Good − misleading per seed, for the teacher alone and every method's gain.
+fn misleading_difference(
+    env: &str,
+    good: &CellResult,
+    bad: &CellResult,
+    cfg: &StatsConfig,
+) -> MisleadingDifference {
+    let paired = |a: &[f64], b: &[f64], tag: &str| {
+        let d = a.iter().zip(b).map(|(x, y)| x - y).collect();
+        gain(d, &format!("{env}/good-misleading/{tag}"), cfg)
+    };
+    let teacher_on_target = good
+        .teacher_on_target
+        .as_ref()
+        .zip(bad.teacher_on_target.as_ref())
+        .map(|(g, b)| paired(&g.per_seed, &b.per_seed, "teacher"));
+    let gains = good
+        .points
+        .iter()
+        .filter_map(|p| {
+            let q = bad.points.iter().find(|q| q.method == p.method)?;
+            Some((
+                p.method,
+                paired(&p.gain.per_seed, &q.gain.per_seed, p.method.name()),
+            ))
+        })
+        .collect();
+    MisleadingDifference {
+        teacher_on_target,
+        gains,
+    }
 }
 
 /// The teacher a cell's runs used, from their manifests' teacher reference.
@@ -636,6 +731,37 @@ pub fn table(r: &StudyReport) -> String {
                 ratio,
                 p.final_success.mean
             ));
+        }
+    }
+    for c in &r.cells {
+        if let Some(t) = &c.teacher_on_target {
+            s.push_str(&format!(
+                "{}: teacher alone on the target (greedy through χ, {} episodes per seed): return {:.2}, success {:.2}\n",
+                c.label,
+                t.episodes,
+                t.mean(),
+                t.mean_success()
+            ));
+        }
+    }
+    if let Some(d) = &r.difference {
+        let text = |g: &Gain| match &g.interval {
+            Some(i) => format!("{:+.2} [{:+.2}, {:+.2}]", g.mean, i.low, i.high),
+            None => format!("{:+.2}", g.mean),
+        };
+        if let Some(g) = &d.teacher_on_target {
+            s.push_str(&format!(
+                "good − misleading, teacher alone: {}{}\n",
+                text(g),
+                if g.includes_zero() {
+                    " (the interval includes 0: this source does not measurably mislead)"
+                } else {
+                    ""
+                }
+            ));
+        }
+        for (m, g) in &d.gains {
+            s.push_str(&format!("good − misleading, {m}: {}\n", text(g)));
         }
     }
     s
