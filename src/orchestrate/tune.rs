@@ -507,8 +507,11 @@ pub fn selection_snippet(r: &TuneReport) -> String {
         _ => "no seeds".to_string(),
     };
     let mut s = format!(
-        "# chosen by `cadent tune {}` ({} trials per method, trial 0 off)\n[selection]\nruns = \"tuning {seeds}, {} episodes, target variant\"\n",
-        r.env, r.trials_per_method, r.episodes
+        "# chosen by `cadent tune {}` ({} trial{} per method, trial 0 off)\n[selection]\nruns = \"tuning {seeds}, {} episodes, target variant\"\n",
+        r.env,
+        r.trials_per_method,
+        if r.trials_per_method == 1 { "" } else { "s" },
+        r.episodes
     );
     let chosen: Vec<&Trial> = r.best.iter().map(|(_, i)| &r.trials[*i]).collect();
     let off: Vec<String> = chosen
