@@ -325,6 +325,13 @@ fn tuning_table(s: &mut String, e: &EnvSummary) {
     let _ = writeln!(s, "|---|---|---|---|---|");
     for m in &e.methods {
         let Some(score) = t.score.get(&m.method) else {
+            if !crate::method::table::is_ablation(&m.method) {
+                let _ = writeln!(
+                    s,
+                    "| {} | — | not scored: not in `[selection]`, so never chosen as a winner | — | — |",
+                    m.display
+                );
+            }
             continue;
         };
         let samples = t.samples.get(&m.method).copied();
@@ -336,6 +343,8 @@ fn tuning_table(s: &mut String, e: &EnvSummary) {
             num(*score),
             if t.off.contains(&m.method) {
                 "**off** (strength 0)"
+            } else if crate::method::info(&m.method).is_none_or(|i| i.search.is_empty()) {
+                "not tuned (reference)"
             } else {
                 "tuned"
             },
