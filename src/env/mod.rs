@@ -23,6 +23,7 @@ pub mod context;
 pub mod dispatch;
 pub mod generate;
 pub mod grid;
+pub mod lockstep;
 pub mod rapier;
 pub mod registry;
 pub mod variants;

@@ -4,11 +4,13 @@
 pub mod counterfactual;
 pub mod episode;
 pub mod knowledge;
+pub mod lockstep;
 pub mod mapped;
 pub mod qtable;
 pub mod student;
 pub mod teacher;
 pub mod telemetry;
+pub mod trace;
 pub mod update;
 
 pub use crate::method::Method;
