@@ -1,7 +1,7 @@
 //! The task automaton inferred from traces (`cadent dfa ENV --infer`),
 //! checked against the given one, used with `--dfa FILE`, and drawn by
-//! cadent: RPNI recovers a small known language from a characteristic
-//! sample; the same seed gives the same automaton; the equivalence check
+//! cadent (RPNI itself is tested on characteristic samples in
+//! `src/infer/rpni.rs`): the same seed gives the same automaton; the equivalence check
 //! finds a disagreement; the automaton inferred on Dungeon Quest is the
 //! given one up to the stated length; a bad `--dfa` file is exit 2 with
 //! nothing written; a different automaton is a different configuration;
@@ -10,7 +10,6 @@
 use cadent::config::{dfa_file_override, EnvConfig};
 use cadent::dfa::{Dfa, DfaSpec, TransitionSpec};
 use cadent::infer::equivalence::{compare, Verdict};
-use cadent::infer::rpni::{rpni, Class, Pta, Symbol};
 use cadent::infer::traces::{collect, teacher_table, Policy};
 use cadent::infer::{self, sample, CHECK_LENGTH};
 use cadent::store::Layout;
@@ -19,50 +18,6 @@ use std::path::Path;
 mod common;
 
 use common::{cadent, tree};
-
-/// All words over `k` labels up to length `n`, in shortlex order.
-fn words(k: usize, n: usize) -> Vec<Vec<usize>> {
-    let mut out = vec![vec![]];
-    let mut level: Vec<Vec<usize>> = vec![vec![]];
-    for _ in 0..n {
-        level = level
-            .iter()
-            .flat_map(|w| {
-                (0..k).map(move |l| {
-                    let mut v = w.clone();
-                    v.push(l);
-                    v
-                })
-            })
-            .collect();
-        out.extend(level.iter().cloned());
-    }
-    out
-}
-
-#[test]
-fn rpni_recovers_a_small_known_language_from_a_characteristic_sample() {
-    // "contains `a b` as a factor" over {a, b}: a 3-state minimal DFA. All
-    // words up to length 2·3 − 1 = 5 hold a characteristic sample.
-    let member = |w: &[usize]| w.windows(2).any(|p| p == [0, 1]);
-    let mut pta = Pta::new(2);
-    for w in words(2, 5) {
-        let sym: Vec<Symbol> = w.iter().map(|&l| Symbol::plain(l)).collect();
-        let end = if member(&w) {
-            Class::Accept
-        } else {
-            Class::Neutral
-        };
-        pta.add(&sym, Class::Unknown, end).unwrap();
-    }
-    let learnt = rpni(&pta.canonical(), |_, _| true);
-    assert_eq!(learnt.states.len(), 3, "{learnt:?}");
-    // The learnt automaton is the language on every longer word too.
-    for w in words(2, 10) {
-        let s = learnt.run(&w);
-        assert_eq!(learnt.states[s].class == Class::Accept, member(&w), "{w:?}");
-    }
-}
 
 fn spec(states: &[&str], acc: &[&str], rej: &[&str], tr: &[(&str, &str, &str)]) -> DfaSpec {
     DfaSpec {

@@ -230,19 +230,28 @@ fn figures_without_data_are_not_written() {
 }
 
 #[test]
-fn dfa_is_drawn_by_cadent_without_graphviz() {
+fn dfa_is_drawn_by_cadent_from_the_automaton_the_runs_learnt_with() {
     let dir = tempfile::tempdir().unwrap();
     synthetic(dir.path(), &[("no_transfer", 0.5), ("cadent", 0.3)]);
     let figs = dir.path().join("plot_env/figures");
-    // Nothing is run: the drawing is cadent's own (plotters).
+    // Nothing is run: the drawing is cadent's own (plotters), of the
+    // automaton the manifests record (the synthetic runs' configuration is
+    // dungeon_quest's file), not of the results' dfa.dot.
     let report = write_report_with(dir.path(), &options()).unwrap();
     assert!(matches!(report.dfa[0], Some(DfaFigures::Rendered { .. })));
+    let dfa = cadent::config::EnvConfig::load("dungeon_quest", &[])
+        .unwrap()
+        .dfa;
     assert_eq!(
         std::fs::read_to_string(figs.join("dfa.dot")).unwrap(),
-        std::fs::read_to_string(dir.path().join("plot_env/dfa.dot")).unwrap()
+        dfa.to_dot("plot_env")
     );
     let svg = std::fs::read_to_string(figs.join("dfa.svg")).unwrap();
     assert_well_formed_xml(&svg, "dfa.svg");
+    assert!(
+        svg.contains(">\nkey_shield\n</text>"),
+        "the manifests' automaton is drawn"
+    );
     assert!(std::fs::read(figs.join("dfa.png"))
         .unwrap()
         .starts_with(b"\x89PNG"));
@@ -250,17 +259,26 @@ fn dfa_is_drawn_by_cadent_without_graphviz() {
     assert!(md.contains("plot_env/figures/dfa.svg"), "{md}");
     assert!(!md.contains("DOT only") && !md.contains(") only."), "{md}");
 
-    // A DOT that is not cadent's cannot be drawn: DOT only, stale drawings go.
-    std::fs::write(
-        dir.path().join("plot_env/dfa.dot"),
-        "digraph \"x\" {\n  subgraph cluster { }\n}\n",
-    )
-    .unwrap();
+    // Without a manifest there is no automaton to draw: the results' DOT is
+    // copied, and earlier drawings go.
+    for m in ["no_transfer", "cadent"] {
+        for seed in 0..3 {
+            std::fs::remove_file(dir.path().join(format!("plot_env/{m}/seed-{seed}.json")))
+                .unwrap();
+        }
+    }
     let report = write_report_with(dir.path(), &options()).unwrap();
     assert!(matches!(report.dfa[0], Some(DfaFigures::DotOnly { .. })));
+    assert_eq!(
+        std::fs::read_to_string(figs.join("dfa.dot")).unwrap(),
+        std::fs::read_to_string(dir.path().join("plot_env/dfa.dot")).unwrap()
+    );
     assert!(!figs.join("dfa.svg").exists() && !figs.join("dfa.png").exists());
     let md = std::fs::read_to_string(dir.path().join("summary.md")).unwrap();
-    assert!(md.contains("could not be read back"), "{md}");
+    assert!(
+        md.contains("It is not drawn: no run of it has a manifest"),
+        "{md}"
+    );
 }
 
 #[test]

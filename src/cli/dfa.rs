@@ -4,8 +4,8 @@
 use super::input_error;
 use super::options::{check_out_dir, check_out_file, positive, EnvArgs};
 use crate::config::EnvConfig;
-use crate::dfa::Dfa;
-use crate::infer::equivalence::{compare, Comparison};
+use crate::dfa::equivalence::{compare, Comparison};
+use crate::dfa::{ltlf, show_word, Dfa};
 use crate::infer::sample::{self, Sample};
 use crate::infer::traces::{self, Behaviour, Policy, TEACHER_BEHAVIOURS};
 use crate::infer::{self, Inference, CHECK_LENGTH};
@@ -55,7 +55,7 @@ pub struct DfaArgs {
     /// source variant (never reading the file's [dfa]), write it in the
     /// [dfa] form to --out FILE (or standard output) and compare it with the
     /// file's on every label word up to length 10.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "ltlf")]
     pub infer: bool,
     /// Episodes to learn from.
     #[arg(long, default_value_t = 3000, value_parser = positive::<u64>, requires = "infer")]
@@ -90,11 +90,27 @@ pub fn dfa(a: DfaArgs) -> Result<()> {
         return infer_cmd(&a, &cfg);
     }
     let text = match a.format {
-        DfaFormat::Dot => cfg.dfa.to_dot(cfg.name()),
-        DfaFormat::Text => cfg.dfa.to_text(),
-        DfaFormat::Svg | DfaFormat::Png => return draw(&a, &cfg),
+        DfaFormat::Dot => Some(cfg.dfa.to_dot(cfg.name())),
+        DfaFormat::Text => Some(cfg.dfa.to_text()),
+        DfaFormat::Svg | DfaFormat::Png => None,
     };
-    emit(&a, &text)
+    match &text {
+        Some(t) => emit(&a, t)?,
+        None => draw(&a, &cfg)?,
+    }
+    if let Some(f) = &a.env.ltlf {
+        // With the automaton on standard output, the report goes to
+        // standard error.
+        let to_stdout = a.out.is_some();
+        for l in ltlf_report(&a, &cfg, f)? {
+            if to_stdout {
+                println!("{l}");
+            } else {
+                eprintln!("{l}");
+            }
+        }
+    }
+    Ok(())
 }
 
 /// `--format svg|png`: the automaton drawn by cadent.
@@ -191,11 +207,6 @@ fn infer_cmd(a: &DfaArgs, cfg: &EnvConfig) -> Result<()> {
     Ok(())
 }
 
-fn show(labels: &[String], w: &[usize]) -> String {
-    let names: Vec<&str> = w.iter().map(|&l| labels[l].as_str()).collect();
-    format!("[{}]", names.join(", "))
-}
-
 fn name_list(labels: &[String], ids: &[usize]) -> String {
     if ids.is_empty() {
         "none".into()
@@ -286,29 +297,68 @@ fn report(
             cfg.dfa.n_states()
         ),
     ];
-    let check = match &cmp.counterexample {
-        None => format!(
-            "check against the file's [dfa]: EQUIVALENT on every label word up to length {} (and on all longer words: the {} reachable state pairs agree)",
-            cmp.max_len, cmp.pairs
-        ),
-        Some(c) if cmp.equivalent_up_to_len() => format!(
-            "check against the file's [dfa]: equivalent on every label word up to length {}, but NOT on {} (length {}): {} by the file's automaton, {} by the inferred one",
-            cmp.max_len,
-            show(labels, &c.word),
-            c.word.len(),
-            c.first.name(),
-            c.second.name()
-        ),
-        Some(c) => format!(
-            "check against the file's [dfa]: NOT EQUIVALENT: {} is {} by the file's automaton and {} by the inferred one (shortest such word)",
-            show(labels, &c.word),
-            c.first.name(),
-            c.second.name()
-        ),
-    };
+    let check = check_line(cmp, labels, "the inferred one");
     l.push(check);
     if let Some(e) = refused {
         l.push(format!("REFUSED by the environment: {e}"));
     }
     l
+}
+
+/// The verdict of the equivalence check of `theirs` against the file's [dfa].
+fn check_line(cmp: &Comparison, labels: &[String], theirs: &str) -> String {
+    match &cmp.counterexample {
+        None => format!(
+            "check against the file's [dfa]: EQUIVALENT on every label word up to length {} (and on all longer words: the {} reachable state pairs agree)",
+            cmp.max_len, cmp.pairs
+        ),
+        Some(c) if cmp.equivalent_up_to_len() => format!(
+            "check against the file's [dfa]: equivalent on every label word up to length {}, but NOT on {} (length {}): {} by the file's automaton, {} by {theirs}",
+            cmp.max_len,
+            show_word(labels, &c.word),
+            c.word.len(),
+            c.first.name(),
+            c.second.name()
+        ),
+        Some(c) => format!(
+            "check against the file's [dfa]: NOT EQUIVALENT: {} is {} by the file's automaton and {} by {theirs} (shortest such word)",
+            show_word(labels, &c.word),
+            c.first.name(),
+            c.second.name()
+        ),
+    }
+}
+
+/// `--ltlf`: how the formula compiled, and the check of its automaton
+/// against the file's own [dfa] (the configuration without `--ltlf`).
+fn ltlf_report(a: &DfaArgs, cfg: &EnvConfig, formula: &str) -> Result<Vec<String>> {
+    let file = EnvArgs {
+        ltlf: None,
+        ..a.env.clone()
+    }
+    .load(&[])?;
+    let labels = cfg.dfa.labels();
+    let start = std::time::Instant::now();
+    let compiled = ltlf::compile(formula, labels)
+        .map_err(|e| anyhow::anyhow!("bug: the formula compiled on load but not now: {e:?}"))?;
+    let took = start.elapsed();
+    let cmp = compare(&file.dfa, &cfg.dfa, CHECK_LENGTH);
+    let same_names = cfg.dfa.state_names() == file.dfa.state_names();
+    Ok(vec![
+        format!(
+            "compiled in {:.2} ms: {} residuals under progression, {} states after minimization ({} in the file's [dfa]); state names {}",
+            took.as_secs_f64() * 1e3,
+            compiled.residuals,
+            compiled.n_states(),
+            file.dfa.n_states(),
+            if same_names {
+                "and order are the file's"
+            } else if cmp.equivalent() {
+                "taken from the file's [dfa] (access words)"
+            } else {
+                "q0, q1, ... (breadth-first)"
+            }
+        ),
+        check_line(&cmp, labels, "the formula's"),
+    ])
 }

@@ -27,11 +27,13 @@ pub fn envs(a: EnvsArgs) -> Result<()> {
             env,
             set: a.set,
             dfa: None,
+            ltlf: None,
         }),
         Some(env) => detail(&EnvArgs {
             env,
             set: a.set,
             dfa: None,
+            ltlf: None,
         }),
         None => list(),
     }

@@ -2,7 +2,7 @@
 
 use super::input_error;
 use super::options::{EnvArgs, RunOpts};
-use crate::config::{dfa_file_override, EnvConfig};
+use crate::config::{dfa_file_override, ltlf_override, EnvConfig};
 use crate::env::Variant;
 use crate::learn::Method;
 use crate::orchestrate::runner::{self, ObtainedTeacher, RunRequest, TeacherRequest};
@@ -55,6 +55,11 @@ pub struct ExperimentArgs {
     /// environment, a bare FILE needs a single ENV. Repeatable.
     #[arg(long = "dfa", value_name = "[ENV=]FILE")]
     pub dfa: Vec<String>,
+    /// Replace an environment's task with an LTLf formula (as `--ltlf` of
+    /// `cadent run`); `ENV=FORMULA` names the environment, a bare FORMULA
+    /// needs a single ENV. Repeatable.
+    #[arg(long = "ltlf", value_name = "[ENV=]FORMULA")]
+    pub ltlf: Vec<String>,
 }
 
 #[derive(Args, Debug)]
@@ -172,10 +177,20 @@ pub fn experiment(a: ExperimentArgs) -> Result<()> {
     } else {
         a.envs.clone()
     };
-    let dfa_files = dfa_files(&a.dfa, &names)?;
+    let dfa_files = per_env("--dfa", "FILE", &a.dfa, &names)?;
+    let formulas = per_env("--ltlf", "FORMULA", &a.ltlf, &names)?;
     let mut cfgs = Vec::new();
-    for (n, dfa) in names.iter().zip(&dfa_files) {
-        let mut overrides: Vec<String> = dfa.iter().map(|f| dfa_file_override(f)).collect();
+    for ((n, dfa), ltlf) in names.iter().zip(&dfa_files).zip(&formulas) {
+        if dfa.is_some() && ltlf.is_some() {
+            return Err(input_error(format!(
+                "environment `{n}` has both --dfa and --ltlf; give one automaton"
+            )));
+        }
+        let mut overrides: Vec<String> = dfa
+            .iter()
+            .map(|f| dfa_file_override(Path::new(f)))
+            .chain(ltlf.iter().map(|f| ltlf_override(f)))
+            .collect();
         overrides.extend_from_slice(&a.set);
         overrides.extend(a.run.episodes_override());
         let c = EnvConfig::load(n, &overrides).with_context(|| format!("environment `{n}`"))?;
@@ -257,29 +272,36 @@ pub fn experiment(a: ExperimentArgs) -> Result<()> {
     Ok(())
 }
 
-/// The `--dfa` file of each environment in `names` (same order).
-fn dfa_files(args: &[String], names: &[String]) -> Result<Vec<Option<PathBuf>>> {
-    let mut out: Vec<Option<PathBuf>> = vec![None; names.len()];
+/// The value of a per-environment flag (`--dfa`, `--ltlf`) for each
+/// environment in `names` (same order): `ENV=VALUE`, or a bare VALUE with a
+/// single environment.
+fn per_env(
+    flag: &str,
+    what: &str,
+    args: &[String],
+    names: &[String],
+) -> Result<Vec<Option<String>>> {
+    let mut out: Vec<Option<String>> = vec![None; names.len()];
     for arg in args {
-        let (i, file) = match arg.split_once('=') {
-            Some((env, file)) if names.iter().any(|n| n == env) => {
-                (names.iter().position(|n| n == env).expect("listed"), file)
+        let (i, value) = match arg.split_once('=') {
+            Some((env, value)) if names.iter().any(|n| n == env) => {
+                (names.iter().position(|n| n == env).expect("listed"), value)
             }
             _ if names.len() == 1 => (0, arg.as_str()),
             _ => {
                 return Err(input_error(format!(
-                    "--dfa {arg}: with several environments, name the one it is for: --dfa ENV=FILE, ENV one of {}",
+                    "{flag} {arg}: with several environments, name the one it is for: {flag} ENV={what}, ENV one of {}",
                     names.join(", ")
                 )))
             }
         };
         if out[i].is_some() {
             return Err(input_error(format!(
-                "--dfa: two files for environment `{}`",
+                "{flag}: two values for environment `{}`",
                 names[i]
             )));
         }
-        out[i] = Some(PathBuf::from(file));
+        out[i] = Some(value.to_string());
     }
     Ok(out)
 }

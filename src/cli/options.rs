@@ -1,7 +1,7 @@
 //! Option groups shared by several commands (flattened into each), so a flag
 //! means the same thing, with the same check, everywhere.
 
-use crate::config::{dfa_file_override, EnvConfig};
+use crate::config::{dfa_file_override, ltlf_override, EnvConfig};
 use crate::method::{table, Method};
 use crate::orchestrate::runner::{RunRequest, TeacherRequest};
 use crate::orchestrate::shard::Shard;
@@ -28,6 +28,13 @@ pub struct EnvArgs {
     /// rewards still the environment's. Same as `--set dfa=FILE`.
     #[arg(long, value_name = "FILE")]
     pub dfa: Option<PathBuf>,
+    /// Replace the task with an LTLf formula over the environment's labels
+    /// (docs/AUTOMATA.md), e.g. `"F (key & F door)"`: the automaton is
+    /// compiled from FORMULA (its states named after the file's [dfa] when
+    /// the language is the same), the rewards still the environment's. Same
+    /// as `--set ltlf=FORMULA`.
+    #[arg(long, value_name = "FORMULA", conflicts_with = "dfa")]
+    pub ltlf: Option<String>,
 }
 
 impl EnvArgs {
@@ -36,9 +43,10 @@ impl EnvArgs {
         Ok(EnvConfig::load(&self.env, &self.overrides(extra))?)
     }
 
-    /// `--dfa`, then `--set`, then `extra`.
+    /// `--dfa` or `--ltlf`, then `--set`, then `extra`.
     pub fn overrides(&self, extra: &[String]) -> Vec<String> {
         let mut all: Vec<String> = self.dfa.iter().map(|f| dfa_file_override(f)).collect();
+        all.extend(self.ltlf.iter().map(|f| ltlf_override(f)));
         all.extend_from_slice(&self.set);
         all.extend_from_slice(extra);
         all

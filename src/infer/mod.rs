@@ -50,12 +50,14 @@
 //! state), and transitions the traces never show (the policy must reach
 //! every subgoal in every order the task allows).
 
-pub mod equivalence;
 pub mod rpni;
 pub mod sample;
 pub mod traces;
 
-use crate::dfa::{DfaSpec, TransitionSpec};
+/// The equivalence check of two automata (it lives with them, [`crate::dfa`]).
+pub use crate::dfa::equivalence;
+
+use crate::dfa::{show_word, DfaSpec, TransitionSpec};
 use crate::error::{Error, Result};
 use rpni::{Class, Contradiction, Learnt, Output, Pta};
 use sample::{Sample, Word};
@@ -108,11 +110,6 @@ fn paid_loops_lead_on(pta: &Pta) -> bool {
                 .iter()
                 .any(|e| e.to != u && e.output == Output::Subgoal)
     })
-}
-
-fn show_word(labels: &[String], w: &[usize]) -> String {
-    let names: Vec<&str> = w.iter().map(|&l| labels[l].as_str()).collect();
-    format!("[{}]", names.join(", "))
 }
 
 /// Learns the automaton of `sample`, whose label indices name `labels`.

@@ -498,25 +498,7 @@ impl Learnt {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// All words over `k` labels up to length `n`, in shortlex order.
-    fn words(k: usize, n: usize) -> Vec<Vec<usize>> {
-        let mut out = vec![vec![]];
-        let mut level = vec![vec![]];
-        for _ in 0..n {
-            let mut next = Vec::new();
-            for w in &level {
-                for l in 0..k {
-                    let mut v: Vec<usize> = w.clone();
-                    v.push(l);
-                    next.push(v);
-                }
-            }
-            out.extend(next.iter().cloned());
-            level = next;
-        }
-        out
-    }
+    use crate::dfa::words;
 
     /// Classic RPNI on a complete sample: every word is labelled, so every
     /// prefix is.

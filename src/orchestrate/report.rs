@@ -48,7 +48,8 @@ pub struct Report {
     /// Every file written, in writing order.
     pub files: Vec<PathBuf>,
     /// The automaton figures per environment (same order as `summaries`);
-    /// `None` without a `dfa.dot` or when figures are off.
+    /// `None` without an automaton (no run manifest and no `dfa.dot`) or
+    /// when figures are off.
     pub dfa: Vec<Option<DfaFigures>>,
 }
 
@@ -107,8 +108,7 @@ fn write_env(
     if opts.figures {
         let fig_dir = env_dir.join("figures");
         report.files.extend(write_env_figures(&fig_dir, &summary)?);
-        if let Some(dot) = &env.dfa_dot {
-            let d = write_dfa_figures(&fig_dir, dot)?;
+        if let Some(d) = write_dfa_figures(&fig_dir, env)? {
             report.files.extend(d.files());
             dfa = Some(d);
         }

@@ -146,31 +146,16 @@ mod tests {
         Dfa::from_spec(&spec, &labels, "t").unwrap()
     }
 
-    /// Every word up to `n` over 3 labels, by brute force.
+    /// The shortlex-least shortest word up to length `n` on which `a` and
+    /// `b` disagree, by brute force.
     fn brute(a: &Dfa, b: &Dfa, n: usize) -> Option<Vec<usize>> {
-        let mut level: Vec<Vec<usize>> = vec![vec![]];
-        for len in 0..=n {
-            for w in &level {
+        crate::dfa::words(a.labels().len(), n)
+            .into_iter()
+            .find(|w| {
                 let names: Vec<&str> = w.iter().map(|&l| a.labels()[l].as_str()).collect();
                 let (qa, qb) = (a.run(&names).unwrap(), b.run(&names).unwrap());
-                if Verdict::of(a, qa) != Verdict::of(b, qb) {
-                    return Some(w.clone());
-                }
-            }
-            if len < n {
-                level = level
-                    .iter()
-                    .flat_map(|w| {
-                        (0..3).map(move |l| {
-                            let mut v = w.clone();
-                            v.push(l);
-                            v
-                        })
-                    })
-                    .collect();
-            }
-        }
-        None
+                Verdict::of(a, qa) != Verdict::of(b, qb)
+            })
     }
 
     #[test]

@@ -18,6 +18,9 @@
 //! ]
 //! ```
 
+pub mod equivalence;
+pub mod ltlf;
+
 use crate::error::ConfigError;
 use crate::spaces::Labels;
 use serde::{Deserialize, Serialize};
@@ -282,23 +285,65 @@ impl Dfa {
             s.push_str(&format!("  q{i} [label=\"{st}\", {attrs}];\n"));
         }
         s.push_str(&format!("  __start -> q{};\n", self.initial));
-        // Merge parallel edges into one arrow with a comma-separated label.
-        let mut merged: Vec<((usize, usize), Vec<&str>)> = Vec::new();
-        for &(f, l, t) in &self.edges {
-            if f == t {
-                continue;
-            }
-            match merged.iter_mut().find(|(k, _)| *k == (f, t)) {
-                Some((_, ls)) => ls.push(&self.labels[l]),
-                None => merged.push(((f, t), vec![&self.labels[l]])),
-            }
-        }
-        for ((f, t), ls) in merged {
-            let label = dot_escape(&ls.join(", "));
-            s.push_str(&format!("  q{f} -> q{t} [label=\"{label}\"];\n"));
+        // One arrow per pair of states, self-loops left out (no change).
+        for a in self.arrows().iter().filter(|a| a.from != a.to) {
+            let label = dot_escape(&self.label_list(&a.labels));
+            s.push_str(&format!(
+                "  q{} -> q{} [label=\"{label}\"];\n",
+                a.from, a.to
+            ));
         }
         s.push_str("}\n");
         s
+    }
+
+    /// The listed transitions as arrows: one per pair of states (parallel
+    /// transitions merged, their labels in file order), self-loops
+    /// included, in the order each pair first appears in the file.
+    pub fn arrows(&self) -> Vec<Arrow> {
+        let mut out: Vec<Arrow> = Vec::new();
+        for &(from, l, to) in &self.edges {
+            match out.iter_mut().find(|a| (a.from, a.to) == (from, to)) {
+                Some(a) => a.labels.push(l),
+                None => out.push(Arrow {
+                    from,
+                    to,
+                    labels: vec![l],
+                }),
+            }
+        }
+        out
+    }
+
+    /// The automaton as a `[dfa]` table (transitions as listed).
+    pub fn to_spec(&self) -> DfaSpec {
+        let pick = |flags: &[bool]| -> Vec<String> {
+            (0..self.states.len())
+                .filter(|&q| flags[q])
+                .map(|q| self.states[q].clone())
+                .collect()
+        };
+        DfaSpec {
+            states: self.states.clone(),
+            initial: self.states[self.initial].clone(),
+            accepting: pick(&self.accepting),
+            rejecting: pick(&self.rejecting),
+            transitions: self
+                .edges
+                .iter()
+                .map(|&(f, l, t)| TransitionSpec {
+                    from: self.states[f].clone(),
+                    label: self.labels[l].clone(),
+                    to: self.states[t].clone(),
+                })
+                .collect(),
+        }
+    }
+
+    /// Label indices as `a, b, c`.
+    pub fn label_list(&self, labels: &[usize]) -> String {
+        let names: Vec<&str> = labels.iter().map(|&l| self.labels[l].as_str()).collect();
+        names.join(", ")
     }
 
     /// A plain-text table of states and transitions.
@@ -336,6 +381,42 @@ impl Dfa {
         }
         s
     }
+}
+
+/// The transitions between two states, as one arrow of a drawing.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Arrow {
+    pub from: usize,
+    pub to: usize,
+    /// Label indices, in file order.
+    pub labels: Vec<usize>,
+}
+
+/// A word of label indices as `[a, b]`, each index naming `names[index]`.
+pub fn show_word(names: &[String], word: &[usize]) -> String {
+    let w: Vec<&str> = word.iter().map(|&l| names[l].as_str()).collect();
+    format!("[{}]", w.join(", "))
+}
+
+/// Every word over `k` symbols of length at most `n`, in shortlex order
+/// (the exhaustive checks of automata and of their inference).
+pub fn words(k: usize, n: usize) -> Vec<Vec<usize>> {
+    let mut out = vec![vec![]];
+    let mut level: Vec<Vec<usize>> = vec![vec![]];
+    for _ in 0..n {
+        level = level
+            .iter()
+            .flat_map(|w| {
+                (0..k).map(move |l| {
+                    let mut v = w.clone();
+                    v.push(l);
+                    v
+                })
+            })
+            .collect();
+        out.extend(level.iter().cloned());
+    }
+    out
 }
 
 /// A string inside DOT double quotes: `\` and `"` escaped, line breaks as `\n`.

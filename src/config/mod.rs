@@ -8,6 +8,7 @@
 //! | `[env]` | `name`, `kind` (which simulator), `description` |
 //! | `[rewards]` | `step`, `subgoal`, `completion`, `failure` (summed within a step) |
 //! | `[dfa]` | the task automaton, see [`crate::dfa`] |
+//! | `[task]` | optional: `ltlf`, the task as an LTLf formula ([`task`]) |
 //! | `[learning]` | α, γ, ε schedule and episode budget shared by every student method |
 //! | `[teacher]` | the teacher's budget, evaluation and distillation temperature τ |
 //! | `[transfer]` | method hyperparameters: λ_AD, λ_PD, η, k, θ, V_init, τ_S, w0, ρ; optional per-method tables `[transfer.ad]`, `[transfer.ad_blend]`, `[transfer.pd]`, `[transfer.cadent]` |
@@ -16,6 +17,14 @@
 //! Parsing goes text → TOML table → overrides → typed structs (unknown keys
 //! rejected, naming the valid keys at that level) → range checks. Only a
 //! validated [`EnvConfig`] can build environments.
+
+mod overrides;
+mod task;
+
+pub use overrides::{apply_override, dfa_file_override};
+use overrides::{dfa_file_of, name_dfa_source};
+
+pub use task::{ltlf_override, Task, LTLF_SOURCE};
 
 use crate::dfa::{Dfa, DfaSpec};
 use crate::env::context::deserialize_table;
@@ -111,6 +120,9 @@ pub struct EnvFile {
     pub env: Meta,
     pub rewards: Rewards,
     pub dfa: DfaSpec,
+    /// `[task]`: the task as an LTLf formula (absent: the `[dfa]` alone).
+    #[serde(default, skip_serializing_if = "Task::is_empty")]
+    pub task: Task,
     pub learning: Learning,
     pub teacher: TeacherCfg,
     pub transfer: TransferFile,
@@ -129,6 +141,9 @@ pub struct EnvConfig {
     pub file: EnvFile,
     pub origin: Origin,
     pub dfa: Dfa,
+    /// The `[dfa]` was compiled from `[task] ltlf` (then the formula is part
+    /// of the configuration hash; with a written `[dfa]` it is only checked).
+    dfa_from_task: bool,
     factory: Arc<dyn EnvFactory>,
     /// The validated `[mapping]`, or why it is not valid (a file without a
     /// `[mapping]` table whose default does not fit loads, and the error
@@ -160,27 +175,48 @@ impl EnvConfig {
             ConfigError::new(&label, "", format!("invalid TOML: {e}"))
         })?;
         let mut dfa_file = None;
+        // The [dfa] an `ltlf=` override removed, and where the formula is from.
+        let mut reference = None;
+        let mut ltlf_source = None;
         for o in overrides {
+            if let Some(f) = task::ltlf_of(o) {
+                reference = task::replace_task(&mut table, f).or(reference);
+                ltlf_source = Some(LTLF_SOURCE);
+                dfa_file = None;
+                continue;
+            }
             apply_override(&mut table, o, &label)?;
             if let Some(f) = dfa_file_of(o) {
                 dfa_file = Some(f);
+                ltlf_source = None;
             }
         }
+        let from_task = task::compile_into(&mut table, reference, ltlf_source.unwrap_or(&label))?;
         deserialize_table(&table, &label, "")
             .map_err(Error::from)
-            .and_then(|file: EnvFile| Self::validated(file, origin, &label))
-            .map_err(|e| match dfa_file {
-                Some(f) => name_dfa_source(e, &f),
-                None => e,
+            .and_then(|file: EnvFile| Self::validated(file, origin, &label, from_task))
+            .map_err(|e| match (dfa_file, ltlf_source) {
+                (Some(f), _) => name_dfa_source(e, &f),
+                (None, Some(s)) => name_dfa_source(e, s),
+                _ => e,
             })
     }
 
     /// Range checks, both variants and the DFA (including the game's own
-    /// check of it, for the grid worlds).
-    fn validated(file: EnvFile, origin: Origin, label: &str) -> Result<EnvConfig> {
+    /// check of it, for the grid worlds); a formula beside a written `[dfa]`
+    /// must have its language.
+    fn validated(
+        file: EnvFile,
+        origin: Origin,
+        label: &str,
+        dfa_from_task: bool,
+    ) -> Result<EnvConfig> {
         validate_common(&file, label)?;
         let factory = registry::parse(file.env.kind, &context(&file, &origin))?;
         let dfa = Dfa::from_spec(&file.dfa, &factory.labels(), label)?;
+        if !dfa_from_task {
+            task::check_against(&file.task, &dfa, label)?;
+        }
         let mapping = validate_mapping(&file.mapping, &*factory, label);
         if !file.mapping.is_empty() {
             // A table that is written is checked on load.
@@ -190,6 +226,7 @@ impl EnvConfig {
             file,
             origin,
             dfa,
+            dfa_from_task,
             factory: Arc::from(factory),
             mapping,
         })
@@ -239,12 +276,14 @@ impl EnvConfig {
         EnvConfig::from_text(&text, base.origin.clone(), overrides)
     }
 
-    /// This configuration with the automaton `dfa` in place of its own,
-    /// validated as a file's `[dfa]` would be; errors about it name `source`.
+    /// This configuration with the automaton `dfa` in place of its own (and
+    /// of its formula), validated as a file's `[dfa]` would be; errors about
+    /// it name `source`.
     pub fn with_dfa(&self, dfa: &DfaSpec, source: &str) -> Result<EnvConfig> {
         let mut file = self.file.clone();
         file.dfa = dfa.clone();
-        Self::validated(file, self.origin.clone(), &self.origin.label())
+        file.task = Task::default();
+        Self::validated(file, self.origin.clone(), &self.origin.label(), false)
             .map_err(|e| name_dfa_source(e, source))
     }
 
@@ -262,9 +301,23 @@ impl EnvConfig {
         self.factory.build(variant)
     }
 
-    /// SHA-256 of the whole resolved configuration (canonical JSON).
+    /// SHA-256 of the whole resolved configuration (canonical JSON); a
+    /// formula beside a written `[dfa]` is left out (the runs learn with the
+    /// `[dfa]`, which the formula was checked to agree with).
     pub fn hash(&self) -> String {
-        hash_json(&self.file)
+        if self.dfa_from_task || self.file.task.is_empty() {
+            hash_json(&self.file)
+        } else {
+            hash_json(&EnvFile {
+                task: Task::default(),
+                ..self.file.clone()
+            })
+        }
+    }
+
+    /// Whether the automaton was compiled from the file's `[task] ltlf`.
+    pub fn dfa_from_task(&self) -> bool {
+        self.dfa_from_task
     }
 
     /// SHA-256 of everything a teacher's knowledge depends on: kind, rewards,
@@ -345,6 +398,13 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
         .collect()
 }
 
+/// The labels every environment of `kind` emits, in its order: those of the
+/// kind's built-in file (the label alphabet is fixed by the kind's rules).
+pub fn kind_labels(kind: EnvKind) -> Result<Vec<String>> {
+    let cfg = EnvConfig::from_text(kind.environment().file, Origin::Builtin(kind.name()), &[])?;
+    Ok(cfg.factory.labels())
+}
+
 /// Reads a built-in file by name, or a file from a path.
 fn read_source(env: &str) -> Result<(String, Origin)> {
     if let Some((name, text)) = registry::env_file(env) {
@@ -361,152 +421,6 @@ fn read_source(env: &str) -> Result<(String, Origin)> {
         "unknown environment `{env}`: not a built-in name ({}) and no such file",
         registry::env_names().join(", ")
     )))
-}
-
-/// The override that replaces the `[dfa]` table with the one in `file`
-/// (what `--dfa FILE` adds): `dfa="FILE"`.
-pub fn dfa_file_override(file: &Path) -> String {
-    format!(
-        "dfa={}",
-        toml::Value::String(file.to_string_lossy().into_owned())
-    )
-}
-
-/// The file of a `dfa=FILE` override.
-fn dfa_file_of(o: &str) -> Option<String> {
-    let (key, raw) = o.split_once('=')?;
-    if key.trim() != "dfa" {
-        return None;
-    }
-    let raw = raw.trim();
-    match format!("v = {raw}").parse::<toml::Table>() {
-        Ok(t) => t.get("v").and_then(|v| v.as_str()).map(str::to_string),
-        Err(_) => Some(raw.to_string()),
-    }
-}
-
-/// An error about the `[dfa]` table names `source`, where that table came from.
-fn name_dfa_source(e: Error, source: &str) -> Error {
-    match e {
-        Error::Config(mut c) if c.key == "dfa" || c.key.starts_with("dfa.") => {
-            c.file = source.to_string();
-            Error::Config(c)
-        }
-        e => e,
-    }
-}
-
-/// The `[dfa]` table of a `--dfa FILE` (a file holding only that table).
-fn read_dfa_file(path: &str) -> Result<toml::Table, ConfigError> {
-    let err = |key: &str, msg: String| ConfigError::new(path, key, msg);
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| err("", format!("cannot read the --dfa file: {e}")))?;
-    let mut t: toml::Table = text
-        .parse()
-        .map_err(|e: toml::de::Error| err("", format!("invalid TOML: {e}")))?;
-    if let Some(k) = t.keys().find(|k| *k != "dfa") {
-        return Err(err(
-            k,
-            "unexpected: a --dfa file holds only a [dfa] table (as `cadent dfa ENV --infer` writes it)".into(),
-        ));
-    }
-    match t.remove("dfa") {
-        Some(toml::Value::Table(d)) => Ok(d),
-        Some(_) => Err(err("dfa", "must be a table: [dfa]".into())),
-        None => Err(err(
-            "",
-            "has no [dfa] table; a --dfa file holds an environment file's [dfa] table (states, initial, accepting, rejecting, transitions), as `cadent dfa ENV --infer` writes it".into(),
-        )),
-    }
-}
-
-/// Applies one `key.path=value` override to the raw table. The value is read
-/// as TOML (`0.2`, `true`, `"text"`, `[1, 2]`); anything that is not valid
-/// TOML is taken as a string. An integer given for a float key becomes a
-/// float. Missing tables are created (e.g. `transfer.cadent.theta=5` adds a
-/// `[transfer.cadent]` table); unknown keys at any level are then rejected by
-/// the typed parse that follows, which lists the valid keys at that level.
-/// `dfa=FILE` replaces the whole `[dfa]` table with the one in FILE.
-pub fn apply_override(table: &mut toml::Table, o: &str, file: &str) -> Result<(), ConfigError> {
-    if let Some(path) = dfa_file_of(o) {
-        table.insert("dfa".into(), toml::Value::Table(read_dfa_file(&path)?));
-        return Ok(());
-    }
-    let (path, raw) = o.split_once('=').ok_or_else(|| {
-        ConfigError::new(
-            file,
-            "",
-            format!("--set `{o}`: expected KEY=VALUE, e.g. learning.alpha=0.2"),
-        )
-    })?;
-    let path = path.trim();
-    let raw = raw.trim();
-    if path.is_empty() || path.split('.').any(str::is_empty) {
-        return Err(ConfigError::new(
-            file,
-            path,
-            format!("--set `{o}`: empty key"),
-        ));
-    }
-    let mut value: toml::Value = match format!("v = {raw}").parse::<toml::Table>() {
-        Ok(mut t) => t.remove("v").expect("parsed key"),
-        Err(_) => toml::Value::String(raw.to_string()),
-    };
-    let parts: Vec<&str> = path.split('.').collect();
-    let mut cur = table;
-    for (i, part) in parts.iter().enumerate() {
-        let so_far = parts[..=i].join(".");
-        if i + 1 == parts.len() {
-            match cur.get(*part) {
-                Some(toml::Value::Float(_)) => {
-                    if let toml::Value::Integer(n) = value {
-                        value = toml::Value::Float(n as f64);
-                    }
-                }
-                Some(toml::Value::Table(_)) => {
-                    return Err(ConfigError::new(
-                        file,
-                        &so_far,
-                        format!(
-                            "is a table, not a value; its keys are: {}",
-                            keys_of(cur.get(*part))
-                        ),
-                    ))
-                }
-                Some(toml::Value::String(_)) if !value.is_str() => {
-                    value = toml::Value::String(raw.to_string());
-                }
-                _ => {}
-            }
-            cur.insert(part.to_string(), value);
-            return Ok(());
-        }
-        match cur
-            .entry(part.to_string())
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
-        {
-            toml::Value::Table(t) => cur = t,
-            _ => {
-                return Err(ConfigError::new(
-                    file,
-                    &so_far,
-                    "is a value, not a table: cannot set a key inside it",
-                ))
-            }
-        }
-    }
-    Ok(())
-}
-
-fn keys_of(v: Option<&toml::Value>) -> String {
-    match v {
-        Some(toml::Value::Table(t)) => keys_of_table(t),
-        _ => String::new(),
-    }
-}
-
-fn keys_of_table(t: &toml::Table) -> String {
-    t.keys().cloned().collect::<Vec<_>>().join(", ")
 }
 
 /// Range checks of the common tables.
