@@ -5,7 +5,8 @@
 //! finds a disagreement; the automaton inferred on Dungeon Quest is the
 //! given one up to the stated length; a bad `--dfa` file is exit 2 with
 //! nothing written; a different automaton is a different configuration;
-//! the SVG drawing has one node per state.
+//! the SVG drawing has one node per state; the report draws the runs'
+//! automaton, self-loops included, exactly as `cadent dfa --format svg`.
 
 use cadent::config::{dfa_file_override, EnvConfig};
 use cadent::dfa::{Dfa, DfaSpec, TransitionSpec};
@@ -421,4 +422,59 @@ fn the_drawing_is_valid_svg_with_one_node_per_state() {
         &["dfa", "dungeon_quest", "--format", "png", "--out", "d.svg"],
     );
     assert_eq!(o.code, 2, "{}", o.stderr);
+}
+
+#[test]
+fn the_report_draws_the_runs_automaton_with_its_self_loops_as_the_dfa_command_does() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // Dungeon Quest's automaton with one explicit self-loop (as inferred
+    // automata list their unpaid events).
+    let mut spec = EnvConfig::load("dungeon_quest", &[]).unwrap().file.dfa;
+    spec.transitions.push(TransitionSpec {
+        from: "start".into(),
+        label: "chest".into(),
+        to: "start".into(),
+    });
+    write(d, "loops.toml", &infer::to_toml(&spec, &[]));
+    let run = [
+        "run",
+        "dungeon_quest",
+        "--method",
+        "no_transfer",
+        "--seeds",
+        "1",
+        "--episodes",
+        "3",
+        "--dfa",
+        "loops.toml",
+        "--out",
+        "D",
+    ];
+    let o = cadent(d, &run);
+    assert_eq!(o.code, 0, "{}{}", o.stdout, o.stderr);
+    let o = cadent(d, &["plot", "D"]);
+    assert_eq!(o.code, 0, "{}{}", o.stdout, o.stderr);
+    let report = std::fs::read_to_string(d.join("D/dungeon_quest/figures/dfa.svg")).unwrap();
+    let drawn = cadent(
+        d,
+        &[
+            "dfa",
+            "dungeon_quest",
+            "--dfa",
+            "loops.toml",
+            "--format",
+            "svg",
+        ],
+    );
+    assert_eq!(report, drawn.stdout, "one drawing path");
+    let plain = cadent(d, &["dfa", "dungeon_quest", "--format", "svg"]).stdout;
+    // The self-loop: a small light circle above its state (the legend has
+    // one more), and its label.
+    let loops = |svg: &str| circles(svg).iter().filter(|c| c.0 == 11).count();
+    assert_eq!(loops(&report), loops(&plain) + 1);
+    assert_eq!(
+        report.matches(">\nchest\n</text>").count(),
+        plain.matches(">\nchest\n</text>").count() + 1
+    );
 }

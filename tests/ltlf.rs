@@ -284,6 +284,28 @@ fn the_dfa_command_compiles_prints_and_checks_the_formula() {
                 "--out",
                 "D",
             ],
+            vec![
+                "sweep",
+                "dungeon_quest",
+                "--param",
+                "target.slip",
+                "--values",
+                "0,0.1",
+                "--episodes",
+                "3",
+                "--out",
+                "D",
+            ],
+            vec![
+                "experiment",
+                "dungeon_quest",
+                "--seeds",
+                "1",
+                "--episodes",
+                "3",
+                "--out",
+                "D",
+            ],
         ] {
             let mut args = cmd.clone();
             args.extend(["--ltlf", f]);
@@ -291,6 +313,26 @@ fn the_dfa_command_compiles_prints_and_checks_the_formula() {
             assert!(o.stdout.is_empty(), "{args:?}: {}", o.stdout);
         }
     }
+    // experiment with several environments: the formula names its own.
+    let two = [
+        "experiment",
+        "dungeon_quest",
+        "warehouse_robotics",
+        "--episodes",
+        "3",
+        "--out",
+        "D",
+    ];
+    let mut args = two.to_vec();
+    args.extend(["--ltlf", "F key"]);
+    refused(
+        d,
+        &args,
+        &["--ltlf ENV=FORMULA", "dungeon_quest, warehouse_robotics"],
+    );
+    let mut args = two.to_vec();
+    args.extend(["--ltlf", "dungeon_quest=F (key & F dargon)"]);
+    refused(d, &args, &["column 12", "dargon"]);
     assert_eq!(tree(d), before, "a refused formula wrote something");
 }
 
