@@ -125,7 +125,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
                 ))),
             })
             .collect::<Result<Vec<_>>>()?;
-        let cells = study::sample_cells(&ranges, n, a.sample_seed);
+        let cells = crate::orchestrate::study_cells::sample_cells(&ranges, n, a.sample_seed);
         (
             StudyKind::Sample,
             cells,
@@ -150,7 +150,11 @@ pub fn run(a: SweepArgs) -> Result<()> {
                     v.len()
                 )));
             }
-            (StudyKind::Zip, study::zip_cells(&lists), None)
+            (
+                StudyKind::Zip,
+                crate::orchestrate::study_cells::zip_cells(&lists),
+                None,
+            )
         } else {
             if lists.len() > MAX_GRID_KEYS {
                 return Err(input_error(format!(
@@ -158,7 +162,11 @@ pub fn run(a: SweepArgs) -> Result<()> {
                     lists.len()
                 )));
             }
-            (StudyKind::Grid, study::grid_cells(&lists), None)
+            (
+                StudyKind::Grid,
+                crate::orchestrate::study_cells::grid_cells(&lists),
+                None,
+            )
         }
     };
     let seed = (kind == StudyKind::Sample).then_some(a.sample_seed);
@@ -193,7 +201,7 @@ fn finish(
         return Ok(());
     };
     let files = crate::orchestrate::study_figures::write_outputs(&report, &layout)?;
-    print!("{}", study::table(&report));
+    print!("{}", crate::orchestrate::study_figures::table(&report));
     for f in files {
         println!("wrote {}", f.display());
     }
@@ -294,7 +302,7 @@ pub fn misleading(a: MisleadingArgs) -> Result<()> {
         &overrides,
         StudyKind::Misleading,
         &[],
-        study::misleading_cells(&a.source_set),
+        crate::orchestrate::study_cells::misleading_cells(&a.source_set),
         None,
         None,
         &methods,

@@ -11,6 +11,7 @@ pub mod student;
 pub mod teacher;
 pub mod telemetry;
 pub mod trace;
+pub mod transition;
 pub mod update;
 
 pub use crate::method::Method;

@@ -14,6 +14,7 @@ pub mod report;
 pub mod runner;
 pub mod shard;
 pub mod study;
+pub mod study_cells;
 pub mod study_figures;
 pub mod sweep;
 pub mod teacher_on_target;

@@ -519,6 +519,65 @@ pub fn markdown(r: &StudyReport) -> String {
     s
 }
 
+/// A plain table of the study.
+pub fn table(r: &StudyReport) -> String {
+    let mut s = format!(
+        "{:<40} {:<24} {:>9} {:>20} {:>22} {:>9}\n",
+        "CELL", "METHOD", "GAIN", "95% CI", "STEPS RATIO [95% CI]", "FINAL_SR"
+    );
+    for c in &r.cells {
+        for p in &c.points {
+            let ci = p
+                .gain
+                .interval
+                .as_ref()
+                .map_or("—".into(), |i| format!("[{:.2}, {:.2}]", i.low, i.high));
+            let ratio = p.ratio_text();
+            s.push_str(&format!(
+                "{:<40} {:<24} {:>9.2} {:>20} {:>22} {:>9.2}\n",
+                c.label,
+                p.method.name(),
+                p.gain.mean,
+                ci,
+                ratio,
+                p.final_success.mean
+            ));
+        }
+    }
+    for c in &r.cells {
+        if let Some(t) = &c.teacher_on_target {
+            s.push_str(&format!(
+                "{}: teacher alone on the target (greedy through χ, {} episodes per seed): return {:.2}, success {:.2}\n",
+                c.label,
+                t.episodes,
+                t.mean(),
+                t.mean_success()
+            ));
+        }
+    }
+    if let Some(d) = &r.difference {
+        let text = |g: &super::study::Gain| match &g.interval {
+            Some(i) => format!("{:+.2} [{:+.2}, {:+.2}]", g.mean, i.low, i.high),
+            None => format!("{:+.2}", g.mean),
+        };
+        if let Some(g) = &d.teacher_on_target {
+            s.push_str(&format!(
+                "good − misleading, teacher alone: {}{}\n",
+                text(g),
+                if g.includes_zero() {
+                    " (the interval includes 0: this source does not measurably mislead)"
+                } else {
+                    ""
+                }
+            ));
+        }
+        for (m, g) in &d.gains {
+            s.push_str(&format!("good − misleading, {m}: {}\n", text(g)));
+        }
+    }
+    s
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
