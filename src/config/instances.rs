@@ -120,7 +120,12 @@ impl EnvConfig {
                 }
             }
         }
-        Self::validated(file, self.origin.clone(), &self.origin.label())
+        Self::validated(
+            file,
+            self.origin.clone(),
+            &self.origin.label(),
+            self.dfa_from_task,
+        )
     }
 
     /// The configuration of target instance `id` and the source instance

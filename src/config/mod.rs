@@ -8,6 +8,7 @@
 //! | `[env]` | `name`, `kind` (which simulator), `description` |
 //! | `[rewards]` | `step`, `subgoal`, `completion`, `failure` (summed within a step) |
 //! | `[dfa]` | the task automaton, see [`crate::dfa`] |
+//! | `[task]` | optional: `ltlf`, the task as an LTLf formula ([`task`]) |
 //! | `[learning]` | α, γ, ε schedule and episode budget shared by every student method |
 //! | `[teacher]` | the teacher's budget, evaluation and distillation temperature τ |
 //! | `[transfer]` | method hyperparameters: λ_AD, λ_PD, η, k, θ, V_init, τ_S, w0, ρ; optional per-method tables `[transfer.ad]`, `[transfer.ad_blend]`, `[transfer.pd]`, `[transfer.cadent]` |
@@ -18,6 +19,14 @@
 //! Parsing goes text → TOML table → overrides → typed structs (unknown keys
 //! rejected, naming the valid keys at that level) → range checks. Only a
 //! validated [`EnvConfig`] can build environments.
+
+mod overrides;
+mod task;
+
+pub use overrides::{apply_override, dfa_file_override};
+use overrides::{dfa_file_of, name_dfa_source};
+
+pub use task::{ltlf_override, Task, LTLF_SOURCE};
 
 use crate::dfa::{Dfa, DfaSpec};
 use crate::env::context::{deserialize_table, instance_of, INSTANCE_KEY};
@@ -32,13 +41,10 @@ use crate::mapping::Mapping;
 pub use crate::mapping::MappingFile;
 pub use crate::method::{Transfer, TransferFile, TransferOverride};
 use crate::spaces::StateSpace;
-pub use overrides::{apply_override, dfa_file_override};
-use overrides::{dfa_file_of, name_dfa_source};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
 mod instances;
-mod overrides;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -120,6 +126,9 @@ pub struct EnvFile {
     pub env: Meta,
     pub rewards: Rewards,
     pub dfa: DfaSpec,
+    /// `[task]`: the task as an LTLf formula (absent: the `[dfa]` alone).
+    #[serde(default, skip_serializing_if = "Task::is_empty")]
+    pub task: Task,
     pub learning: Learning,
     pub teacher: TeacherCfg,
     pub transfer: TransferFile,
@@ -182,6 +191,9 @@ pub struct EnvConfig {
     pub file: EnvFile,
     pub origin: Origin,
     pub dfa: Dfa,
+    /// The `[dfa]` was compiled from `[task] ltlf` (then the formula is part
+    /// of the configuration hash; with a written `[dfa]` it is only checked).
+    dfa_from_task: bool,
     factory: Arc<dyn EnvFactory>,
     /// The validated `[mapping]`, or why it is not valid (a file without a
     /// `[mapping]` table whose default does not fit loads, and the error
@@ -215,24 +227,42 @@ impl EnvConfig {
             ConfigError::new(&label, "", format!("invalid TOML: {e}"))
         })?;
         let mut dfa_file = None;
+        // The [dfa] an `ltlf=` override removed, and where the formula is from.
+        let mut reference = None;
+        let mut ltlf_source = None;
         for o in overrides {
+            if let Some(f) = task::ltlf_of(o) {
+                reference = task::replace_task(&mut table, f).or(reference);
+                ltlf_source = Some(LTLF_SOURCE);
+                dfa_file = None;
+                continue;
+            }
             apply_override(&mut table, o, &label)?;
             if let Some(f) = dfa_file_of(o) {
                 dfa_file = Some(f);
+                ltlf_source = None;
             }
         }
+        let from_task = task::compile_into(&mut table, reference, ltlf_source.unwrap_or(&label))?;
         deserialize_table(&table, &label, "")
             .map_err(Error::from)
-            .and_then(|file: EnvFile| Self::validated(file, origin, &label))
-            .map_err(|e| match dfa_file {
-                Some(f) => name_dfa_source(e, &f),
-                None => e,
+            .and_then(|file: EnvFile| Self::validated(file, origin, &label, from_task))
+            .map_err(|e| match (dfa_file, ltlf_source) {
+                (Some(f), _) => name_dfa_source(e, &f),
+                (None, Some(s)) => name_dfa_source(e, s),
+                _ => e,
             })
     }
 
     /// Range checks, both variants and the DFA (including the game's own
-    /// check of it, for the grid worlds).
-    fn validated(file: EnvFile, origin: Origin, label: &str) -> Result<EnvConfig> {
+    /// check of it, for the grid worlds); a formula beside a written `[dfa]`
+    /// must have its language.
+    fn validated(
+        file: EnvFile,
+        origin: Origin,
+        label: &str,
+        dfa_from_task: bool,
+    ) -> Result<EnvConfig> {
         validate_common(&file, label)?;
         let has_context = !file.env.kind.environment().context.is_empty();
         let instances = Instances::new(&file.instances, has_context, label)?;
@@ -241,6 +271,9 @@ impl EnvConfig {
         }
         let factory = registry::parse(file.env.kind, &context(&file, &origin, &instances))?;
         let dfa = Dfa::from_spec(&file.dfa, &factory.labels(), label)?;
+        if !dfa_from_task {
+            task::check_against(&file.task, &dfa, label)?;
+        }
         let followed = instances::followed_mapping(&file, &origin, &instances, &*factory)?;
         let mapping = validate_mapping(&followed, &*factory, label);
         if !file.mapping.is_empty() {
@@ -251,6 +284,7 @@ impl EnvConfig {
             file,
             origin,
             dfa,
+            dfa_from_task,
             factory: Arc::from(factory),
             mapping,
             instances,
@@ -301,12 +335,14 @@ impl EnvConfig {
         EnvConfig::from_text(&text, base.origin.clone(), overrides)
     }
 
-    /// This configuration with the automaton `dfa` in place of its own,
-    /// validated as a file's `[dfa]` would be; errors about it name `source`.
+    /// This configuration with the automaton `dfa` in place of its own (and
+    /// of its formula), validated as a file's `[dfa]` would be; errors about
+    /// it name `source`.
     pub fn with_dfa(&self, dfa: &DfaSpec, source: &str) -> Result<EnvConfig> {
         let mut file = self.file.clone();
         file.dfa = dfa.clone();
-        Self::validated(file, self.origin.clone(), &self.origin.label())
+        file.task = Task::default();
+        Self::validated(file, self.origin.clone(), &self.origin.label(), false)
             .map_err(|e| name_dfa_source(e, source))
     }
 
@@ -334,13 +370,24 @@ impl EnvConfig {
     /// SHA-256 of the whole resolved configuration (canonical JSON). The
     /// `[generator]` and `[instances]` tables count only when an instance
     /// is selected (so a file that gained them keeps its hash, and so do
-    /// its results and teachers).
+    /// its results and teachers); a formula beside a written `[dfa]` is left
+    /// out (the runs learn with the `[dfa]`, which the formula was checked to
+    /// agree with).
     pub fn hash(&self) -> String {
-        if self.file.uses_instances() {
-            hash_json(&self.file)
+        let mut f = if self.file.uses_instances() {
+            self.file.clone()
         } else {
-            hash_json(&self.file.without_generator())
+            self.file.without_generator()
+        };
+        if !(self.dfa_from_task || self.file.task.is_empty()) {
+            f.task = Task::default();
         }
+        hash_json(&f)
+    }
+
+    /// Whether the automaton was compiled from the file's `[task] ltlf`.
+    pub fn dfa_from_task(&self) -> bool {
+        self.dfa_from_task
     }
 
     /// SHA-256 of everything a teacher's knowledge depends on: kind, rewards,
@@ -456,6 +503,13 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
         .iter()
         .map(|b| format!("{b:02x}"))
         .collect()
+}
+
+/// The labels every environment of `kind` emits, in its order: those of the
+/// kind's built-in file (the label alphabet is fixed by the kind's rules).
+pub fn kind_labels(kind: EnvKind) -> Result<Vec<String>> {
+    let cfg = EnvConfig::from_text(kind.environment().file, Origin::Builtin(kind.name()), &[])?;
+    Ok(cfg.factory.labels())
 }
 
 /// Reads a built-in file by name, or a file from a path.

@@ -1,6 +1,7 @@
-//! `--set KEY=VALUE` overrides of an environment file's raw table, and
-//! `--dfa FILE` (an override that replaces the whole `[dfa]` table).
+//! `--set KEY=VALUE` overrides of the raw TOML table, and `dfa=FILE`
+//! (what `--dfa FILE` adds), which replaces the `[dfa]` table.
 
+use super::task;
 use crate::error::{ConfigError, Error, Result};
 use std::path::Path;
 
@@ -67,11 +68,20 @@ fn read_dfa_file(path: &str) -> Result<toml::Table, ConfigError> {
 /// float. Missing tables are created (e.g. `transfer.cadent.theta=5` adds a
 /// `[transfer.cadent]` table); unknown keys at any level are then rejected by
 /// the typed parse that follows, which lists the valid keys at that level.
-/// `dfa=FILE` replaces the whole `[dfa]` table with the one in FILE.
+/// `dfa=FILE` replaces the whole `[dfa]` table with the one in FILE. Either,
+/// or a `dfa.…` key, drops the file's `[task] ltlf`: the changed automaton
+/// is then the task.
 pub fn apply_override(table: &mut toml::Table, o: &str, file: &str) -> Result<(), ConfigError> {
     if let Some(path) = dfa_file_of(o) {
         table.insert("dfa".into(), toml::Value::Table(read_dfa_file(&path)?));
+        task::clear_task(table);
         return Ok(());
+    }
+    if o.split_once('=')
+        .is_some_and(|(k, _)| k.trim().starts_with("dfa."))
+    {
+        // The automaton is changed: it is the task now, not the formula.
+        task::clear_task(table);
     }
     let (path, raw) = o.split_once('=').ok_or_else(|| {
         ConfigError::new(
