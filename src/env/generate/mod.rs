@@ -162,6 +162,29 @@ pub fn stretch_dim(table: &mut toml::Table, name: &str, low: f64, high: f64) {
 /// A closed range `[lo, hi]` of reals a generator samples uniformly.
 pub type Span = [f64; 2];
 
+/// The context features `names`, valued `values`, each bounded by its
+/// declared range in `spans`, widened to its value where a hand-made world
+/// lies outside it.
+pub fn context_features(
+    names: &[&'static str],
+    values: &[f64],
+    spans: &[Span],
+) -> Vec<crate::env::variants::ContextFeature> {
+    names
+        .iter()
+        .zip(values)
+        .zip(spans)
+        .map(
+            |((&name, &value), s)| crate::env::variants::ContextFeature {
+                name,
+                value,
+                low: s[0].min(value),
+                high: s[1].max(value),
+            },
+        )
+        .collect()
+}
+
 /// A closed range `[lo, hi]` of integers a generator samples uniformly.
 pub type Count = [u64; 2];
 

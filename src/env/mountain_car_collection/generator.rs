@@ -179,17 +179,7 @@ impl WorldInfo for Params {
     fn context(&self) -> Vec<ContextFeature> {
         let ph = &self.physics;
         let values = [ph.gravity, ph.mass, ph.friction, ph.engine_force];
-        CONTEXT
-            .iter()
-            .zip(values)
-            .zip(&self.context_spans)
-            .map(|((&name, value), s)| ContextFeature {
-                name,
-                value,
-                low: s[0].min(value),
-                high: s[1].max(value),
-            })
-            .collect()
+        crate::env::generate::context_features(CONTEXT, &values, &self.context_spans)
     }
 
     /// On `x`: the walls (`left_end`, `right_end`), the valley floor (the

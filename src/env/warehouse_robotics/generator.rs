@@ -184,17 +184,7 @@ impl WorldInfo for Params {
             p.friction,
             self.battery.drain_per_metre,
         ];
-        CONTEXT
-            .iter()
-            .zip(values)
-            .zip(&self.context_spans)
-            .map(|((&name, value), s)| ContextFeature {
-                name,
-                value,
-                low: s[0].min(value),
-                high: s[1].max(value),
-            })
-            .collect()
+        crate::env::generate::context_features(CONTEXT, &values, &self.context_spans)
     }
 
     /// On `x` and on `y`: the floor's edges inside the walls (`floor_min`
