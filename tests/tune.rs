@@ -12,9 +12,13 @@ use std::path::Path;
 
 use common::{ok, refused};
 
+/// The protocol's invariants on the hand-made target (the cheapest search:
+/// one teacher); `searches_run_on_validation_instances_only` checks the
+/// default, validation instances.
 const TUNE: &[&str] = &[
     "tune",
     "dungeon_quest",
+    "--hand-made-target",
     "--trials",
     "3",
     "--seeds",
@@ -299,7 +303,7 @@ fn the_off_trial_of_q_reuse_is_no_transfer_and_the_selection_is_printed() {
     }
     for needle in [
         "[selection]",
-        "runs = \"tuning seeds 10000–10001, 15 episodes, target variant\"",
+        "runs = \"tuning seeds 10000–10001 of the hand-made target, 15 episodes\"",
         "[selection.score]",
         "no_transfer = ",
         "crm = ",
@@ -308,4 +312,92 @@ fn the_off_trial_of_q_reuse_is_no_transfer_and_the_selection_is_printed() {
     ] {
         assert!(out.contains(needle), "tune output lacks {needle}:\n{out}");
     }
+}
+
+/// The default search: every run is a (validation instance, tuning seed)
+/// pair taught by its paired source instance's teacher; no run reads the
+/// hand-made target or a test instance; the report names the instances; the
+/// bytes do not depend on the thread count; and `q_reuse` switched off is
+/// `no_transfer` on every instance.
+#[test]
+fn searches_run_on_validation_instances_only() {
+    let base = [
+        "tune",
+        "dungeon_quest",
+        "--instances",
+        "2",
+        "--trials",
+        "2",
+        "--episodes",
+        "10",
+        "--method",
+        "q_reuse,cadent",
+        "--out",
+        "T",
+    ];
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let ra = tune_with(a.path(), &base, &["--threads", "1"]);
+    let rb = tune_with(b.path(), &base, &["--threads", "2"]);
+    assert_eq!(ra, rb);
+    assert_eq!(run_files(a.path()), run_files(b.path()));
+    let cfg = cadent::EnvConfig::load("dungeon_quest", &[]).unwrap();
+    let validation = cfg
+        .instances(cadent::env::generate::splits::Split::Validation)
+        .unwrap();
+    assert_eq!(ra.instances, validation[..2]);
+    assert_eq!(ra.seeds, [TUNE_SEED_BASE]);
+    for t in ra
+        .trials
+        .iter()
+        .chain([&ra.no_transfer])
+        .chain(&ra.references)
+    {
+        assert_eq!(t.scores.len(), 2, "{} trial {}", t.method, t.trial);
+    }
+    let env = a.path().join("T/dungeon_quest/tune");
+    let mut runs = 0;
+    for (path, text) in run_files(&env) {
+        if !path.ends_with(".json") || path.ends_with("plan.json") {
+            continue;
+        }
+        let m: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let target = m["config"]["target"]["instance"].as_u64();
+        let source = m["config"]["source"]["instance"].as_u64();
+        let id = target.unwrap_or_else(|| panic!("{path}: a run on the hand-made target"));
+        assert!(validation.contains(&id), "{path}: instance {id}");
+        assert_eq!(source, Some(id), "{path}: pairing same_id");
+        assert!(path.contains(&format!("instance-{id}/")), "{path}");
+        runs += 1;
+    }
+    assert_eq!(runs, (2 * 2 + 2) * 2, "trials and references × instances");
+    for id in &ra.instances {
+        let csv = |rel: String| std::fs::read_to_string(env.join(rel)).unwrap();
+        assert_eq!(
+            csv(format!(
+                "q_reuse/trial-0/instance-{id}/dungeon_quest/q_reuse/seed-10000.csv"
+            )),
+            csv(format!(
+                "no_transfer/instance-{id}/dungeon_quest/no_transfer/seed-10000.csv"
+            )),
+            "instance {id}"
+        );
+    }
+    // More instances than the split holds, and an instance set by hand, are
+    // refused; an environment without a generator needs the hand-made target.
+    let d = tempfile::tempdir().unwrap();
+    refused(
+        d.path(),
+        &["tune", "dungeon_quest", "--instances", "100000"],
+        &["--instances 100000", "validation"],
+    );
+    refused(
+        d.path(),
+        &["tune", "dungeon_quest", "--set", "target.instance=7"],
+        &["target.instance", "validation"],
+    );
+    refused(
+        d.path(),
+        &["tune", "mountain_car"],
+        &["no generated instances", "--hand-made-target"],
+    );
 }

@@ -3,7 +3,6 @@
 use super::input_error;
 use super::options::{method_parser, positive, EnvArgs, RunOpts};
 use crate::method::Method;
-use crate::orchestrate::runner::{self, TeacherRequest};
 use crate::orchestrate::tune::{self, TuneOptions};
 use crate::store::Layout;
 use anyhow::Result;
@@ -11,8 +10,8 @@ use clap::Args;
 
 #[derive(Args, Debug)]
 #[command(mut_arg("seeds", |a| a
-    .default_value("3")
-    .help("Tuning seeds per trial: seeds 10000..10000+N, disjoint from the evaluation seeds 0..N of run and experiment")))]
+    .default_value("1")
+    .help("Tuning seeds per instance: seeds 10000..10000+N, disjoint from the evaluation seeds 0..N of run and experiment (each trial runs every instance × every seed)")))]
 #[command(mut_arg("out", |a| a.help("Results directory: the teacher, every trial's runs in DIR/<env>/tune/, DIR/<env>/tune.json and the sensitivity figures")))]
 #[command(mut_arg("force", |a| a.help("Recompute trials whose runs are already finished")))]
 pub struct TuneArgs {
@@ -27,6 +26,12 @@ pub struct TuneArgs {
     /// Seed of the random search.
     #[arg(long, default_value_t = 0)]
     pub search_seed: u64,
+    /// Validation instances per trial: the first N ids of the file's `validation` split (each taught by the teacher of the source instance its `[instances] pairing` gives it). The hand-made target and the test instances are never read.
+    #[arg(long, default_value_t = 3, value_parser = positive::<usize>, conflicts_with = "hand_made_target")]
+    pub instances: usize,
+    /// Search on the hand-made target instead of validation instances (the protocol of the searches before instances; the only one for an environment without a generator, such as `mountain_car`). Its results are then tuned on the task they evaluate on: use with `--seeds 3` to repeat a search of assets/tuning/.
+    #[arg(long)]
+    pub hand_made_target: bool,
     #[command(flatten)]
     pub run: RunOpts,
 }
@@ -47,26 +52,38 @@ pub fn run(a: TuneArgs) -> Result<()> {
         )));
     }
     let cfg = a.env.load(&a.run.episodes_override())?;
+    if cfg.file.uses_instances() {
+        return Err(input_error(format!(
+            "{}: `source.instance` / `target.instance` are set, but tune chooses its own instances (the first --instances ids of the `validation` split): leave them out",
+            cfg.name()
+        )));
+    }
     let layout = Layout::new(&a.run.out);
-    let teacher = runner::ensure_teacher(&cfg, &layout, TeacherRequest::default(), false)?;
+    let instances = if a.hand_made_target {
+        Vec::new()
+    } else {
+        tune::validation_instances(&cfg, a.instances)?
+    };
     let opts = TuneOptions {
         methods,
         trials: a.trials,
         seeds: a.run.seeds,
         search_seed: a.search_seed,
+        instances,
     };
-    let Some(report) = tune::tune(&cfg, &teacher, &layout, &opts, &a.run.request())? else {
+    let Some(report) = tune::tune(&cfg, &layout, &opts, &a.run.request())? else {
         println!("{}", a.run.shard_note().expect("sharded"));
         return Ok(());
     };
     let files = tune::write_outputs(&report, &layout)?;
     let path = &files[0];
     println!(
-        "{}: {} trials per method × {} seeds × {} episodes; score = mean return over all episodes",
+        "{}: {} trials per method × {} × {} episodes on {}; score = mean return over all episodes",
         cfg.name(),
         a.trials,
-        a.run.seeds,
-        report.episodes
+        report.runs_label(),
+        report.episodes,
+        report.where_label()
     );
     println!(
         "{:<12} {:>5} {:>10} {:>8} {:>7}  values",

@@ -134,6 +134,19 @@ pub fn obtain_teacher(
     train(cfg, seed, budget, quiet)
 }
 
+/// Where the teacher of `cfg` lives when one results tree holds the
+/// teachers of several sources (a study, a search on instances): the
+/// environment's own `teacher.json` for `base`'s source, else
+/// `DIR/<env>/teachers/<first 16 hex digits of its teacher hash>/`.
+pub fn teacher_layout(layout: &Layout, base: &EnvConfig, cfg: &EnvConfig) -> Layout {
+    let h = cfg.teacher_hash();
+    if h == base.teacher_hash() {
+        layout.clone()
+    } else {
+        Layout::new(layout.env_dir(base.name()).join("teachers").join(&h[..16]))
+    }
+}
+
 /// [`obtain_teacher`] and [`ObtainedTeacher::save`] at once, for commands
 /// that plan nothing that could refuse them afterwards.
 pub fn ensure_teacher(

@@ -14,7 +14,7 @@
 //!   student's). A cell whose source differs from the file's trains its own
 //!   teacher, once per distinct source (by [`EnvConfig::teacher_hash`]), kept
 //!   in `DIR/<env>/teachers/<hash>/` and reused on rerun; a cell with the
-//!   file's source uses `DIR/<env>/teacher.json`.
+//!   file's source uses `DIR/<env>/teacher.json` ([`runner::teacher_layout`]).
 //! - Each cell's runs are ordinary runs in their own tree (`DIR/<env>/sweep/
 //!   <cell>/`, the misleading study's `DIR` itself for the unchanged file and
 //!   `DIR/<env>/misleading/` for the other), so they resume, shard and merge
@@ -38,7 +38,9 @@ use crate::analysis::summary::{summarize_env, StatsConfig};
 use crate::config::EnvConfig;
 use crate::error::{Error, Result};
 use crate::method::Method;
-use crate::orchestrate::runner::{self, ObtainedTeacher, RunRequest, TeacherRequest};
+use crate::orchestrate::runner::{
+    self, teacher_layout, ObtainedTeacher, RunRequest, TeacherRequest,
+};
 use crate::orchestrate::teacher_on_target::{self, TeacherOnTarget};
 use crate::store::{atomic_write, Layout};
 use rand::{Rng, SeedableRng};
@@ -260,17 +262,6 @@ pub fn plan_study(
         seeds: seeds.to_vec(),
     };
     Ok((plan, cfgs))
-}
-
-/// Where the teacher of `cfg` lives in a study: the environment's own
-/// `teacher.json` for the file's source, else `DIR/<env>/teachers/<hash>/`.
-pub fn teacher_layout(layout: &Layout, base: &EnvConfig, cfg: &EnvConfig) -> Layout {
-    let h = cfg.teacher_hash();
-    if h == base.teacher_hash() {
-        layout.clone()
-    } else {
-        Layout::new(layout.env_dir(base.name()).join("teachers").join(&h[..16]))
-    }
 }
 
 /// Runs a planned study: obtains one teacher per distinct source (trained

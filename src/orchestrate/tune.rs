@@ -17,14 +17,21 @@
 //!   the same seeds as references, so that every baseline has a tuning score
 //!   and "strongest baseline" and "best transfer method" can be chosen on
 //!   these seeds rather than on the evaluation's ([`selection_snippet`]);
-//! - each trial runs the method on the target variant for the file's episode
-//!   budget on tuning seeds `10000..10000+S`, disjoint from the evaluation
-//!   seeds `0..N` of `run` and `experiment` (which refuse N > 10000), so the
-//!   search does not fit them; trials × seeds × episodes is the same for
-//!   every method;
-//! - every trial's runs are ordinary runs in `DIR/<env>/tune/<method>/trial-<k>/`
-//!   (`no_transfer`'s reference in `DIR/<env>/tune/no_transfer/`), written and
-//!   resumed like any other: an interrupted search continues where it stopped;
+//! - each trial's runs are (instance, seed) pairs: the target instances of
+//!   the file's `validation` split that [`TuneOptions::instances`] names
+//!   (each taught by the teacher of the source instance the file's pairing
+//!   rule gives it, [`EnvConfig::pair`]) × tuning seeds `10000..10000+S`,
+//!   for the file's episode budget. The hand-made target and the test
+//!   instances are never read, so they stay evaluation-only; the seeds are
+//!   disjoint from the evaluation seeds `0..N` of `run` and `experiment`
+//!   (which refuse N > 10000). Without instances (an environment with no
+//!   generator, or `--hand-made-target`) the pairs are the hand-made
+//!   target's seeds, the protocol of the searches before instances existed.
+//!   Trials × pairs × episodes is the same for every method;
+//! - every trial's runs are ordinary runs in `DIR/<env>/tune/<method>/trial-<k>/`,
+//!   under `instance-<id>/` per instance (`no_transfer`'s reference in
+//!   `DIR/<env>/tune/no_transfer/`), written and resumed like any other: an
+//!   interrupted search continues where it stopped;
 //! - the score is the mean extrinsic return over all episodes (the area under
 //!   the reward-per-episode curve, which rewards sample efficiency), mean ± SE
 //!   over seeds; a trial whose Q-table left the range the rewards allow in any
@@ -43,7 +50,7 @@ use crate::error::{Error, Result};
 use crate::learn::episode::derive_seed;
 use crate::method::hyper::{self, Param};
 use crate::method::Method;
-use crate::orchestrate::runner::ObtainedTeacher;
+use crate::orchestrate::runner::TeacherRequest;
 use crate::plot::{Figure, HLine, Panel, Series};
 use crate::store::Layout;
 use rand::{Rng, SeedableRng};
@@ -72,7 +79,8 @@ pub struct Trial {
     pub trial: usize,
     /// `(key, value)` of the searched hyperparameters.
     pub values: Vec<(String, f64)>,
-    /// Score per tuning seed (mean return over all episodes).
+    /// Score per (instance, seed) pair, instance-major (mean return over
+    /// all episodes).
     pub scores: Vec<f64>,
     pub mean: f64,
     pub standard_error: f64,
@@ -100,6 +108,10 @@ pub struct TuneReport {
     pub config_hash: String,
     pub trials_per_method: usize,
     pub seeds: Vec<u64>,
+    /// The validation instances searched on, each with every seed (empty:
+    /// the hand-made target).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub instances: Vec<u64>,
     pub episodes: u64,
     pub search_seed: u64,
     /// The `no_transfer` reference score on the same seeds.
@@ -112,6 +124,46 @@ pub struct TuneReport {
     pub best: Vec<(Method, usize)>,
 }
 
+impl TuneReport {
+    /// "3 (instance, seed) pairs" or "3 seeds": what one trial ran.
+    pub fn runs_label(&self) -> String {
+        let n = self.seeds.len() * self.instances.len().max(1);
+        if self.instances.is_empty() {
+            format!("{n} seed{}", if n == 1 { "" } else { "s" })
+        } else {
+            format!("{n} (instance, seed) pair{}", if n == 1 { "" } else { "s" })
+        }
+    }
+
+    /// Where the trials ran: "validation instances 500–502 × seed 10000" or
+    /// "seeds 10000–10002 of the hand-made target".
+    pub fn where_label(&self) -> String {
+        let range = |v: &[u64], one: &str, many: &str| match (v.first(), v.last()) {
+            (Some(a), Some(b)) if a != b && v.len() == (b - a + 1) as usize => {
+                format!("{many} {a}–{b}")
+            }
+            (Some(a), _) if v.len() == 1 => format!("{one} {a}"),
+            _ => format!(
+                "{many} {}",
+                v.iter().map(u64::to_string).collect::<Vec<_>>().join(", ")
+            ),
+        };
+        let seeds = range(&self.seeds, "seed", "seeds");
+        if self.instances.is_empty() {
+            format!("{seeds} of the hand-made target")
+        } else {
+            format!(
+                "{} × {seeds}",
+                range(
+                    &self.instances,
+                    "validation instance",
+                    "validation instances"
+                )
+            )
+        }
+    }
+}
+
 /// Options of a search.
 #[derive(Clone, Debug)]
 pub struct TuneOptions {
@@ -119,6 +171,34 @@ pub struct TuneOptions {
     pub trials: usize,
     pub seeds: u64,
     pub search_seed: u64,
+    /// Target instances to search on (ids of the `validation` split, see
+    /// [`validation_instances`]); empty: the hand-made target.
+    pub instances: Vec<u64>,
+}
+
+/// The first `k` ids of `cfg`'s `validation` split, checked to be
+/// instances this environment can generate; an input error when it has no
+/// generator or the split holds fewer than `k`.
+pub fn validation_instances(cfg: &EnvConfig, k: usize) -> Result<Vec<u64>> {
+    use crate::env::generate::splits::Split;
+    let ids = cfg.instances(Split::Validation)?;
+    if ids.len() < k {
+        return Err(Error::Input(format!(
+            "--instances {k}: the `validation` split of {} holds {} instance(s)",
+            cfg.name(),
+            ids.len()
+        )));
+    }
+    let ids: Vec<u64> = ids.into_iter().take(k).collect();
+    if let Some(&first) = ids.first() {
+        cfg.pair(first).map_err(|e| {
+            Error::Input(format!(
+                "{e}\n(tune searches on generated validation instances; \
+                 `--hand-made-target` searches on the hand-made target instead)"
+            ))
+        })?;
+    }
+    Ok(ids)
 }
 
 /// One configuration to evaluate.
@@ -202,6 +282,26 @@ pub fn trial_dir(layout: &Layout, env: &str, c: &Candidate) -> PathBuf {
     }
 }
 
+/// The results tree of one candidate's runs on one instance (`None`: the
+/// hand-made target, the trial's own tree).
+fn instance_tree(layout: &Layout, env: &str, c: &Candidate, instance: Option<u64>) -> Layout {
+    let dir = trial_dir(layout, env, c);
+    Layout::new(match instance {
+        Some(id) => dir.join(format!("instance-{id}")),
+        None => dir,
+    })
+}
+
+/// The instances of a search as the trees iterate them: each id, or the
+/// hand-made target alone.
+fn instance_slots(instances: &[u64]) -> Vec<Option<u64>> {
+    if instances.is_empty() {
+        vec![None]
+    } else {
+        instances.iter().map(|&i| Some(i)).collect()
+    }
+}
+
 /// A search as planned, saved as `DIR/<env>/tune/plan.json` before any run,
 /// so its report can be rebuilt from the files alone (after `--shard` parts
 /// are joined by `cadent merge`).
@@ -211,6 +311,9 @@ pub struct TunePlanFile {
     pub config_hash: String,
     pub trials_per_method: usize,
     pub seeds: Vec<u64>,
+    /// The validation instances (empty: the hand-made target).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub instances: Vec<u64>,
     pub episodes: u64,
     pub search_seed: u64,
     pub methods: Vec<Method>,
@@ -226,12 +329,14 @@ pub fn plan_path(layout: &Layout, env: &str) -> PathBuf {
     layout.env_dir(env).join("tune").join("plan.json")
 }
 
-/// Runs the search: plans every candidate's runs (reusing finished ones),
-/// saves the plan, runs them in one pool (this shard's part with
-/// `req.shard`) and, unless sharded, scores them from their files.
+/// Runs the search: obtains the teacher of every instance's source (the
+/// hand-made source's without instances; each in
+/// [`runner::teacher_layout`]), plans every candidate's runs
+/// (reusing finished ones), saves the plan, runs them in one pool (this
+/// shard's part with `req.shard`) and, unless sharded, scores them from
+/// their files.
 pub fn tune(
     cfg: &EnvConfig,
-    teacher: &ObtainedTeacher,
     layout: &Layout,
     opts: &TuneOptions,
     req: &RunRequest,
@@ -243,27 +348,49 @@ pub fn tune(
     }
     let seeds: Vec<u64> = (0..opts.seeds).map(|i| TUNE_SEED_BASE + i).collect();
     let candidates = candidates(cfg, opts);
+    let needs_teacher = candidates.iter().any(|c| c.method.needs_teacher());
+    let mut slots = Vec::new();
+    for instance in instance_slots(&opts.instances) {
+        let slot_cfg = match instance {
+            Some(id) => cfg.pair(id)?,
+            None => cfg.clone(),
+        };
+        let teacher = if needs_teacher {
+            Some(runner::ensure_teacher(
+                &slot_cfg,
+                &runner::teacher_layout(layout, cfg, &slot_cfg),
+                TeacherRequest::default(),
+                false,
+            )?)
+        } else {
+            None
+        };
+        slots.push((instance, slot_cfg, teacher));
+    }
     let mut jobs = Vec::new();
     for c in &candidates {
-        let mut trial_cfg = cfg.clone();
-        if let (Some(o), Some(table)) = (c.table, c.method.info().table) {
-            trial_cfg.file.transfer.set_table(table, o);
+        for (instance, slot_cfg, teacher) in &slots {
+            let mut trial_cfg = slot_cfg.clone();
+            if let (Some(o), Some(table)) = (c.table, c.method.info().table) {
+                trial_cfg.file.transfer.set_table(table, o);
+            }
+            let tree = instance_tree(layout, cfg.name(), c, *instance);
+            jobs.extend(runner::plan(
+                &Arc::new(trial_cfg),
+                &tree,
+                teacher.as_ref().filter(|_| c.method.needs_teacher()),
+                &[c.method],
+                &seeds,
+                req.force,
+            )?);
         }
-        let tree = Layout::new(trial_dir(layout, cfg.name(), c));
-        jobs.extend(runner::plan(
-            &Arc::new(trial_cfg),
-            &tree,
-            c.method.needs_teacher().then_some(teacher),
-            &[c.method],
-            &seeds,
-            req.force,
-        )?);
     }
     let plan = TunePlanFile {
         env: cfg.name().to_string(),
         config_hash: cfg.hash(),
         trials_per_method: opts.trials,
         seeds,
+        instances: opts.instances.clone(),
         episodes: cfg.file.learning.episodes,
         search_seed: opts.search_seed,
         methods: opts.methods.clone(),
@@ -295,8 +422,7 @@ pub fn report_from_disk(layout: &Layout, plan: &TunePlanFile) -> Result<TuneRepo
             values: values.clone(),
             table: None,
         };
-        let tree = Layout::new(trial_dir(layout, &plan.env, &c));
-        trials.push(score(&plan.env, &c, &tree, &plan.seeds)?);
+        trials.push(score(layout, &plan.env, &c, &plan.instances, &plan.seeds)?);
     }
     let n_ref = trials
         .iter()
@@ -310,6 +436,7 @@ pub fn report_from_disk(layout: &Layout, plan: &TunePlanFile) -> Result<TuneRepo
         config_hash: plan.config_hash.clone(),
         trials_per_method: plan.trials_per_method,
         seeds: plan.seeds.clone(),
+        instances: plan.instances.clone(),
         episodes: plan.episodes,
         search_seed: plan.search_seed,
         no_transfer,
@@ -319,20 +446,31 @@ pub fn report_from_disk(layout: &Layout, plan: &TunePlanFile) -> Result<TuneRepo
     })
 }
 
-/// A candidate's trial from its runs' CSVs (the score) and manifests.
-fn score(env: &str, c: &Candidate, tree: &Layout, seeds: &[u64]) -> Result<Trial> {
-    let mut scores = Vec::with_capacity(seeds.len());
+/// A candidate's trial from its runs' CSVs (the score) and manifests, one
+/// score per (instance, seed) pair.
+fn score(
+    layout: &Layout,
+    env: &str,
+    c: &Candidate,
+    instances: &[u64],
+    seeds: &[u64],
+) -> Result<Trial> {
+    let mut scores = Vec::new();
     let (mut disqualified, mut final_success, mut samples) = (false, 0.0, 0);
-    for &seed in seeds {
-        let m = c.method;
-        let run = read_run_csv(&tree.run_csv(env, m, seed), m.name(), seed)?;
-        scores.push(stats::mean(&run.returns));
-        samples += run.total_steps();
-        let d = read_manifest(&tree.run_manifest(env, m, seed))?.diagnostics;
-        disqualified |= d.q_out_of_range;
-        final_success += d.final_success_rate;
+    for instance in instance_slots(instances) {
+        let tree = instance_tree(layout, env, c, instance);
+        for &seed in seeds {
+            let m = c.method;
+            let run = read_run_csv(&tree.run_csv(env, m, seed), m.name(), seed)?;
+            scores.push(stats::mean(&run.returns));
+            samples += run.total_steps();
+            let d = read_manifest(&tree.run_manifest(env, m, seed))?.diagnostics;
+            disqualified |= d.q_out_of_range;
+            final_success += d.final_success_rate;
+        }
     }
     let score = MeanSe::of(&scores);
+    let pairs = scores.len() as f64;
     Ok(Trial {
         method: c.method,
         trial: c.trial,
@@ -341,7 +479,7 @@ fn score(env: &str, c: &Candidate, tree: &Layout, seeds: &[u64]) -> Result<Trial
         mean: score.mean,
         standard_error: score.se,
         disqualified,
-        final_success: final_success / seeds.len() as f64,
+        final_success: final_success / pairs,
         samples,
     })
 }
@@ -437,9 +575,9 @@ pub fn sensitivity_figures(r: &TuneReport) -> Vec<(String, Figure)> {
             Figure {
                 title: format!("Tuning sensitivity — {} on {}", m.info().display, r.env),
                 subtitle: format!(
-                    "{} trials × {} seeds × {} episodes; each point one trial, mean ± 1 SE over the tuning seeds",
+                    "{} trials × {} × {} episodes; each point one trial, mean ± 1 SE over its runs",
                     r.trials_per_method,
-                    r.seeds.len(),
+                    r.runs_label(),
                     r.episodes
                 ),
                 panels,
@@ -480,8 +618,9 @@ pub fn toml_snippet(r: &TuneReport) -> String {
             ""
         };
         s.push_str(&format!(
-            "# chosen by `cadent tune {}`: mean return {:.3} ± {:.3} (no_transfer {:.3}){off}\n[transfer.{}]\n",
+            "# chosen by `cadent tune {}` on {}: mean return {:.3} ± {:.3} (no_transfer {:.3}){off}\n[transfer.{}]\n",
             r.env,
+            r.where_label(),
             t.mean,
             t.standard_error,
             r.no_transfer.mean,
@@ -501,16 +640,12 @@ pub fn toml_snippet(r: &TuneReport) -> String {
 /// these seeds and not on the evaluation's), the steps each method's search
 /// used, and the methods whose search chose trial 0 (off).
 pub fn selection_snippet(r: &TuneReport) -> String {
-    let seeds = match (r.seeds.first(), r.seeds.last()) {
-        (Some(a), Some(b)) if a != b => format!("seeds {a}–{b}"),
-        (Some(a), _) => format!("seed {a}"),
-        _ => "no seeds".to_string(),
-    };
     let mut s = format!(
-        "# chosen by `cadent tune {}` ({} trial{} per method, trial 0 off)\n[selection]\nruns = \"tuning {seeds}, {} episodes, target variant\"\n",
+        "# chosen by `cadent tune {}` ({} trial{} per method, trial 0 off)\n[selection]\nruns = \"tuning {}, {} episodes\"\n",
         r.env,
         r.trials_per_method,
         if r.trials_per_method == 1 { "" } else { "s" },
+        r.where_label(),
         r.episodes
     );
     let chosen: Vec<&Trial> = r.best.iter().map(|(_, i)| &r.trials[*i]).collect();
