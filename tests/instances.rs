@@ -43,7 +43,7 @@ fn the_same_id_is_the_same_world_golden_digests() {
         ),
         (
             "dungeon_quest",
-            ["ffa27cbdc11dc2d9", "2c72338d516feb84", "a998dad65a7cf0e8"],
+            ["c70f1a3c231c1f7b", "62378580400528a7", "a4f1f7cb23960c75"],
         ),
         (
             "mountain_car_collection",

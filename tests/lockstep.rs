@@ -116,6 +116,81 @@ fn batched_runs_write_the_files_of_a_world_per_run() {
     }
 }
 
+/// Runs whose configurations differ only in their transfer tables (two
+/// trials of a search) share a world, and each learns with its own table:
+/// the files are those of a world per run.
+#[test]
+fn trials_with_other_transfer_tables_share_a_world_and_keep_their_bytes() {
+    use std::sync::Arc;
+    let a = config(&["learning.episodes=25"]);
+    let b = config(&[
+        "learning.episodes=25",
+        "transfer.cadent.lambda_ad=0.9",
+        "transfer.q_reuse.beta=0.5",
+    ]);
+    assert_ne!(a.hash(), b.hash());
+    assert_eq!(a.world_hash(), b.world_hash());
+    let teacher_dir = tempfile::tempdir().unwrap();
+    let teacher = runner::obtain_teacher(
+        &a,
+        &Layout::new(teacher_dir.path()),
+        TeacherRequest {
+            episodes: Some(20),
+            ..Default::default()
+        },
+        true,
+    )
+    .unwrap();
+    let methods = [Method::NoTransfer, Method::Cadent, Method::QReuse];
+    let run = |batch: usize| {
+        let dir = tempfile::tempdir().unwrap();
+        let mut jobs = Vec::new();
+        for (cfg, sub) in [(&a, "a"), (&b, "b")] {
+            let layout = Layout::new(dir.path().join(sub));
+            jobs.extend(
+                runner::plan(
+                    &Arc::new(cfg.clone()),
+                    &layout,
+                    Some(&teacher),
+                    &methods,
+                    &[0, 1],
+                    false,
+                )
+                .unwrap(),
+            );
+        }
+        let req = RunRequest {
+            threads: Some(1),
+            quiet: true,
+            batch: Some(batch),
+            ..Default::default()
+        };
+        let refs: Vec<&runner::Job> = jobs.iter().collect();
+        let units = cadent::orchestrate::batch::units(&refs, &req);
+        runner::execute(&jobs, &req).unwrap();
+        (tree(dir.path()), units.iter().map(Vec::len).max().unwrap())
+    };
+    let (reference, one) = run(1);
+    assert_eq!(one, 1);
+    let (got, largest) = run(16);
+    assert_eq!(largest, 12, "both trials' runs in one world");
+    assert_eq!(
+        got.keys().collect::<Vec<_>>(),
+        reference.keys().collect::<Vec<_>>()
+    );
+    for (k, v) in &reference {
+        assert!(got[k] == *v, "{k} differs from a world per run");
+    }
+    // The tables did reach the learners: the trials' cadent runs differ.
+    let csv = |t: &BTreeMap<String, Vec<u8>>, sub: &str| {
+        t.iter()
+            .find(|(k, _)| k.starts_with(sub) && k.ends_with("cadent/seed-0.csv"))
+            .map(|(_, v)| v.clone())
+            .unwrap()
+    };
+    assert_ne!(csv(&got, "a/"), csv(&got, "b/"));
+}
+
 /// Drives `slots` rovers with random actions for `steps` control steps,
 /// each slot's episodes cut at random lengths (or ended by the world), and
 /// checks every step against the same episode in a single-rover

@@ -374,6 +374,11 @@ impl EnvConfig {
     /// out (the runs learn with the `[dfa]`, which the formula was checked to
     /// agree with).
     pub fn hash(&self) -> String {
+        hash_json(&self.hashed_file())
+    }
+
+    /// What [`hash`](Self::hash) covers.
+    fn hashed_file(&self) -> EnvFile {
         let mut f = if self.file.uses_instances() {
             self.file.clone()
         } else {
@@ -382,7 +387,22 @@ impl EnvConfig {
         if !(self.dfa_from_task || self.file.task.is_empty()) {
             f.task = Task::default();
         }
-        hash_json(&f)
+        f
+    }
+
+    /// The [`hash`](Self::hash) of this configuration with `[transfer]` and
+    /// `[selection]` left out: runs whose keys agree have the same worlds,
+    /// automaton, rewards and learning schedule and differ at most in their
+    /// methods' transfer hyperparameters, so they can share one physics
+    /// world ([`crate::orchestrate::batch`]: a search's trials batch
+    /// together).
+    pub fn world_hash(&self) -> String {
+        let mut v = serde_json::to_value(self.hashed_file()).expect("serializable");
+        if let Some(m) = v.as_object_mut() {
+            m.remove("transfer");
+            m.remove("selection");
+        }
+        hash_json(&v)
     }
 
     /// Whether the automaton was compiled from the file's `[task] ltlf`.

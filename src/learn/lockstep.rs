@@ -12,10 +12,15 @@ use crate::error::Result;
 use crate::learn::episode::{indexed_transition, LearnCursor};
 use crate::learn::student::{add_to_gate, NextEpisode, RunOutcome, StudentState, Teaching};
 use crate::method::Method;
+use std::sync::Arc;
 
-/// One run of a batch: its method, seed and teacher.
+/// One run of a batch: its configuration, method, seed and teacher.
 #[derive(Clone, Debug)]
 pub struct BatchRun {
+    /// The run's own configuration: the batch's, or one that differs from
+    /// it only in `[transfer]` / `[selection]` ([`EnvConfig::world_hash`]),
+    /// such as another trial of a search.
+    pub cfg: Arc<EnvConfig>,
     pub method: Method,
     pub seed: u64,
     pub teaching: Teaching,
@@ -58,7 +63,7 @@ pub fn run_students_lockstep(
         .iter()
         .enumerate()
         .map(|(k, r)| {
-            match StudentState::new(cfg, r.method, r.seed, episodes, r.teaching.clone()) {
+            match StudentState::new(&r.cfg, r.method, r.seed, episodes, r.teaching.clone()) {
                 Ok(s) => Some(s),
                 Err(e) => {
                     results[k] = Some(Err(e));

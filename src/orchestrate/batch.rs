@@ -1,9 +1,11 @@
 //! Batches: the runs of one physics environment that the runner steps in
 //! lockstep through one shared world ([`crate::learn::lockstep`]).
 //!
-//! A batch holds runs with the same resolved configuration (so the same
-//! variant and episode budget) in plan order, up to
-//! [`RunRequest::batch`] of them. A run's files do not depend on its batch:
+//! A batch holds runs whose resolved configurations agree outside
+//! `[transfer]` and `[selection]` ([`crate::config::EnvConfig::world_hash`]:
+//! the same worlds, automaton, rewards and episode budget; a search's trials
+//! differ only in their transfer hyperparameters), in plan order, up to
+//! [`RunRequest::batch`] of them; each run learns with its own configuration. A run's files do not depend on its batch:
 //! every run's CSV is the bytes a world of its own gives (the tests compare
 //! both), so batching is only a question of speed. Finished runs that are
 //! reused, traced runs and the environments without a lockstep version
@@ -31,11 +33,11 @@ pub fn units(jobs: &[&Job], req: &RunRequest) -> Vec<Vec<usize>> {
     let mut capable: BTreeMap<String, bool> = BTreeMap::new();
     for (i, j) in jobs.iter().enumerate() {
         let batchable = size > 1 && req.trace.is_none() && j.reuse.is_none() && {
-            let hash = j.cfg.hash();
+            let hash = j.cfg.world_hash();
             *capable.entry(hash).or_insert_with(|| has_lockstep(j))
         };
         if batchable {
-            groups.entry(j.cfg.hash()).or_default().push(i);
+            groups.entry(j.cfg.world_hash()).or_default().push(i);
         } else {
             units.push(vec![i]);
         }
@@ -54,7 +56,7 @@ fn has_lockstep(job: &Job) -> bool {
     }
 }
 
-/// Runs a batch (jobs of one configuration) through one shared world and
+/// Runs a batch (jobs of one world, [`units`]) through one shared world and
 /// writes each run's files; each run's `wall_time_s` is its share of the
 /// batch's time. Returns each run's report, in `jobs`' order.
 pub fn run(jobs: &[&Job], pb: &ProgressBar) -> Vec<Result<RunReport>> {
@@ -75,6 +77,7 @@ pub fn run(jobs: &[&Job], pb: &ProgressBar) -> Vec<Result<RunReport>> {
     let runs: Vec<BatchRun> = jobs
         .iter()
         .map(|j| BatchRun {
+            cfg: j.cfg.clone(),
             method: j.method,
             seed: j.seed,
             teaching: j.teaching(),

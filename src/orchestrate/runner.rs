@@ -253,6 +253,17 @@ pub struct Job {
     pub(crate) reuse: Option<RunManifest>,
 }
 
+/// What every job of one teacher shares: its knowledge, its Q-table read
+/// through χ (for mapped methods) and its reference. Prepared once per
+/// (teacher, target world), so the many plans of a search share one copy
+/// ([`plan_prepared`]).
+#[derive(Clone, Default)]
+pub struct PreparedTeacher {
+    knowledge: Option<Arc<TeacherKnowledge>>,
+    mapped: Option<Arc<MappedTeacher>>,
+    teacher_ref: Option<TeacherRef>,
+}
+
 /// Plans every (method, seed) of one environment: checks the teacher fits,
 /// and looks at what is on disk. Errors (a finished run with another
 /// configuration, without `force`) happen here, before anything runs.
@@ -264,6 +275,18 @@ pub fn plan(
     seeds: &[u64],
     force: bool,
 ) -> Result<Vec<Job>> {
+    let prepared = prepare_teacher(cfg, teacher, methods)?;
+    plan_prepared(cfg, layout, &prepared, methods, seeds, force)
+}
+
+/// Checks that `teacher` fits `cfg`'s source, target and automaton, and
+/// prepares what `methods` need of it (the mapped Q-table only if one of
+/// them reads it).
+pub fn prepare_teacher(
+    cfg: &EnvConfig,
+    teacher: Option<&ObtainedTeacher>,
+    methods: &[Method],
+) -> Result<PreparedTeacher> {
     let env = cfg.name().to_string();
     let spec = cfg.build(Variant::Target)?.spec().clone();
     let mapped = match teacher {
@@ -318,7 +341,31 @@ pub fn plan(
         }
         None => None,
     };
-    let teacher_ref = teacher.map(TeacherRef::of);
+    Ok(PreparedTeacher {
+        knowledge,
+        mapped,
+        teacher_ref: teacher.map(TeacherRef::of),
+    })
+}
+
+/// [`plan`] with the teacher's parts already prepared (by
+/// [`prepare_teacher`] for a superset of `methods` on the same source and
+/// target worlds).
+pub fn plan_prepared(
+    cfg: &Arc<EnvConfig>,
+    layout: &Layout,
+    prepared: &PreparedTeacher,
+    methods: &[Method],
+    seeds: &[u64],
+    force: bool,
+) -> Result<Vec<Job>> {
+    let env = cfg.name().to_string();
+    let spec = cfg.build(Variant::Target)?.spec().clone();
+    let PreparedTeacher {
+        knowledge,
+        mapped,
+        teacher_ref,
+    } = prepared;
     let mut jobs = Vec::new();
     for &method in methods {
         if method.needs_teacher() && knowledge.is_none() {

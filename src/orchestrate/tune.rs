@@ -365,20 +365,29 @@ pub fn tune(
         } else {
             None
         };
-        slots.push((instance, slot_cfg, teacher));
+        // One prepared copy of the teacher (its mapped Q-table can be
+        // megabytes) for all of the slot's candidates.
+        let methods: Vec<Method> = candidates.iter().map(|c| c.method).collect();
+        let prepared = runner::prepare_teacher(&slot_cfg, teacher.as_ref(), &methods)?;
+        slots.push((instance, slot_cfg, prepared));
     }
     let mut jobs = Vec::new();
     for c in &candidates {
-        for (instance, slot_cfg, teacher) in &slots {
+        for (instance, slot_cfg, prepared) in &slots {
             let mut trial_cfg = slot_cfg.clone();
             if let (Some(o), Some(table)) = (c.table, c.method.info().table) {
                 trial_cfg.file.transfer.set_table(table, o);
             }
             let tree = instance_tree(layout, cfg.name(), c, *instance);
-            jobs.extend(runner::plan(
+            let none = runner::PreparedTeacher::default();
+            jobs.extend(runner::plan_prepared(
                 &Arc::new(trial_cfg),
                 &tree,
-                teacher.as_ref().filter(|_| c.method.needs_teacher()),
+                if c.method.needs_teacher() {
+                    prepared
+                } else {
+                    &none
+                },
                 &[c.method],
                 &seeds,
                 req.force,

@@ -14,7 +14,17 @@
 //!    0 keeps a perfect maze; the hand-made target (20×20, nine loops) has
 //!    about 0.15, the source (11×11, two loops) about 0.12.
 //! 3. **Items.** Start, key, chest, shield and dragon on five distinct
-//!    corridor cells, uniformly.
+//!    corridor cells, uniformly; with `dragon_farthest` (the default) the
+//!    dragon then takes whichever of the four item cells is farthest from
+//!    the start by corridor distance (the first of equals, in the order key,
+//!    chest, shield, dragon) and the item drawn there takes the dragon's, as
+//!    in both hand-made maps. A dragon nearer than the items is a trap of
+//!    the reward structure, not a harder maze: meeting it unarmed ends the
+//!    episode early, which costs less than the step penalty of a timed-out
+//!    episode, so a learner without transfer learns to die. Measured with
+//!    uniform placement (`dragon_farthest = false`): `no_transfer` on target
+//!    instances 500–505, one seed, 1000 episodes, succeeded in 1 of the last
+//!    600 episodes, every other one ending in `dead` after 6–40 steps.
 //!
 //! A candidate is kept when it is solvable within the variant's `max_steps`
 //! ([`crate::env::generate::grid`]: the shortest episode that takes key,
@@ -26,6 +36,7 @@
 //! | `seed` | 0 | generator seed (with the variant and the id, the instance's ChaCha8 stream) |
 //! | `max_tries` | 1000 | candidates drawn before the instance is refused as impossible (exit 2) |
 //! | `loops` | `[0.05, 0.2]` | fraction of the remaining inner walls knocked down, `[lo, hi]` in `[0, 1]` |
+//! | `dragon_farthest` | `true` | the dragon guards the item cell farthest from the start (`false`: uniform placement) |
 //!
 //! Every key may be set per variant in `[generator.source]` / `[generator.target]`.
 
@@ -50,6 +61,12 @@ pub struct GeneratorFile {
     pub max_tries: u64,
     #[serde(default = "default_loops")]
     pub loops: Span,
+    #[serde(default = "default_dragon_farthest")]
+    pub dragon_farthest: bool,
+}
+
+fn default_dragon_farthest() -> bool {
+    true
 }
 
 fn default_loops() -> Span {
@@ -89,6 +106,22 @@ pub fn draw(
     }
     let mut floor = c.cells_with(FLOOR);
     let (picked, _) = floor.partial_shuffle(rng, 1 + LEGEND.len());
+    let mut picked = picked.to_vec();
+    if g.dragon_farthest {
+        let d = c.distances_from(picked[0], |ch| ch != WALL);
+        let far = |&(x, y): &(usize, usize)| d[y * c.width + x].unwrap_or(u32::MAX);
+        let dragon = 1 + LEGEND
+            .iter()
+            .position(|t| t.name == "dragon")
+            .expect("a dragon");
+        let mut best = 1;
+        for i in 2..picked.len() {
+            if far(&picked[i]) > far(&picked[best]) {
+                best = i;
+            }
+        }
+        picked.swap(best, dragon);
+    }
     let letters = std::iter::once(START).chain(LEGEND.iter().map(|d| d.ch));
     for (&(x, y), ch) in picked.iter().zip(letters) {
         c.set(x, y, ch);
@@ -213,6 +246,34 @@ mod tests {
         let mut d = c.clone();
         open_loops(&mut rng, &mut d, 1.0);
         assert!(d.cells_with(FLOOR).len() > floor);
+    }
+
+    /// With the default, the dragon is never nearer the start (by corridor
+    /// distance) than the key, the chest or the shield; uniform placement
+    /// (`dragon_farthest = false`) puts it nearer in most draws.
+    #[test]
+    fn the_dragon_guards_the_farthest_item_cell() {
+        let nearer = |g: &GeneratorFile| {
+            (0..40)
+                .filter(|&id| {
+                    let mut rng = instance_rng(0, Variant::Target, id);
+                    let text = draw(&mut rng, g, 20, 20, "t");
+                    let rows: Vec<&str> = text.lines().filter(|l| !l.starts_with(';')).collect();
+                    let mut c = Canvas::new(20, 20, WALL);
+                    for (r, line) in rows.iter().enumerate() {
+                        for (x, ch) in line.chars().enumerate() {
+                            c.set(x, 19 - r, ch);
+                        }
+                    }
+                    let at = |ch| c.cells_with(ch)[0];
+                    let d = c.distances_from(at('S'), |ch| ch != WALL);
+                    let dist = |ch| d[at(ch).1 * 20 + at(ch).0].unwrap();
+                    ['K', 'C', 'P'].iter().any(|&i| dist(i) > dist('D'))
+                })
+                .count()
+        };
+        assert_eq!(nearer(&settings_of("")), 0);
+        assert!(nearer(&settings_of("dragon_farthest = false")) > 20);
     }
 
     #[test]

@@ -54,6 +54,35 @@ impl Canvas {
         x > 0 && y > 0 && x < self.width as i64 - 1 && y < self.height as i64 - 1
     }
 
+    /// Breadth-first distances (4-neighbour moves) from `from` over the
+    /// cells whose character `passable` accepts; `None` where unreachable.
+    pub fn distances_from(
+        &self,
+        from: (usize, usize),
+        passable: impl Fn(char) -> bool,
+    ) -> Vec<Option<u32>> {
+        let mut d = vec![None; self.cells.len()];
+        let mut queue = std::collections::VecDeque::new();
+        d[from.1 * self.width + from.0] = Some(0);
+        queue.push_back(from);
+        while let Some((x, y)) = queue.pop_front() {
+            let here = d[y * self.width + x].expect("queued cells have a distance");
+            for (dx, dy) in [(1i64, 0i64), (-1, 0), (0, 1), (0, -1)] {
+                let (nx, ny) = (x as i64 + dx, y as i64 + dy);
+                if nx < 0 || ny < 0 || nx >= self.width as i64 || ny >= self.height as i64 {
+                    continue;
+                }
+                let (nx, ny) = (nx as usize, ny as usize);
+                let i = ny * self.width + nx;
+                if d[i].is_none() && passable(self.cells[i]) {
+                    d[i] = Some(here + 1);
+                    queue.push_back((nx, ny));
+                }
+            }
+        }
+        d
+    }
+
     /// The cells holding `ch`, in reading order of the bottom-up grid
     /// (`y` then `x`, increasing).
     pub fn cells_with(&self, ch: char) -> Vec<(usize, usize)> {
