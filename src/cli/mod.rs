@@ -1,6 +1,7 @@
 //! The `cadent` command line (clap derive). Options are converted into the
 //! library's validated types here; CLI types stay out of the core.
 
+mod benchmark;
 mod dfa;
 mod envs;
 mod experiment;
@@ -59,6 +60,10 @@ pub enum Command {
     /// Misleading-teacher study: every method's transfer gain with the
     /// file's teacher and with one whose source was changed by --source-set.
     Misleading(sweep::MisleadingArgs),
+    /// Every method on held-out generated instances (a split's first N):
+    /// per-instance gains, IQM, probability of improvement and the
+    /// negative-transfer rate.
+    Benchmark(benchmark::BenchmarkArgs),
 }
 
 /// Parses the process's command line and runs it.
@@ -127,6 +132,7 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Tune(a) => tune::run(a),
         Command::Sweep(a) => sweep::run(a),
         Command::Misleading(a) => sweep::misleading(a),
+        Command::Benchmark(a) => benchmark::run(a),
         Command::Experiment(a) => experiment::experiment(a),
         Command::Ablation(a) => experiment::ablation(a),
         Command::Plot(a) => experiment::plot(a),

@@ -193,7 +193,7 @@ fn items(root: &Path) -> Result<Vec<(PathBuf, Item)>> {
                         json: p.clone(),
                         q: p.with_file_name("teacher-q.bin"),
                     }
-                } else if is_plan(&rel) {
+                } else if is_plan(&rel) || is_teacher_record(&rel) {
                     Item::File(p.clone())
                 } else {
                     continue;
@@ -222,6 +222,20 @@ fn list(dir: &Path) -> Result<Vec<PathBuf>> {
     }
     names.sort();
     Ok(names)
+}
+
+/// A study's record of its teachers acting alone on their targets
+/// (`<env>/sweep/teacher-on-target-<name>.json`, or `<env>/misleading/…`):
+/// every part writes the same one, and the study's report reads it.
+fn is_teacher_record(rel: &Path) -> bool {
+    let parent = rel
+        .parent()
+        .and_then(|p| p.file_name())
+        .and_then(|n| n.to_str());
+    let name = rel.file_name().and_then(|n| n.to_str()).unwrap_or("");
+    matches!(parent, Some("sweep") | Some("misleading"))
+        && name.starts_with("teacher-on-target-")
+        && name.ends_with(".json")
 }
 
 /// A search's, sweep's or study's plan file (`<env>/tune/plan.json`,

@@ -3,11 +3,13 @@
 //! key ([`sweep`]) and the studies over several keys, either side of the
 //! transfer, sampled contexts and the misleading teacher ([`study`],
 //! figures in [`study_figures`], the teacher acting alone on the target in
-//! [`teacher_on_target`]), the
+//! [`teacher_on_target`]), the evaluation on held-out instances
+//! ([`benchmark`]), the
 //! equal-budget hyperparameter search ([`tune`]), and writing the report of a
 //! results directory ([`report`]: summaries, figures, `summary.md`).
 
 pub mod batch;
+pub mod benchmark;
 pub mod merge;
 pub mod part;
 pub mod report;

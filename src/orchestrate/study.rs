@@ -60,6 +60,10 @@ pub enum StudyKind {
     Zip,
     Sample,
     Misleading,
+    /// Held-out instances (`cadent benchmark`, [`super::benchmark`]): one
+    /// cell per target instance of a split, each with the source instance
+    /// the file's pairing rule gives it.
+    Instances,
 }
 
 /// One cell: its name (also its directory) and its overrides.
@@ -115,6 +119,7 @@ pub fn study_name(kind: StudyKind, keys: &[String]) -> String {
         StudyKind::Zip => format!("zip-{joined}"),
         StudyKind::Sample => format!("sample-{joined}"),
         StudyKind::Misleading => "misleading".into(),
+        StudyKind::Instances => "benchmark".into(),
     }
 }
 
@@ -124,6 +129,13 @@ impl StudyPlan {
         match self.kind {
             StudyKind::Misleading if cell.overrides.is_empty() => layout.clone(),
             StudyKind::Misleading => Layout::new(layout.env_dir(&self.env).join("misleading")),
+            StudyKind::Instances => Layout::new(
+                layout
+                    .env_dir(&self.env)
+                    .join("sweep")
+                    .join(&self.name)
+                    .join(&cell.label),
+            ),
             _ => Layout::new(layout.env_dir(&self.env).join("sweep").join(&cell.label)),
         }
     }
@@ -191,7 +203,8 @@ pub fn plan_study(
         methods.push(reference);
     }
     methods.sort();
-    for k in keys {
+    // The instance study's key is the instance id, not a number of the file.
+    for k in keys.iter().filter(|_| kind != StudyKind::Instances) {
         if !(k.starts_with("source.") || k.starts_with("target.")) {
             return Err(Error::Input(format!(
                 "--param `{k}`: a domain-shift study varies the teacher's world (`source.…`) or the student's (`target.…`), e.g. target.physics.gravity"
@@ -458,7 +471,7 @@ pub struct StudyReport {
 }
 
 /// The paired gain of `m` over the reference with a bootstrap interval.
-fn gain(per_seed: Vec<f64>, tag: &str, cfg: &StatsConfig) -> Gain {
+pub(crate) fn gain(per_seed: Vec<f64>, tag: &str, cfg: &StatsConfig) -> Gain {
     let n = per_seed.len();
     let ms = MeanSe::of(&per_seed);
     let mut rng = ChaCha8Rng::seed_from_u64(cfg.bootstrap_seed ^ fnv1a(tag));

@@ -89,6 +89,8 @@ pub fn figures(r: &StudyReport) -> Vec<(String, StudyFigure)> {
     let p = &r.plan;
     match (p.kind, p.keys.len()) {
         (StudyKind::Misleading, _) => vec![("misleading".into(), misleading(r))],
+        // Drawn by the benchmark's own figures (gains per instance, sorted).
+        (StudyKind::Instances, _) => vec![],
         (StudyKind::Sample, _) => vec![(format!("sweep-{}", p.name), sampled(r))],
         (StudyKind::Zip, _) | (StudyKind::Grid, 1) => {
             vec![(format!("sweep-{}", p.name), lines(r))]
@@ -394,6 +396,10 @@ pub fn write_outputs(r: &StudyReport, layout: &Layout) -> Result<Vec<PathBuf>> {
         chart::write_png(&fig, &png)?;
         files.push(svg);
         files.push(png);
+    }
+    if r.plan.kind == StudyKind::Instances {
+        let b = crate::orchestrate::benchmark::report(r, layout)?;
+        files.extend(crate::orchestrate::benchmark::write_outputs(&b, layout)?);
     }
     Ok(files)
 }
