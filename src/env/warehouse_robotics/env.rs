@@ -1,15 +1,14 @@
 //! [`WarehouseRobotics`]: the [`Env`] implementation (see the module
 //! documentation of [`super`] for the specification).
 
-use super::config::{obs_dims, Params, N_OBS};
+use super::config::{obs_dims, Params};
+use super::episode::{Episode, Layout};
 use super::map::Station;
-use super::world::{cell_centre, World};
+use super::world::World;
 use crate::env::context::Ending;
 use crate::env::variants::BuildEnv;
-use crate::env::{check_continuous, Env, EnvSpec, Labels, Obs, Scene, Step};
+use crate::env::{check_continuous, Env, EnvSpec, Obs, Scene, Step};
 use crate::error::EnvError;
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 use rapier2d::prelude::{PhysicsPipeline, Vector};
 
 /// Action names, in action-id order.
@@ -28,13 +27,6 @@ pub const STAGE_DONE: u8 = 5;
 pub const DIRECTIONS: [(f32, f32); 5] =
     [(0.0, 1.0), (1.0, 0.0), (0.0, -1.0), (-1.0, 0.0), (0.0, 0.0)];
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Status {
-    NotReset,
-    Running,
-    Over,
-}
-
 /// The warehouse robot environment of one variant.
 pub struct WarehouseRobotics {
     params: Params,
@@ -45,16 +37,9 @@ pub struct WarehouseRobotics {
     world: World,
     /// rapier's workspace, reused across steps and episodes.
     pipeline: PhysicsPipeline,
-    /// Station centres, m, by `Station as usize`.
-    station_pos: [(f64, f64); 5],
-    /// Centre of the start cell, m.
-    start_pos: (f64, f64),
-    status: Status,
-    steps: usize,
-    battery: f64,
-    stage: u8,
-    /// Distance travelled in the last control step, m.
-    last_path: f64,
+    layout: Layout,
+    /// Everything of the episode besides the robot's body.
+    episode: Episode,
 }
 
 impl WarehouseRobotics {
@@ -62,21 +47,13 @@ impl WarehouseRobotics {
     pub fn new(params: Params) -> Self {
         let template = World::build(&params.map, params.cell_size, &params.physics);
         let spec = make_spec(&params);
-        let cell = params.cell_size;
-        let station_pos = Station::ALL.map(|s| cell_centre(params.map.station(s), cell));
-        let start_pos = cell_centre(params.map.start, cell);
         WarehouseRobotics {
             world: template.clone(),
             template,
             spec,
             pipeline: PhysicsPipeline::new(),
-            station_pos,
-            start_pos,
-            status: Status::NotReset,
-            steps: 0,
-            battery: params.battery.initial,
-            stage: 0,
-            last_path: 0.0,
+            layout: Layout::new(&params),
+            episode: Episode::before_reset(&params),
             params,
         }
     }
@@ -99,17 +76,17 @@ impl WarehouseRobotics {
 
     /// Workflow stage `0..=5` (see [`STAGE_DONE`]).
     pub fn stage(&self) -> u8 {
-        self.stage
+        self.episode.stage
     }
 
     /// Battery charge in `[0, 1]`.
     pub fn battery(&self) -> f64 {
-        self.battery
+        self.episode.battery
     }
 
     /// Distance the robot travelled during the last control step, m.
     pub fn last_path(&self) -> f64 {
-        self.last_path
+        self.episode.last_path
     }
 
     /// Rebuilds the template (and the pipeline) from the parameters, then
@@ -133,83 +110,6 @@ impl WarehouseRobotics {
         let p = &self.params;
         World::build_at(&p.map, p.cell_size, &p.physics, (x, y))
     }
-
-    /// The map cell containing `(x, y)`, clamped to the map.
-    fn cell_of(&self, x: f64, y: f64) -> (usize, usize) {
-        let m = &self.params.map;
-        let c = self.params.cell_size;
-        let i = ((x / c).floor().max(0.0) as usize).min(m.width - 1);
-        let j = ((y / c).floor().max(0.0) as usize).min(m.height - 1);
-        (i, j)
-    }
-
-    /// Clearance between the robot's rim and the nearest wall or shelf, m,
-    /// clamped to `[0, cell_size − radius]`. Exact: obstacles are whole cells,
-    /// and any cell outside the 3×3 neighbourhood is at least one cell away.
-    fn clearance(&self, x: f64, y: f64) -> f64 {
-        let m = &self.params.map;
-        let c = self.params.cell_size;
-        let r = self.params.physics.robot_radius;
-        let (i, j) = self.cell_of(x, y);
-        let mut best = c;
-        for b in j.saturating_sub(1)..=(j + 1).min(m.height - 1) {
-            for a in i.saturating_sub(1)..=(i + 1).min(m.width - 1) {
-                if m.is_blocked(a, b) {
-                    let x0 = a as f64 * c;
-                    let y0 = b as f64 * c;
-                    let dx = (x0 - x).max(x - (x0 + c)).max(0.0);
-                    let dy = (y0 - y).max(y - (y0 + c)).max(0.0);
-                    best = best.min(dx.hypot(dy));
-                }
-            }
-        }
-        (best - r).clamp(0.0, c - r)
-    }
-
-    /// The observation of the current state (see the table in [`super`]).
-    fn observe(&self) -> Result<Obs, EnvError> {
-        let body = self.world.robot();
-        if !body.is_enabled() {
-            return Err(EnvError::NonFinite {
-                what: "robot state (rapier quarantined the body)".into(),
-                value: f64::NAN,
-            });
-        }
-        let p = body.translation();
-        let v = body.linvel();
-        let (x, y, vx, vy) = (p.x as f64, p.y as f64, v.x as f64, v.y as f64);
-        for (what, value) in [
-            ("robot x", x),
-            ("robot y", y),
-            ("robot vx", vx),
-            ("robot vy", vy),
-        ] {
-            if !value.is_finite() {
-                return Err(EnvError::NonFinite {
-                    what: what.into(),
-                    value,
-                });
-            }
-        }
-        let s = self.stage;
-        let next = Station::ALL[(s as usize).min(4)];
-        let dist = |t: (f64, f64)| (t.0 - x).hypot(t.1 - y);
-        let values: [f64; N_OBS] = [
-            x,
-            y,
-            vx,
-            vy,
-            self.battery,
-            f64::from(u8::from(s == 1 || s == 2)),
-            f64::from(u8::from(s >= 2)),
-            f64::from(u8::from(s >= 3)),
-            f64::from(u8::from(s == 4)),
-            dist(self.station_pos[next as usize]),
-            dist(self.station_pos[Station::Charger as usize]),
-            self.clearance(x, y),
-        ];
-        Ok(Obs::from_slice(&values))
-    }
 }
 
 impl Env for WarehouseRobotics {
@@ -219,22 +119,13 @@ impl Env for WarehouseRobotics {
 
     fn reset(&mut self, seed: u64) -> Obs {
         self.world.clone_from(&self.template);
-        let j = self.params.start_jitter;
-        let (mut x, mut y) = self.start_pos;
-        if j > 0.0 {
-            let mut rng = ChaCha8Rng::seed_from_u64(seed);
-            x += j * (2.0 * rng.random::<f64>() - 1.0);
-            y += j * (2.0 * rng.random::<f64>() - 1.0);
-        }
+        let (x, y) = self.layout.start(&self.params, seed);
         self.world
             .robot_mut()
-            .set_translation(Vector::new(x as f32, y as f32), true);
-        self.status = Status::Running;
-        self.steps = 0;
-        self.battery = self.params.battery.initial;
-        self.stage = 0;
-        self.last_path = 0.0;
-        self.observe()
+            .set_translation(Vector::new(x, y), true);
+        self.episode = Episode::start(&self.params);
+        self.episode
+            .observe(&self.params, &self.layout, self.world.robot())
             .expect("a freshly reset world is finite (validated configuration)")
     }
 
@@ -296,11 +187,12 @@ impl Env for WarehouseRobotics {
         let mut markers: Vec<(f64, f64, String)> = Station::ALL
             .iter()
             .map(|&s| {
-                let (x, y) = self.station_pos[s as usize];
+                let (x, y) = self.layout.station_pos[s as usize];
                 (x, y, LABELS[s as usize].to_string())
             })
             .collect();
-        markers.push((self.start_pos.0, self.start_pos.1, "start".to_string()));
+        let start = self.layout.start_pos;
+        markers.push((start.0, start.1, "start".to_string()));
         Scene {
             bounds: (0.0, 0.0, m.width as f64 * c, m.height as f64 * c),
             boxes,
@@ -314,95 +206,20 @@ impl Env for WarehouseRobotics {
 impl WarehouseRobotics {
     /// The error for a step outside a running episode.
     fn check_running(&self) -> Result<(), EnvError> {
-        match self.status {
-            Status::NotReset => Err(EnvError::NotReset),
-            Status::Over => Err(EnvError::EpisodeOver),
-            Status::Running => Ok(()),
-        }
+        self.episode.check_running()
     }
 
     /// One control step pushing `(dx, dy) · push_force` during the first
     /// `push_steps` physics steps (no force at all when both are zero).
-    fn advance(&mut self, (dx, dy): (f32, f32)) -> Result<Step, EnvError> {
-        let p = &self.params.physics;
-        let force = {
-            let f = p.push_force as f32;
-            Vector::new(dx * f, dy * f)
-        };
-        let push = dx != 0.0 || dy != 0.0;
-        {
-            let body = self.world.robot_mut();
-            body.reset_forces(false);
-            if push {
-                body.add_force(force, true);
-            }
-        }
-        let mut prev = self.world.robot().translation();
-        let mut path = 0.0f64;
-        for k in 0..p.substeps {
-            if push && k == p.push_steps {
-                self.world.robot_mut().reset_forces(false);
-            }
+    fn advance(&mut self, dir: (f32, f32)) -> Result<Step, EnvError> {
+        let p = &self.params;
+        let mut cs = self.episode.begin(p, dir, self.world.robot_mut());
+        for k in 0..p.physics.substeps {
+            cs.before_physics_step(p, k, self.world.robot_mut());
             self.world.physics.step(&mut self.pipeline);
-            let now = self.world.robot().translation();
-            path += ((now.x - prev.x) as f64).hypot((now.y - prev.y) as f64);
-            prev = now;
+            cs.after_physics_step(self.world.robot().translation());
         }
-        if !path.is_finite() {
-            self.status = Status::Over;
-            return Err(EnvError::NonFinite {
-                what: "distance travelled".into(),
-                value: path,
-            });
-        }
-        self.last_path = path;
-        self.steps += 1;
-
-        let rw = self.params.rewards;
-        let bat = self.params.battery;
-        let mut reward = rw.step;
-        let mut labels = Labels::new();
-        self.battery = (self.battery - bat.drain_per_step - bat.drain_per_metre * path).max(0.0);
-
-        let pos = self.world.robot().translation();
-        let (i, j) = self.cell_of(pos.x as f64, pos.y as f64);
-        if let Some(st) = self.params.map.station_at(i, j) {
-            labels.push(st as usize);
-            if st as u8 == self.stage {
-                self.stage += 1;
-                reward += if self.stage == STAGE_DONE {
-                    rw.completion
-                } else {
-                    rw.subgoal
-                };
-            }
-            if st == Station::Charger {
-                self.battery = (self.battery + bat.charge_per_step).min(1.0);
-            }
-        }
-        let mut terminated = self.stage == STAGE_DONE;
-        if !terminated && self.battery <= 0.0 {
-            terminated = true;
-            reward += rw.failure;
-        }
-        let truncated = !terminated && self.steps >= self.params.max_steps;
-        let obs = match self.observe() {
-            Ok(o) => o,
-            Err(e) => {
-                self.status = Status::Over;
-                return Err(e);
-            }
-        };
-        if terminated || truncated {
-            self.status = Status::Over;
-        }
-        Ok(Step {
-            obs,
-            reward,
-            terminated,
-            truncated,
-            labels,
-        })
+        self.episode.end(p, &self.layout, self.world.robot(), cs)
     }
 }
 

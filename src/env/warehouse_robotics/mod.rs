@@ -197,6 +197,7 @@
 
 pub mod config;
 pub mod env;
+pub(crate) mod episode;
 pub mod generator;
 pub mod map;
 pub mod world;
