@@ -2,38 +2,40 @@
 //! shared world: the [`Lockstep`] interface, the slot bookkeeping ([`Slots`]),
 //! and [`build`], which gives an environment's lockstep version when it has
 //! one (Mountain Car Collection's
-//! [`crate::env::mountain_car_collection::lockstep::Rovers`]).
+//! [`crate::env::mountain_car_collection::lockstep::Rovers`], Warehouse
+//! Robotics'
+//! [`crate::env::warehouse_robotics::lockstep::Robots`]).
 //!
 //! A rapier pipeline step has a fixed cost that one body per world pays
 //! alone; a world holding one body per run (each filtered from the others'
 //! bodies by collision groups) pays it once for all of them. Every run
 //! still owns its episode state, its generators and its results: a slot's
 //! trajectory is the bits the same episode gives in a world of its own
-//! ([`crate::env::mountain_car_collection::MountainCarCollection`], the
-//! reference path), whatever the other slots do. `docs/PHYSICS.md`
-//! (section 7) gives the facts about rapier this rests on:
+//! (the single-body environment, the reference path), whatever the other
+//! slots do. `docs/PHYSICS.md` (section 7) gives the facts about rapier
+//! this rests on:
 //!
-//! - **A reset clears the body's contacts first.** An episode's first step
-//!   needs the body without contact pairs, as in the primed template a
-//!   single-body world clones. A slot whose episode ends moves its body far
-//!   from everything ("parking", [`Slots::park`]): the next physics step's
-//!   broad phase drops the body's pairs (and their solver colours); the
-//!   parked body is then removed, and the slot's next episode
-//!   starts with a freshly built body at its start (the slot waits one
-//!   control step).
+//! - **A reset gives the body what the template gives.** An episode's
+//!   first step needs the body as the primed template a single-body world
+//!   clones holds it: without contact pairs, and (the warehouse) with the
+//!   broad-phase leaf and pairs the template's collision pass made. A slot
+//!   whose episode ends moves its body far from everything ("parking",
+//!   [`Slots::park`]): the next physics step's broad phase drops the body's
+//!   pairs (and their solver colours); the parked body is then removed, and
+//!   the slot's next episode starts with a freshly built body (the slot
+//!   waits one control step).
 //! - **Each body keeps its pair orientation.** A pair's colliders are
 //!   ordered by arena index, and the order decides which shape is first in
-//!   every contact computation; the slots' rovers take indices above the
-//!   ground's, as the rover alone does.
-//! - **Where rapier orders one body's constraints by something global, the
-//!   slot falls back to its own world.** A pair's first touching manifold
-//!   is solved in the pair's colour; its further manifolds go to rapier's
-//!   overflow colour, shared by every body, whose order comes from the
-//!   whole world's history. A body with two or more of them is detected
-//!   after every physics step ([`Fallback`]); the slot's episode is then
-//!   replayed in a world of its own from its start (the recorded actions)
-//!   and finished there, so a slot never delivers a step its own world
-//!   would not give.
+//!   every contact computation; the slots' bodies take indices on the same
+//!   side of the static colliders' as the body alone does.
+//! - **Where rapier orders one body's work by something global, the slot
+//!   falls back to its own world.** Such a state is detected after every
+//!   physics step ([`Fallback`]: manifolds in rapier's overflow colour,
+//!   whose order comes from the whole world's history; for the warehouse
+//!   also pairs that begin touching together, and sweeps that may meet two
+//!   walls); the slot's episode is then replayed in a world of its own from
+//!   its start (the recorded actions) and finished there, so a slot never
+//!   delivers a step its own world would not give.
 
 use crate::env::{Env, EnvSpec, IndexedStep};
 use crate::error::EnvError;
@@ -82,6 +84,20 @@ pub enum Fallback {
     /// solve order comes from the order of every body's overflow
     /// manifolds.
     OverflowManifolds,
+    /// Two or more of the body's contact pairs began touching in one physics
+    /// step: rapier gives them solver colours in the order of their
+    /// contact-graph edges, which the other bodies' pairs reorder (a
+    /// robot entering a corner).
+    NewContacts,
+    /// Continuous collision detection swept the body with two or more
+    /// static colliders in reach: the time of impact it keeps depends on the
+    /// order in which the broad phase's tree, shared by every body, lists
+    /// them.
+    CcdOrder,
+    /// The slot's episode got no action for a control step of the shared
+    /// world, whose physics moved its body on regardless (a world of its
+    /// own moves only when stepped).
+    Skipped,
     /// The step failed (a non-finite state): the body's own world gives the
     /// error exactly as it would have happened there.
     Error,
@@ -91,6 +107,9 @@ pub enum Fallback {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct FallbackCounts {
     pub overflow_manifolds: u64,
+    pub new_contacts: u64,
+    pub ccd_order: u64,
+    pub skipped: u64,
     pub errors: u64,
     /// Control steps computed in slots' own worlds (replayed or continued).
     pub own_world_steps: u64,
@@ -103,13 +122,16 @@ impl FallbackCounts {
     pub fn add(&mut self, why: Fallback) {
         match why {
             Fallback::OverflowManifolds => self.overflow_manifolds += 1,
+            Fallback::NewContacts => self.new_contacts += 1,
+            Fallback::CcdOrder => self.ccd_order += 1,
+            Fallback::Skipped => self.skipped += 1,
             Fallback::Error => self.errors += 1,
         }
     }
 
     /// All fallbacks.
     pub fn total(&self) -> u64 {
-        self.overflow_manifolds + self.errors
+        self.overflow_manifolds + self.new_contacts + self.ccd_order + self.skipped + self.errors
     }
 }
 
@@ -118,6 +140,13 @@ impl FallbackCounts {
 pub enum Body<H> {
     /// No body: a fresh one is built at the next reset.
     None,
+    /// A fresh body waiting where its single-body environment's template
+    /// world holds it, before the collision-detection pass that template
+    /// went through (the warehouse; see its `lockstep` module).
+    Waiting(H),
+    /// A fresh body where the template holds it, after that pass: the next
+    /// reset moves it to its episode's start.
+    Ready(H),
     /// In an episode (or just after one), with contact pairs possibly.
     Live(H),
     /// Moved far from everything: the next physics step drops its pairs,
@@ -176,10 +205,20 @@ impl<H: Copy> Slots<H> {
         self.body.is_empty()
     }
 
-    /// Marks slot `k`'s live body as parking (the caller moved it away).
+    /// Marks slot `k`'s body as parking (the caller moved it away).
     pub fn park(&mut self, k: usize) {
-        if let Body::Live(h) = self.body[k] {
+        if let Body::Live(h) | Body::Waiting(h) | Body::Ready(h) = self.body[k] {
             self.body[k] = Body::Parking(h);
+        }
+    }
+
+    /// After a physics step: the waiting bodies went through its
+    /// collision-detection pass.
+    pub fn stepped(&mut self) {
+        for b in &mut self.body {
+            if let Body::Waiting(h) = *b {
+                *b = Body::Ready(h);
+            }
         }
     }
 
@@ -257,9 +296,16 @@ impl<H: Copy> Slots<H> {
 /// one (the rapier worlds); `None` otherwise.
 pub fn build(env: &mut dyn Env, slots: usize) -> Option<Box<dyn Lockstep>> {
     use crate::env::mountain_car_collection::{self, MountainCarCollection};
+    use crate::env::warehouse_robotics::{self, WarehouseRobotics};
     let any = env.as_any_mut()?;
     if let Some(e) = any.downcast_mut::<MountainCarCollection>() {
         return Some(Box::new(mountain_car_collection::lockstep::Rovers::new(
+            e.params().clone(),
+            slots,
+        )));
+    }
+    if let Some(e) = any.downcast_mut::<WarehouseRobotics>() {
+        return Some(Box::new(warehouse_robotics::lockstep::Robots::new(
             e.params().clone(),
             slots,
         )));

@@ -178,6 +178,7 @@ impl Lockstep for Rovers {
                 return Ok(None);
             }
             Body::None => {}
+            Body::Waiting(_) | Body::Ready(_) => unreachable!("rovers start from a fresh body"),
         }
         let p = &self.params;
         let (x, y) = start_position(p, &self.terrain, start_x(p, seed));

@@ -199,6 +199,7 @@ pub mod config;
 pub mod env;
 pub(crate) mod episode;
 pub mod generator;
+pub mod lockstep;
 pub mod map;
 pub mod world;
 
