@@ -78,9 +78,10 @@ pub struct RunOpts {
     /// the parts' directories with `cadent merge`.
     #[arg(long, value_name = "I/N", value_parser = shard)]
     pub shard: Option<Shard>,
-    /// Runs of one physics environment stepped in lockstep through one
-    /// shared world (default: the runner's choice; 1: a world per run).
-    /// Every run's results are the same whatever N.
+    /// Runs of one physics environment configuration (Mountain Car
+    /// Collection, Warehouse Robotics) stepped in lockstep through one
+    /// shared world (default: the runner's choice, 16; 1: a world per run;
+    /// at most 124). Every run's results are the same whatever N.
     #[arg(long, value_name = "N", value_parser = positive::<usize>)]
     pub batch: Option<usize>,
 }

@@ -7,7 +7,9 @@
 //! every run's CSV is the bytes a world of its own gives (the tests compare
 //! both), so batching is only a question of speed. Finished runs that are
 //! reused, traced runs and the environments without a lockstep version
-//! (the grid worlds, whose step is not a physics step) run alone.
+//! (the grid worlds, whose step is not a physics step) run alone. The
+//! physics worlds with one are Mountain Car Collection and Warehouse
+//! Robotics.
 
 use crate::env::{lockstep, Variant};
 use crate::error::{Error, Result};
@@ -22,10 +24,15 @@ use std::collections::BTreeMap;
 /// fewer units to spread over the threads.
 pub const BATCH_RUNS: usize = 16;
 
+/// The largest batch, whatever the request: a shared warehouse world holds
+/// at most [`crate::env::warehouse_robotics::lockstep::MAX_SLOTS`] robots
+/// (rapier reorders a solver colour of more constraints).
+pub const MAX_BATCH_RUNS: usize = crate::env::warehouse_robotics::lockstep::MAX_SLOTS;
+
 /// The units of work of `jobs`: each a list of indices into `jobs`, a run
 /// alone or a batch (in plan order).
 pub fn units(jobs: &[&Job], req: &RunRequest) -> Vec<Vec<usize>> {
-    let size = req.batch.unwrap_or(BATCH_RUNS).max(1);
+    let size = req.batch.unwrap_or(BATCH_RUNS).clamp(1, MAX_BATCH_RUNS);
     let mut units = Vec::new();
     let mut groups: BTreeMap<String, Vec<usize>> = BTreeMap::new();
     let mut capable: BTreeMap<String, bool> = BTreeMap::new();
