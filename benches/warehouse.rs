@@ -6,12 +6,25 @@
 //! run; plus resets (template clone vs. rebuilding the world) with the
 //! default variants.
 //!
+//! - `warehouse/env_step_batched/{8,16,32}`: one control step of every run
+//!   of a batch sharing one world ([`Robots`], issue 21), each slot with its
+//!   own random actions and its own resets (an episode ends at the step
+//!   limit or on an empty battery), target variant;
+//!   `warehouse/env_step_single` the same random policy on the
+//!   single-robot environment. Throughput is per run, so the per-run cost
+//!   is single vs batched in one run of this bench.
+//! - `warehouse/bare_pipeline_batched/{8,16,32}`: rapier alone stepping the
+//!   same batched world (the robots, random pushes with the environment's
+//!   force protocol, the same physics steps).
+//!
 //! `cargo bench --bench warehouse`
 
+use cadent::env::lockstep::{Lockstep, SlotStep};
+use cadent::env::warehouse_robotics::lockstep::Robots;
 use cadent::env::warehouse_robotics::{self, Physics, WarehouseRobotics, World};
 use cadent::env::Env;
 use cadent::{EnvConfig, Variant};
-use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion};
+use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rapier2d::prelude::{PhysicsPipeline, Vector};
@@ -172,5 +185,105 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench);
+/// Batches of runs in one world against the single-robot environment, with
+/// the same random policy (target variant, the default file).
+fn batched(c: &mut Criterion) {
+    let cfg = EnvConfig::load("warehouse_robotics", &[]).unwrap();
+    let params = warehouse_robotics::parse(&cfg.context())
+        .unwrap()
+        .take(Variant::Target);
+    let mut g = c.benchmark_group("warehouse");
+    g.throughput(Throughput::Elements(1));
+    let mut env = WarehouseRobotics::new(params.clone());
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let mut seed = 0;
+    env.reset(seed);
+    g.bench_function("env_step_single", |b| {
+        b.iter(|| {
+            let s = env.step(rng.random_range(0..5)).unwrap();
+            if s.terminated || s.truncated {
+                seed += 1;
+                env.reset(seed);
+            }
+            black_box(s.reward)
+        })
+    });
+    for n in [8usize, 16, 32] {
+        g.throughput(Throughput::Elements(n as u64));
+        let mut world = Robots::new(params.clone(), n);
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        let mut seeds: Vec<u64> = (0..n as u64).collect();
+        let mut running = vec![false; n];
+        let mut out: Vec<Option<SlotStep>> = (0..n).map(|_| None).collect();
+        g.bench_function(format!("env_step_batched/{n}"), |b| {
+            b.iter(|| {
+                for k in 0..n {
+                    if !running[k] {
+                        running[k] = world.reset(k, seeds[k]).unwrap().is_some();
+                    }
+                    if running[k] {
+                        world.act(k, rng.random_range(0..5)).unwrap();
+                    }
+                }
+                world.step(&mut out);
+                for k in 0..n {
+                    if let Some(s) = out[k].take() {
+                        let s = s.unwrap();
+                        if s.terminated || s.truncated {
+                            running[k] = false;
+                            seeds[k] += n as u64;
+                        }
+                    }
+                }
+            })
+        });
+        // rapier alone on that world: every slot's robot at its start,
+        // random pushes, the same physics steps per control step.
+        let mut full = Robots::new(params.clone(), n);
+        for k in 0..n {
+            full.reset(k, k as u64)
+                .unwrap()
+                .expect("a fresh slot starts");
+        }
+        let mut ph = full.physics().clone();
+        let robots: Vec<_> = ph
+            .bodies
+            .iter()
+            .filter(|(_, b)| b.is_dynamic())
+            .map(|(h, _)| h)
+            .collect();
+        assert_eq!(robots.len(), n);
+        let p = params.physics;
+        let force = p.push_force as f32;
+        let mut pipeline = PhysicsPipeline::new();
+        g.bench_function(format!("bare_pipeline_batched/{n}"), |b| {
+            b.iter(|| {
+                let mut pushed = [false; 32];
+                for (i, &h) in robots.iter().enumerate() {
+                    let (dx, dy) = DIRECTIONS[rng.random_range(0..5)];
+                    let body = &mut ph.bodies[h];
+                    body.reset_forces(false);
+                    pushed[i] = dx != 0.0 || dy != 0.0;
+                    if pushed[i] {
+                        body.add_force(Vector::new(dx * force, dy * force), true);
+                    }
+                }
+                for s in 0..p.substeps {
+                    if s == p.push_steps {
+                        for (i, &h) in robots.iter().enumerate() {
+                            if pushed[i] {
+                                ph.bodies[h].reset_forces(false);
+                            }
+                        }
+                    }
+                    ph.step(&mut pipeline);
+                }
+                black_box(ph.bodies.len())
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench, batched);
 criterion_main!(benches);

@@ -313,8 +313,16 @@ fn walls_in_reach(
     let grow = (1.0 + damping * dt) * dt;
     let end = (a.0 + v.x as f64 * grow, a.1 + v.y as f64 * grow);
     let now = (now.x as f64, now.y as f64);
+    // The box around the path grown by the reach: walls outside it are out
+    // of reach (a cheap test before the distances).
+    let reach = r + CCD_HIT_SLACK;
+    let x0 = a.0.min(end.0).min(now.0) - reach;
+    let x1 = a.0.max(end.0).max(now.0) + reach;
+    let y0 = a.1.min(end.1).min(now.1) - reach;
+    let y1 = a.1.max(end.1).max(now.1) + reach;
     walls
         .iter()
+        .filter(|w| w[0] <= x1 && x0 <= w[2] && w[1] <= y1 && y0 <= w[3])
         .filter(|w| {
             let d0 = point_box(a, w);
             let d = segment_box(a, end, w).min(segment_box(a, now, w));
