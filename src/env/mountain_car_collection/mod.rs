@@ -81,7 +81,10 @@
 //! A reset clones the variant's primed template world and places the rover:
 //! the episode is bit-identical to one in a world built from scratch. `dt`,
 //! `substeps` and `solver_iterations` change trajectories and are fixed per
-//! environment version (`docs/PHYSICS.md`, sections 2 and 4).
+//! environment version (`docs/PHYSICS.md`, sections 2 and 4). The runner
+//! steps the runs of one variant through one shared world
+//! ([`lockstep::Rovers`], one rover per run), with the bits this
+//! environment gives (section 7).
 //!
 //! ## Labels and DFA
 //!
