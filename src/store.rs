@@ -41,6 +41,21 @@ pub fn temp_path_for(path: &Path) -> PathBuf {
     path.with_file_name(name)
 }
 
+/// Writes a report: `value` as pretty JSON to `json`, and `markdown`
+/// beside it (`json` with the extension `md`), each atomically; returns
+/// both paths.
+pub fn write_report<T: Serialize>(json: &Path, value: &T, markdown: &str) -> Result<Vec<PathBuf>> {
+    atomic_write(
+        json,
+        serde_json::to_string_pretty(value)
+            .expect("serializable")
+            .as_bytes(),
+    )?;
+    let md = json.with_extension("md");
+    atomic_write(&md, markdown.as_bytes())?;
+    Ok(vec![json.to_path_buf(), md])
+}
+
 /// Writes `bytes` to `path` atomically: a temporary sibling, synced, then
 /// renamed, and then the directory synced, so the rename itself survives a
 /// crash (a file that is there after a restart is whole).

@@ -4,6 +4,7 @@ use super::input_error;
 use super::options::{method_parser, positive, EnvArgs, RunOpts};
 use crate::method::Method;
 use crate::orchestrate::tune::{self, TuneOptions};
+use crate::orchestrate::tune_snippets;
 use crate::store::Layout;
 use anyhow::Result;
 use clap::Args;
@@ -104,7 +105,7 @@ pub fn run(a: TuneArgs) -> Result<()> {
         let vals: Vec<String> = t
             .values
             .iter()
-            .map(|(k, v)| format!("{k}={}", tune::round_sig(*v)))
+            .map(|(k, v)| format!("{k}={}", tune_snippets::round_sig(*v)))
             .collect();
         println!(
             "{:<12} {:>5} {:>10.3} {:>8.3} {:>7.2}  {}{}",
@@ -127,8 +128,8 @@ pub fn run(a: TuneArgs) -> Result<()> {
     println!(
         "\nall trials in {}; paste into the environment file:\n\n{}\n{}",
         path.display(),
-        tune::toml_snippet(&report),
-        tune::selection_snippet(&report)
+        tune_snippets::toml_snippet(&report),
+        tune_snippets::selection_snippet(&report)
     );
     Ok(())
 }

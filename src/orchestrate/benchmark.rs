@@ -32,7 +32,7 @@ use crate::analysis::summary::{summarize_env, StatsConfig};
 use crate::error::{Error, Result};
 use crate::method::{Method, Role};
 use crate::plot::{Figure, HLine, Panel, Series};
-use crate::store::{atomic_write, Layout};
+use crate::store::{write_report, Layout};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -413,15 +413,7 @@ pub fn figures(r: &BenchmarkReport) -> Vec<(String, Figure)> {
 pub fn write_outputs(r: &BenchmarkReport, layout: &Layout) -> Result<Vec<PathBuf>> {
     let dir = layout.env_dir(&r.env);
     let json = dir.join(format!("benchmark-{}.json", r.split));
-    atomic_write(
-        &json,
-        serde_json::to_string_pretty(r)
-            .expect("serializable")
-            .as_bytes(),
-    )?;
-    let md = json.with_extension("md");
-    atomic_write(&md, markdown(r).as_bytes())?;
-    let mut files = vec![json, md];
+    let mut files = write_report(&json, r, &markdown(r))?;
     files.extend(crate::plot::write_figures(
         &dir.join("figures"),
         figures(r),

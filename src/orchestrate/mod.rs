@@ -5,7 +5,7 @@
 //! figures in [`study_figures`], the teacher acting alone on the target in
 //! [`teacher_on_target`]), the evaluation on held-out instances
 //! ([`benchmark`]), the
-//! equal-budget hyperparameter search ([`tune`]), and writing the report of a
+//! equal-budget hyperparameter search ([`tune`], what it prints for the file in [`tune_snippets`]), and writing the report of a
 //! results directory ([`report`]: summaries, figures, `summary.md`).
 
 pub mod batch;
@@ -21,3 +21,4 @@ pub mod study_figures;
 pub mod sweep;
 pub mod teacher_on_target;
 pub mod tune;
+pub mod tune_snippets;

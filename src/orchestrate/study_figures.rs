@@ -16,7 +16,7 @@ use crate::plot::chart::{self, DrawResult, Drawing};
 use crate::plot::heatmap::{HeatCell, HeatPanel, Heatmap};
 use crate::plot::style::{method_color, tick_label, THRESHOLD_COLOR};
 use crate::plot::{Figure, HLine, Panel, Series};
-use crate::store::{atomic_write, Layout};
+use crate::store::{write_report, Layout};
 use plotters::coord::Shift;
 use plotters::prelude::{DrawingArea, DrawingBackend};
 use std::path::PathBuf;
@@ -378,16 +378,7 @@ fn misleading(r: &StudyReport) -> StudyFigure {
 
 /// Writes the report's JSON and its figures; returns the files.
 pub fn write_outputs(r: &StudyReport, layout: &Layout) -> Result<Vec<PathBuf>> {
-    let json = r.plan.report_path(layout);
-    atomic_write(
-        &json,
-        serde_json::to_string_pretty(r)
-            .expect("serializable")
-            .as_bytes(),
-    )?;
-    let md = json.with_extension("md");
-    atomic_write(&md, markdown(r).as_bytes())?;
-    let mut files = vec![json, md];
+    let mut files = write_report(&r.plan.report_path(layout), r, &markdown(r))?;
     let dir = layout.env_dir(&r.plan.env).join("figures");
     for (stem, fig) in figures(r) {
         let svg = dir.join(format!("{stem}.svg"));
