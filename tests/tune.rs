@@ -276,30 +276,31 @@ fn a_real_disqualified_trial_is_flagged_and_passed_over() {
     }
 }
 
-/// `q_reuse` with β = 0 starts from a zero table: it is `no_transfer`
-/// exactly, so its search's trial 0 reproduces the reference byte for byte;
-/// and the printed `[selection]` lists every reference and chosen trial.
+/// `q_reuse` with β = 0 starts from a zero table, and `policy_reuse` with
+/// ψ = 0 never draws for the teacher: both are `no_transfer` exactly, so
+/// their searches' trial 0 reproduces the reference byte for byte; and the
+/// printed `[selection]` lists every reference and chosen trial.
 #[test]
-fn the_off_trial_of_q_reuse_is_no_transfer_and_the_selection_is_printed() {
+fn the_off_trials_of_q_reuse_and_policy_reuse_are_no_transfer_and_the_selection_is_printed() {
     let d = tempfile::tempdir().unwrap();
     let args: Vec<&str> = TUNE
         .iter()
         .copied()
-        .chain(["--method", "q_reuse"])
+        .chain(["--method", "q_reuse,policy_reuse"])
         .collect();
     let out = ok(d.path(), &args).stdout;
     let t = d.path().join("T/dungeon_quest/tune");
-    for seed in [10000, 10001] {
-        let csv = |rel: &str| std::fs::read_to_string(t.join(rel)).unwrap();
-        assert_eq!(
-            csv(&format!(
-                "q_reuse/trial-0/dungeon_quest/q_reuse/seed-{seed}.csv"
-            )),
-            csv(&format!(
-                "no_transfer/dungeon_quest/no_transfer/seed-{seed}.csv"
-            )),
-            "seed {seed}"
-        );
+    for m in ["q_reuse", "policy_reuse"] {
+        for seed in [10000, 10001] {
+            let csv = |rel: &str| std::fs::read_to_string(t.join(rel)).unwrap();
+            assert_eq!(
+                csv(&format!("{m}/trial-0/dungeon_quest/{m}/seed-{seed}.csv")),
+                csv(&format!(
+                    "no_transfer/dungeon_quest/no_transfer/seed-{seed}.csv"
+                )),
+                "{m} seed {seed}"
+            );
+        }
     }
     for needle in [
         "[selection]",

@@ -302,7 +302,9 @@ impl Learner {
     /// takes the teacher's greedy action at `χ(s)` (ties broken uniformly at
     /// random) with probability `ψ·υ^episode`, where the teacher has advice
     /// (π-reuse, Fernández & Veloso 2006). Other methods draw exactly what
-    /// `no_transfer` draws.
+    /// `no_transfer` draws, and so does `policy_reuse` in an episode whose
+    /// probability is exactly 0 (ψ = 0, its search's "off" trial): no draw
+    /// is made for the teacher, so it is `no_transfer` byte for byte.
     #[inline(always)]
     pub(crate) fn act_as<const N: usize, R: Rng>(
         &self,
@@ -314,7 +316,7 @@ impl Learner {
     ) -> (usize, bool) {
         if method.info().tactics == Tactics::Reuse {
             if let Some(m) = &self.mapped {
-                if rng.random::<f64>() < self.reuse_prob && m.known(s, q) {
+                if self.reuse_prob > 0.0 && rng.random::<f64>() < self.reuse_prob && m.known(s, q) {
                     return (argmax_random_tie(m.row(s, q), rng), true);
                 }
             }
