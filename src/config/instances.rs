@@ -16,6 +16,7 @@ use super::{context, EnvConfig, EnvFile, Origin};
 use crate::config::{Instances, Pairing, Split};
 use crate::env::context::INSTANCE_KEY;
 use crate::env::registry;
+use crate::env::variants::ContextFeature;
 use crate::env::{EnvFactory, Variant};
 use crate::error::{Error, Result};
 use crate::mapping::{follow_landmarks, LandmarkMove, MappingFile};
@@ -93,6 +94,15 @@ impl EnvConfig {
     /// The generated instance `variant` uses (`None`: the hand-made world).
     pub fn instance(&self, variant: Variant) -> Option<u64> {
         self.file.instance(variant)
+    }
+
+    /// The context features of `variant`'s world, in the order of its
+    /// environment's `context` row ([`ContextFeature`]: the physics worlds'
+    /// gravity, mass, ...; empty for the other environments): the sampled
+    /// values of a generated instance, or the hand-made world's own, each
+    /// with the generator's declared range as its bounds.
+    pub fn context_features(&self, variant: Variant) -> Vec<ContextFeature> {
+        self.factory.context(variant)
     }
 
     /// This configuration with the source and the target set to the given
