@@ -5,6 +5,7 @@
 
 use crate::errors::{arg_err, py_err};
 use cadent::config::Origin;
+use cadent::env::variants::ContextFeature;
 use cadent::env::Env;
 use cadent::learn::episode::{derive_seed, product_reset, product_step, streams};
 use cadent::{EnvConfig, EnvError, Error, Labels, Obs, Variant};
@@ -268,6 +269,24 @@ impl Static {
         let acc: Vec<bool> = (0..dfa.n_states()).map(|q| dfa.is_accepting(q)).collect();
         d.set_item("dfa_accepting", acc)?;
         d.set_item("config_hash", self.cfg.hash())?;
+        d.set_item("instance", self.cfg.instance(self.variant))?;
+        let splits: Vec<(&str, u64, u64)> = self
+            .cfg
+            .instance_splits()
+            .splits()
+            .iter()
+            .map(|(s, r)| (s.name(), r.start, r.end))
+            .collect();
+        d.set_item("splits", splits)?;
+        d.set_item(
+            "context",
+            context_rows(&self.cfg.context_features(self.variant)),
+        )?;
         Ok(d)
     }
+}
+
+/// Context features as `(name, value, low, high)` rows.
+pub fn context_rows(c: &[ContextFeature]) -> Vec<(&'static str, f64, f64, f64)> {
+    c.iter().map(|f| (f.name, f.value, f.low, f.high)).collect()
 }

@@ -4,6 +4,7 @@
 
 use crate::core::{load, parse_variant, Act, Core, Out, Static};
 use crate::errors::{guard, lock, py_err};
+use crate::instances::select;
 use cadent::env::Scene;
 use cadent::{EnvConfig, Error};
 use pyo3::exceptions::PyValueError;
@@ -61,9 +62,12 @@ impl RawEnv {
 
 #[pymethods]
 impl RawEnv {
-    /// `RawEnv(kind, variant, overrides, env_file, entropy)`.
+    /// `RawEnv(kind, variant, overrides, env_file, entropy, instance, split)`:
+    /// `variant` plays generated instance `instance` (in `split` if given;
+    /// `split` alone: its first id), or the file's world without either.
     #[new]
-    #[pyo3(signature = (kind, variant="target", overrides=Vec::new(), env_file=None, entropy=0))]
+    #[pyo3(signature = (kind, variant="target", overrides=Vec::new(), env_file=None, entropy=0, instance=None, split=None))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         kind: &str,
@@ -71,10 +75,13 @@ impl RawEnv {
         overrides: Vec<String>,
         env_file: Option<PathBuf>,
         entropy: u64,
+        instance: Option<u64>,
+        split: Option<&str>,
     ) -> PyResult<RawEnv> {
         guard("RawEnv()", || {
             let variant = parse_variant(variant)?;
             let cfg = load(kind, env_file, &overrides)?;
+            let cfg = select(cfg, variant, instance, split)?;
             let core = Core::new(&cfg, variant, entropy)?;
             let st = Static::new(py, cfg, variant, &*core.env);
             Ok(RawEnv {

@@ -21,6 +21,7 @@ mod cli;
 mod core;
 mod env;
 mod errors;
+mod instances;
 mod recorder;
 mod tabular;
 mod teacher;
@@ -94,6 +95,10 @@ fn _cadent(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("KINDS", kinds)?;
     let ids: Vec<(&str, &str)> = rows.iter().map(|e| (e.gym_id, e.name)).collect();
     m.add("GYM_IDS", ids)?;
+    // Each kind's context features (`context_in_obs`), in order.
+    let context: Vec<(&str, Vec<&str>)> =
+        rows.iter().map(|e| (e.name, e.context.to_vec())).collect();
+    m.add("CONTEXT_FEATURES", context)?;
     m.add("METHODS", cadent::method::table::names())?;
     Ok(())
 }

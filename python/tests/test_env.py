@@ -21,10 +21,10 @@ def test_reset_seed_is_reproducible_and_unseeded_resets_follow_it():
     assert not np.array_equal(*x)
 
 
-def test_info_carries_labels_dfa_state_tabular_index_and_success():
+def test_info_carries_labels_dfa_state_tabular_index_instance_and_success():
     env = cadent.CadentEnv("dungeon_quest", overrides={"target.max_steps": 5})
     obs, info = env.reset(seed=0)
-    assert info == {"labels": [], "dfa_state": 0, "tabular_index": info["tabular_index"]}
+    assert info == {"labels": [], "dfa_state": 0, "tabular_index": info["tabular_index"], "instance": None}
     assert env.dfa_states[info["dfa_state"]] == "start"
     for t in range(5):
         obs, r, term, trunc, info = env.step(4)

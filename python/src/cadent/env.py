@@ -23,6 +23,10 @@ from . import _cadent
 #: the order of cadent's environment registry (each registry row names its id).
 ENVIRONMENTS = dict(_cadent.GYM_IDS)
 
+#: cadent kind -> the names of its context features, in the crate's order
+#: (empty: the environment has none; ``context_in_obs`` needs some).
+CONTEXT_FEATURES = {kind: tuple(names) for kind, names in _cadent.CONTEXT_FEATURES}
+
 ACTION_MODES = ("discrete", "continuous")
 OBSERVATION_MODES = ("vector", "tabular")
 VARIANTS = ("target", "source")
@@ -105,10 +109,45 @@ def _check_seed(seed: Optional[int]) -> Optional[int]:
     return s
 
 
+def _check_instance(instance: Any, what: str = "instance", optional: bool = True) -> Optional[int]:
+    """An instance id: a non-negative integer (below 2**63), or (``optional``) None."""
+    if instance is None and optional:
+        return None
+    alt = " (or None)" if optional else ""
+    try:
+        if isinstance(instance, (bool, np.bool_)):
+            raise TypeError
+        i = operator.index(instance)
+    except TypeError:
+        raise ValueError(f"{what} must be a non-negative integer instance id{alt}, not {instance!r}") from None
+    if not 0 <= i < 2**63:
+        raise ValueError(f"{what} must be a non-negative integer instance id below 2**63{alt}, not {instance!r}")
+    return i
+
+
+def _check_split(split: Any) -> Optional[str]:
+    """A split name (checked against the environment's splits in Rust), or None."""
+    if split is None or isinstance(split, str):
+        return split
+    raise ValueError(f"split must be a split name such as 'test' (or None), not {split!r}")
+
+
+def _check_context(kind: str, context_in_obs: Any) -> bool:
+    if not isinstance(context_in_obs, (bool, np.bool_)):
+        raise ValueError(f"context_in_obs must be True or False, not {context_in_obs!r}")
+    if context_in_obs and not CONTEXT_FEATURES.get(kind):
+        with_context = [k for k, f in CONTEXT_FEATURES.items() if f]
+        raise ValueError(
+            f"context_in_obs: {kind} has no context features; context_in_obs=True is for "
+            + " and ".join(with_context)
+        )
+    return bool(context_in_obs)
+
+
 class Spaces:
     """The Gymnasium spaces and lookup tables of one environment description."""
 
-    def __init__(self, spec: dict, action: str, observation: str):
+    def __init__(self, spec: dict, action: str, observation: str, context_in_obs: bool = False):
         self.spec = spec
         self.action = _check_choice("action", action, ACTION_MODES)
         self.observation = _check_choice("observation", observation, OBSERVATION_MODES)
@@ -129,6 +168,18 @@ class Spaces:
         else:
             self.action_space = spaces.Discrete(len(spec["actions"]))
         self.accepting = list(spec["dfa_accepting"])
+        ctx = spec["context"]
+        self.context_names = [c[0] for c in ctx]
+        self.context_values = np.array([c[1] for c in ctx], dtype=np.float64)
+        self.context_in_obs = context_in_obs
+        if context_in_obs:
+            self.context_space = spaces.Box(
+                low=np.array([c[2] for c in ctx], dtype=np.float64),
+                high=np.array([c[3] for c in ctx], dtype=np.float64),
+                dtype=np.float64,
+            )
+            # CARL's convention: the observation and the context side by side.
+            self.observation_space = spaces.Dict({"obs": self.observation_space, "context": self.context_space})
 
 
 class CadentEnv(gym.Env):
@@ -155,10 +206,32 @@ class CadentEnv(gym.Env):
             discretized state index, ``Discrete(n_states)``).
         render_mode: ``None`` or ``"rgb_array"`` (the scene with the agent,
             an ``(H, W, 3)`` uint8 array of width ``render_width``).
+        instance: a generated instance id (``source.instance = N`` /
+            ``target.instance = N`` of the file, for the chosen ``variant``):
+            the world ``cadent rollout --instance N`` plays. Any id is an
+            instance; the splits of ``[instances]`` say which ids are for
+            what.
+        split: a split name of the file's ``[instances]`` (``"train"``,
+            ``"validation"``, ``"test"``; the physics worlds also
+            ``"test_interpolation"``, ``"test_extrapolation"``,
+            ``"test_extrapolation_all"``). With ``instance``, the id must
+            lie in the split (else ``ValueError`` naming the id, the split
+            and its range); alone, it means the split's first id. Neither
+            ``instance`` nor ``split``: the file's hand-made world, exactly
+            as without these arguments. The classic mountain car has no
+            generator and refuses both.
+        context_in_obs: (physics worlds only) the observation becomes a
+            ``Dict`` with ``"obs"`` (the usual observation) and
+            ``"context"`` (a float64 ``Box`` of the world's context
+            features, ``context_names``, in the crate's order, bounded by
+            the generator's declared range of each), as CARL does. The
+            hand-made world has context values too.
 
     ``info`` carries ``labels`` (the step's DFA labels, in the order the DFA
-    consumes them), ``dfa_state`` (int), ``tabular_index`` (int) and, on
-    the step that ends an episode, ``success`` (the DFA state is accepting).
+    consumes them), ``dfa_state`` (int), ``tabular_index`` (int),
+    ``instance`` (the generated instance id, ``None`` for the hand-made
+    world) and, on the step that ends an episode, ``success`` (the DFA
+    state is accepting).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
@@ -173,11 +246,15 @@ class CadentEnv(gym.Env):
         observation: str = "vector",
         render_mode: Optional[str] = None,
         render_width: int = 600,
+        instance: Optional[int] = None,
+        split: Optional[str] = None,
+        context_in_obs: bool = False,
     ):
         self.kind = kind_of(name)
         _check_choice("variant", variant, VARIANTS)
         if render_mode is not None:
             _check_choice("render_mode", render_mode, self.metadata["render_modes"])
+        context_in_obs = _check_context(self.kind, context_in_obs)
         self.render_mode = render_mode
         self.render_width = int(render_width)
         self._raw = _cadent.RawEnv(
@@ -186,8 +263,10 @@ class CadentEnv(gym.Env):
             format_overrides(overrides),
             None if env_file is None else os.fspath(env_file),
             _entropy(),
+            _check_instance(instance),
+            _check_split(split),
         )
-        sp = Spaces(self._raw.spec(), action, observation)
+        sp = Spaces(self._raw.spec(), action, observation, context_in_obs)
         self._spaces = sp
         self.cadent_spec = sp.spec
         self.variant = variant
@@ -195,6 +274,10 @@ class CadentEnv(gym.Env):
         self.observation_mode = sp.observation
         self.observation_space = sp.observation_space
         self.action_space = sp.action_space
+        self.context_in_obs = context_in_obs
+        #: The generated instance this environment plays (None: the hand-made world).
+        self.instance = sp.spec["instance"]
+        self._context = sp.context_values
         self._accepting = sp.accepting
         self._seeded = False
         self._last_obs: Optional[list] = None
@@ -218,6 +301,22 @@ class CadentEnv(gym.Env):
     def obs_names(self) -> list:
         return [o[0] for o in self.cadent_spec["obs"]]
 
+    @property
+    def context_names(self) -> list:
+        """The context features' names, in the order of ``obs["context"]``
+        (empty for the environments without context features)."""
+        return [c[0] for c in self.cadent_spec["context"]]
+
+    @property
+    def context(self) -> np.ndarray:
+        """This world's context feature values (float64, ``context_names`` order)."""
+        return self._context.copy()
+
+    @property
+    def splits(self) -> dict:
+        """The file's ``[instances]`` splits: name -> ``range`` of instance ids."""
+        return {name: range(start, end) for name, start, end in self.cadent_spec["splits"]}
+
     def action_point(self, action: int) -> np.ndarray:
         """The continuous action that discrete ``action`` stands for (rapier worlds)."""
         pts = self.cadent_spec["action_points"]
@@ -229,10 +328,12 @@ class CadentEnv(gym.Env):
     def _result(self, r):
         obs, reward, terminated, truncated, labels, s, q = r
         self._last_obs = obs
-        info = {"labels": labels, "dfa_state": q, "tabular_index": s}
+        info = {"labels": labels, "dfa_state": q, "tabular_index": s, "instance": self.instance}
         if terminated or truncated:
             info["success"] = self._accepting[q]
         o = np.array(obs, dtype=np.float64) if self.observation_mode == "vector" else s
+        if self.context_in_obs:
+            o = {"obs": o, "context": self._context.copy()}
         return o, reward, terminated, truncated, info
 
     def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
