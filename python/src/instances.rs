@@ -1,11 +1,14 @@
 //! Generated instances from Python: which instance a variant plays (the
 //! `instance` / `split` arguments, resolved as `--set <variant>.instance=N`
-//! would be).
+//! would be), the cycle of instances a vector env plays, and the context
+//! features of a world (`context_in_obs`).
 
 use crate::errors::{arg_err, py_err_in};
 use cadent::config::{IdRange, Split};
+use cadent::env::variants::ContextFeature;
 use cadent::{EnvConfig, Error, Variant};
 use pyo3::prelude::*;
+use std::collections::HashMap;
 
 /// The declared splits of `cfg` as `name (START..END)`, for messages.
 fn split_list(cfg: &EnvConfig) -> String {
@@ -149,4 +152,111 @@ fn not_in(arg: &str, id: u64, split: &str, r: IdRange) -> PyErr {
             r.end - 1
         ),
     )
+}
+
+/// The instance ids a vector env cycles through: `instances` (each in
+/// `split` if one is named), or every id of `split`, or `[instance]`;
+/// `None` (the hand-made world) when none is given.
+pub fn cycle(
+    cfg: &EnvConfig,
+    variant: Variant,
+    instance: Option<u64>,
+    instances: Option<Vec<u64>>,
+    split: Option<&str>,
+) -> PyResult<Option<Vec<u64>>> {
+    if instance.is_some() && instances.is_some() {
+        return Err(arg_err(
+            "instances",
+            "give `instance` (one id for every sub-environment) or `instances` (a list to cycle through), not both",
+        ));
+    }
+    let arg = match (&instance, &instances) {
+        (Some(_), _) => "instance",
+        (_, Some(_)) => "instances",
+        _ => "split",
+    };
+    let list = instances.or(instance.map(|i| vec![i]));
+    if list.is_none() && split.is_none() {
+        return Ok(None);
+    }
+    check_unset(cfg, variant, arg)?;
+    if list.as_ref().is_some_and(|l| l.is_empty()) {
+        return Err(arg_err(
+            "instances",
+            "an empty list: give at least one instance id",
+        ));
+    }
+    let Some(name) = split else {
+        return Ok(list);
+    };
+    let r = split_range(cfg, name).map_err(|e| or_no_generator(cfg, variant, arg, e))?;
+    match list {
+        None => Ok(Some((r.start..r.end).collect())),
+        Some(l) => match l.iter().find(|&&id| !r.contains(id)) {
+            Some(&id) => Err(or_no_generator(cfg, variant, arg, not_in(arg, id, name, r))),
+            None => Ok(Some(l)),
+        },
+    }
+}
+
+/// One world a vector env's sub-environments play: a generated instance
+/// (`id`) or the hand-made world (`None`), its configuration, context
+/// features, observation bounds and tabular state count.
+pub struct World {
+    pub id: Option<u64>,
+    pub cfg: EnvConfig,
+    pub context: Vec<ContextFeature>,
+    pub obs: Vec<(f64, f64)>,
+    pub n_states: usize,
+}
+
+impl World {
+    pub fn new(cfg: EnvConfig, variant: Variant) -> Result<World, Error> {
+        let env = cfg.build(variant)?;
+        let spec = env.spec();
+        Ok(World {
+            id: cfg.instance(variant),
+            context: cfg.context_features(variant),
+            obs: spec.obs.iter().map(|o| (o.low, o.high)).collect(),
+            n_states: spec.n_states,
+            cfg,
+        })
+    }
+}
+
+/// The distinct worlds of `ids` (each generated once, in first-seen
+/// order; on `pool`'s threads if there is one, which changes nothing but
+/// the time) and, for every position of `ids`, the index of its world.
+pub fn worlds(
+    base: &EnvConfig,
+    variant: Variant,
+    ids: &[u64],
+    arg: &str,
+    pool: Option<&rayon::ThreadPool>,
+) -> PyResult<(Vec<World>, Vec<usize>)> {
+    let mut index: HashMap<u64, usize> = HashMap::new();
+    let mut distinct = Vec::new();
+    let order = ids
+        .iter()
+        .map(|&id| {
+            *index.entry(id).or_insert_with(|| {
+                distinct.push(id);
+                distinct.len() - 1
+            })
+        })
+        .collect();
+    let make = |&id: &u64| {
+        let cfg = with_instance(base, variant, id, arg)?;
+        World::new(cfg, variant).map_err(|e| py_err_in(&instance_prefix(arg, id), e))
+    };
+    let made: Vec<PyResult<World>> = match pool {
+        None => distinct.iter().map(make).collect(),
+        Some(pool) => {
+            use rayon::prelude::*;
+            pool.install(|| distinct.par_iter().map(make).collect())
+        }
+    };
+    // The first failing id's error, whatever the thread count.
+    let worlds = made.into_iter().collect::<PyResult<Vec<World>>>()?;
+    Ok((worlds, order))
 }

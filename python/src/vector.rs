@@ -1,10 +1,18 @@
 //! `n` environments stepped in one call ([`RawVecEnv`], wrapped by
 //! `cadent.vector.VectorEnv`): the GIL released, Gymnasium 1.x next-step
 //! autoreset, numpy data passed as raw bytes.
+//!
+//! The sub-environments play one world (the file's, or one generated
+//! instance) or cycle through a list of instances: sub-environment `k`'s
+//! `j`-th episode since its last seeded reset plays entry `(k + j·n) mod L`
+//! of the list (`n` sub-environments, `L` entries), each instance generated
+//! once when the vector env is made and its world rebuilt when a
+//! sub-environment moves to it.
 
-use crate::core::{load, parse_variant, Act, Core, Out, Static};
+use crate::core::{context_rows, load, parse_variant, Act, Core, Out, Static};
 use crate::env::frame;
-use crate::errors::{env_err, guard, lock, sub_err};
+use crate::errors::{env_err, guard, lock, py_err, sub_err};
+use crate::instances::{cycle, worlds, World};
 use cadent::learn::episode::{derive_seed, streams};
 use cadent::{EnvConfig, EnvError, Error, Labels};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
@@ -19,12 +27,23 @@ struct Slot {
     /// The last step ended the episode: the next step resets instead
     /// (Gymnasium's next-step autoreset).
     ended: bool,
+    /// The index of the world `core.env` was built for.
+    world: usize,
+    /// The episode the next unseeded reset starts, counted from the last
+    /// seeded reset (0 before the first reset).
+    next_episode: u64,
 }
 
 /// `n` environments stepped in one call (see the module documentation).
 #[pyclass(module = "cadent._cadent", frozen)]
 pub struct RawVecEnv {
     st: Static,
+    /// The worlds the sub-environments play (one: the file's world or one
+    /// instance), and the cycle as indices into them.
+    worlds: Vec<World>,
+    order: Vec<usize>,
+    /// The number of sub-environments.
+    n: usize,
     slots: Mutex<Vec<Slot>>,
     /// Worker threads (1: the calling thread steps every sub-environment).
     pool: Option<rayon::ThreadPool>,
@@ -40,6 +59,8 @@ struct Batch {
     q: Vec<u8>,
     /// 1 where this call reset the sub-environment (autoreset).
     reset: Vec<u8>,
+    /// The world each sub-environment plays (index into `worlds`).
+    world: Vec<u8>,
     labels: Vec<Labels>,
 }
 
@@ -53,11 +74,13 @@ impl Batch {
             s: Vec::with_capacity(n * 8),
             q: Vec::with_capacity(n * 8),
             reset: Vec::with_capacity(n),
+            world: Vec::with_capacity(n * 8),
             labels: Vec::with_capacity(n),
         }
     }
 
-    fn push(&mut self, o: &Out, reset: bool) {
+    fn push(&mut self, o: &Out, reset: bool, world: usize) {
+        self.world.extend_from_slice(&(world as i64).to_ne_bytes());
         for v in o.obs.as_slice() {
             self.obs.extend_from_slice(&v.to_ne_bytes());
         }
@@ -81,32 +104,90 @@ impl RawVecEnv {
     ) -> PyResult<Result<Batch, (usize, Error)>> {
         let mut guard = lock(&self.slots)?;
         let slots: &mut Vec<Slot> = &mut guard;
-        let cfg = &self.st.cfg;
-        let results: Vec<Result<(Out, bool), Error>> = match &self.pool {
-            None => slots
-                .iter_mut()
-                .enumerate()
-                .map(|(i, s)| f(i, s, cfg))
-                .collect(),
+        let worlds = &self.worlds;
+        let g = |(i, s): (usize, &mut Slot)| {
+            let r = f(i, s, &worlds[s.world].cfg);
+            r.map(|(o, reset)| (o, reset, s.world))
+        };
+        let results: Vec<Result<(Out, bool, usize), Error>> = match &self.pool {
+            None => slots.iter_mut().enumerate().map(g).collect(),
             Some(pool) => {
                 use rayon::prelude::*;
-                pool.install(|| {
-                    slots
-                        .par_iter_mut()
-                        .enumerate()
-                        .map(|(i, s)| f(i, s, cfg))
-                        .collect()
-                })
+                pool.install(|| slots.par_iter_mut().enumerate().map(g).collect())
             }
         };
         let mut b = Batch::new(slots.len(), self.st.obs_len);
         for (i, r) in results.into_iter().enumerate() {
             match r {
-                Ok((o, reset)) => b.push(&o, reset),
+                Ok((o, reset, w)) => b.push(&o, reset, w),
                 Err(e) => return Ok(Err((i, e))),
             }
         }
         Ok(Ok(b))
+    }
+
+    /// Resets sub-environment `i` (`seed`: a seeded reset restarts its
+    /// cycle), moving it to the world of its episode first; the world's
+    /// configuration is passed to the reset.
+    fn reset_slot(&self, i: usize, slot: &mut Slot, seed: Option<u64>) -> Result<Out, Error> {
+        let episode = match seed {
+            Some(_) => 0,
+            None => slot.next_episode,
+        };
+        slot.next_episode = episode + 1;
+        let (n, len) = (self.n as u128, self.order.len() as u128);
+        let pos = (i as u128 + episode as u128 * n) % len;
+        let w = self.order[pos as usize];
+        if w != slot.world {
+            slot.core.env = self.worlds[w].cfg.build(self.st.variant)?;
+            slot.world = w;
+        }
+        let o = slot.core.reset(&self.worlds[w].cfg, seed)?;
+        slot.ended = false;
+        Ok(o)
+    }
+
+    /// The description of the worlds in `d`: every world's instance id and
+    /// context values (`worlds`, indexed by a batch's world indices), the
+    /// cycle (`cycle`: the ids in order), and the spaces every world fits
+    /// in: observation bounds and context bounds from the widest world,
+    /// `n_states` from the largest.
+    fn cycle_spec(&self, d: &Bound<'_, PyDict>) -> PyResult<()> {
+        let w0 = &self.worlds[0];
+        let mut obs = w0.obs.clone();
+        let mut context = w0.context.clone();
+        let mut n_states = w0.n_states;
+        for w in &self.worlds[1..] {
+            for (b, &(lo, hi)) in obs.iter_mut().zip(&w.obs) {
+                *b = (b.0.min(lo), b.1.max(hi));
+            }
+            for (c, f) in context.iter_mut().zip(&w.context) {
+                (c.low, c.high) = (c.low.min(f.low), c.high.max(f.high));
+            }
+            n_states = n_states.max(w.n_states);
+        }
+        // Names and units as the first sub-environment's table has them.
+        let table: Vec<(String, f64, f64, String)> = match d.get_item("obs")? {
+            Some(o) => o.extract()?,
+            None => Vec::new(),
+        };
+        let rows: Vec<(String, f64, f64, String)> = table
+            .into_iter()
+            .zip(obs)
+            .map(|((name, _, _, unit), (lo, hi))| (name, lo, hi, unit))
+            .collect();
+        d.set_item("obs", rows)?;
+        d.set_item("n_states", n_states)?;
+        d.set_item("context", context_rows(&context))?;
+        let worlds: Vec<(Option<u64>, Vec<f64>)> = self
+            .worlds
+            .iter()
+            .map(|w| (w.id, w.context.iter().map(|f| f.value).collect()))
+            .collect();
+        d.set_item("worlds", worlds)?;
+        let cycle: Vec<Option<u64>> = self.order.iter().map(|&w| self.worlds[w].id).collect();
+        d.set_item("cycle", cycle)?;
+        Ok(())
     }
 
     fn batch<'py>(&self, py: Python<'py>, b: Batch) -> PyResult<Bound<'py, PyTuple>> {
@@ -125,6 +206,7 @@ impl RawVecEnv {
                 PyByteArray::new(py, &b.q).into_any(),
                 PyByteArray::new(py, &b.reset).into_any(),
                 labels.into_any(),
+                PyByteArray::new(py, &b.world).into_any(),
             ],
         )
     }
@@ -132,9 +214,11 @@ impl RawVecEnv {
 
 #[pymethods]
 impl RawVecEnv {
-    /// `RawVecEnv(kind, num_envs, variant, overrides, env_file, entropy, threads)`.
+    /// `RawVecEnv(kind, num_envs, variant, overrides, env_file, entropy,
+    /// threads, instance, instances, split)`: the file's world, or the
+    /// instances of [`cycle`] (see the module documentation).
     #[new]
-    #[pyo3(signature = (kind, num_envs, variant="target", overrides=Vec::new(), env_file=None, entropy=0, threads=1))]
+    #[pyo3(signature = (kind, num_envs, variant="target", overrides=Vec::new(), env_file=None, entropy=0, threads=1, instance=None, instances=None, split=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -145,6 +229,9 @@ impl RawVecEnv {
         env_file: Option<PathBuf>,
         entropy: u64,
         threads: usize,
+        instance: Option<u64>,
+        instances: Option<Vec<u64>>,
+        split: Option<&str>,
     ) -> PyResult<RawVecEnv> {
         guard("RawVecEnv()", || {
             if num_envs == 0 {
@@ -155,13 +242,6 @@ impl RawVecEnv {
             }
             let variant = parse_variant(variant)?;
             let cfg = load(kind, env_file, &overrides)?;
-            let mut slots = Vec::with_capacity(num_envs);
-            for i in 0..num_envs {
-                // Each sub-environment's own unseeded sequence.
-                let core = Core::new(&cfg, variant, derive_seed(entropy, streams::ENV, i as u64))?;
-                slots.push(Slot { core, ended: false });
-            }
-            let st = Static::new(py, cfg, variant, &*slots[0].core.env);
             let pool = if threads > 1 {
                 Some(
                     rayon::ThreadPoolBuilder::new()
@@ -172,8 +252,43 @@ impl RawVecEnv {
             } else {
                 None
             };
+            let arg = if instances.is_some() {
+                "instances"
+            } else if instance.is_some() {
+                "instance"
+            } else {
+                "split"
+            };
+            let (worlds, order) = match cycle(&cfg, variant, instance, instances, split)? {
+                None => (
+                    vec![World::new(cfg.clone(), variant).map_err(py_err)?],
+                    vec![0],
+                ),
+                Some(ids) => py.detach(|| worlds(&cfg, variant, &ids, arg, pool.as_ref()))?,
+            };
+            let mut slots = Vec::with_capacity(num_envs);
+            for i in 0..num_envs {
+                // Each sub-environment's own unseeded sequence, built for
+                // the world of its first episode.
+                let w = order[i % order.len()];
+                let core = Core::new(
+                    &worlds[w].cfg,
+                    variant,
+                    derive_seed(entropy, streams::ENV, i as u64),
+                )?;
+                slots.push(Slot {
+                    core,
+                    ended: false,
+                    world: w,
+                    next_episode: 0,
+                });
+            }
+            let st = Static::new(py, cfg, variant, &*slots[0].core.env);
             Ok(RawVecEnv {
                 st,
+                worlds,
+                order,
+                n: num_envs,
                 slots: Mutex::new(slots),
                 pool,
             })
@@ -184,7 +299,9 @@ impl RawVecEnv {
     fn spec<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         guard("RawVecEnv.spec", || {
             let slots = lock(&self.slots)?;
-            self.st.spec(py, &*slots[0].core.env)
+            let d = self.st.spec(py, &*slots[0].core.env)?;
+            self.cycle_spec(&d)?;
+            Ok(d)
         })
     }
 
@@ -207,9 +324,8 @@ impl RawVecEnv {
         }
         let b = guard("RawVecEnv.reset", || {
             py.detach(|| {
-                self.each(|i, slot, cfg| {
-                    let o = slot.core.reset(cfg, seeds.as_ref().and_then(|s| s[i]))?;
-                    slot.ended = false;
+                self.each(|i, slot, _| {
+                    let o = self.reset_slot(i, slot, seeds.as_ref().and_then(|s| s[i]))?;
                     Ok((o, true))
                 })
             })
@@ -277,9 +393,7 @@ impl RawVecEnv {
             py.detach(|| {
                 self.each(|i, slot, cfg| {
                     if slot.ended {
-                        let o = slot.core.reset(cfg, None)?;
-                        slot.ended = false;
-                        return Ok((o, true));
+                        return Ok((self.reset_slot(i, slot, None)?, true));
                     }
                     let a = if continuous {
                         Act::Continuous(&cont[i * width..(i + 1) * width])

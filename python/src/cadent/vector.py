@@ -17,7 +17,10 @@ from .env import (
     Overrides,
     Spaces,
     _check_choice,
+    _check_context,
+    _check_instance,
     _check_seed,
+    _check_split,
     _entropy,
     format_overrides,
     kind_of,
@@ -54,6 +57,27 @@ class VectorEnv(gym.vector.VectorEnv):
     ``dfa_state`` and ``tabular_index`` (int64), and ``success`` (bool,
     masked to the sub-environments whose episode ended on this step).
 
+    **Instances.** ``instance=N`` makes every sub-environment play
+    generated instance ``N`` (in ``split`` if one is named). ``split`` (a
+    split of the file's ``[instances]``) makes them cycle through the
+    split's ids, or through ``instances=[...]`` (each id checked to lie in
+    ``split`` if one is named): sub-environment ``k``'s ``j``-th episode
+    since its last seeded reset plays entry ``(k + j * num_envs) mod L`` of
+    the list (``L`` entries), so the sub-environments start on entries
+    ``0, 1, ..., num_envs - 1`` and each moves on by ``num_envs`` at every
+    reset (autoreset, or an unseeded ``reset()``); a seeded ``reset``
+    restarts the cycle, so the same seeds give the same instances and
+    trajectories. (A single :class:`CadentEnv` given ``split`` alone plays
+    the split's first id.) Each instance is generated once, when the vector
+    env is made (on the ``threads`` worker threads), and a sub-environment's
+    world is rebuilt when it moves to another. The observation space holds
+    every world of the list: each bound is the widest of the worlds',
+    ``Discrete`` the largest state count. ``infos["instance"]`` is each
+    sub-environment's instance id (int64), or ``None`` (object array) for
+    the hand-made world. ``context_in_obs=True`` (physics worlds) gives
+    ``Dict`` observations ``{"obs": (num_envs, ...), "context":
+    (num_envs, C)}`` as :class:`CadentEnv` does.
+
     Every action is checked before any sub-environment moves (a bad one
     raises ``ValueError`` naming the sub-environment). A ``RuntimeError``
     from ``step`` (a physics readout that is not finite) leaves the other
@@ -74,14 +98,23 @@ class VectorEnv(gym.vector.VectorEnv):
         render_mode: Optional[str] = None,
         render_width: int = 600,
         threads: int = 1,
+        instance: Optional[int] = None,
+        split: Optional[str] = None,
+        instances: Optional[Sequence[int]] = None,
+        context_in_obs: bool = False,
     ):
         self.kind = kind_of(name)
         _check_choice("variant", variant, VARIANTS)
         if render_mode is not None:
             _check_choice("render_mode", render_mode, self.metadata["render_modes"])
+        context_in_obs = _check_context(self.kind, context_in_obs)
         n = int(num_envs)
         if n < 1:
             raise ValueError(f"num_envs must be at least 1, not {num_envs!r}")
+        if instances is not None:
+            if isinstance(instances, (str, bytes)) or not hasattr(instances, "__iter__"):
+                raise ValueError(f"instances must be a list of instance ids (or None), not {instances!r}")
+            instances = [_check_instance(i, "instances: every entry", optional=False) for i in instances]
         self._raw = _cadent.RawVecEnv(
             self.kind,
             n,
@@ -90,8 +123,11 @@ class VectorEnv(gym.vector.VectorEnv):
             None if env_file is None else os.fspath(env_file),
             _entropy(),
             int(threads),
+            _check_instance(instance),
+            instances,
+            _check_split(split),
         )
-        sp = Spaces(self._raw.spec(), action, observation)
+        sp = Spaces(self._raw.spec(), action, observation, context_in_obs)
         self.cadent_spec = sp.spec
         self.variant = variant
         self.action_mode = sp.action
@@ -104,6 +140,13 @@ class VectorEnv(gym.vector.VectorEnv):
         self.observation_space = batch_space(sp.observation_space, n)
         self.action_space = batch_space(sp.action_space, n)
         self._accepting = np.array(sp.accepting, dtype=bool)
+        self.context_in_obs = context_in_obs
+        worlds = sp.spec["worlds"]
+        #: The instance ids the sub-environments cycle through, in order
+        #: (None: they play the hand-made world).
+        self.instances = None if worlds[0][0] is None else list(sp.spec["cycle"])
+        self._world_ids = None if self.instances is None else np.array([w[0] for w in worlds], dtype=np.int64)
+        self._world_context = np.array([w[1] for w in worlds], dtype=np.float64).reshape(len(worlds), -1)
         self._obs_len = len(sp.spec["obs"])
         self._dim = sp.spec["continuous_dim"]
         self._last_obs: Optional[np.ndarray] = None
@@ -112,9 +155,11 @@ class VectorEnv(gym.vector.VectorEnv):
     dfa_states = CadentEnv.dfa_states
     action_names = CadentEnv.action_names
     obs_names = CadentEnv.obs_names
+    context_names = CadentEnv.context_names
+    splits = CadentEnv.splits
 
     def _batch(self, out, autoreset: bool):
-        obs_b, rew_b, term_b, trunc_b, s_b, q_b, reset_b, labels = out
+        obs_b, rew_b, term_b, trunc_b, s_b, q_b, reset_b, labels, world_b = out
         n = self.num_envs
         obs = np.frombuffer(obs_b, dtype=np.float64).reshape(n, self._obs_len)
         self._last_obs = obs
@@ -132,12 +177,20 @@ class VectorEnv(gym.vector.VectorEnv):
             "_dfa_state": ones,
             "tabular_index": s,
             "_tabular_index": ones,
+            "_instance": ones,
         }
+        world = np.frombuffer(world_b, dtype=np.int64)
+        if self._world_ids is None:
+            infos["instance"] = np.full(n, None, dtype=object)
+        else:
+            infos["instance"] = self._world_ids[world]
         ended = terminated | truncated
         if autoreset and ended.any():
             infos["success"] = self._accepting[q] & ended
             infos["_success"] = ended
         o = obs if self.observation_mode == "vector" else s.copy()
+        if self.context_in_obs:
+            o = {"obs": o, "context": self._world_context[world]}
         return o, np.frombuffer(rew_b, dtype=np.float64), terminated, truncated, infos
 
     def reset(
