@@ -10,9 +10,12 @@ imports it for you)::
     cadent/MountainCar-v0           Gymnasium's MountainCar-v0 dynamics, in Rust
 
 Each takes ``variant``, ``overrides``, ``env_file``, ``action``,
-``observation`` and ``render_mode`` (see :class:`cadent.env.CadentEnv`).
+``observation``, ``render_mode``, and ``instance`` / ``split`` (a generated
+task instance) and ``context_in_obs`` (the physics worlds' context features
+beside the observation) (see :class:`cadent.env.CadentEnv`).
 ``gym.make_vec(id, num_envs, vectorization_mode="vector_entry_point")`` and
-:class:`cadent.VectorEnv` step many copies in Rust in one call;
+:class:`cadent.VectorEnv` step many copies in Rust in one call (with
+``split=`` / ``instances=``, cycling through generated instances);
 :class:`cadent.TabularVectorEnv` gives tabular learners the product states
 ``(s, q)`` as int arrays.
 
