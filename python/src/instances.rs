@@ -122,13 +122,13 @@ pub fn select(
     } else {
         "split"
     };
-    if instance.is_none() && split.is_none() {
-        return Ok(cfg);
+    if instance.is_some() || split.is_some() {
+        check_unset(&cfg, variant, arg)?;
     }
-    check_unset(&cfg, variant, arg)?;
-    let id = match split {
-        None => instance.expect("instance or split"),
-        Some(name) => {
+    let id = match (instance, split) {
+        (None, None) => return Ok(cfg),
+        (Some(id), None) => id,
+        (_, Some(name)) => {
             let r = split_range(&cfg, name).map_err(|e| or_no_generator(&cfg, variant, arg, e))?;
             match instance {
                 None => r.start,
@@ -155,15 +155,16 @@ fn not_in(arg: &str, id: u64, split: &str, r: IdRange) -> PyErr {
 }
 
 /// The instance ids a vector env cycles through: `instances` (each in
-/// `split` if one is named), or every id of `split`, or `[instance]`;
-/// `None` (the hand-made world) when none is given.
+/// `split` if one is named), or every id of `split`, or `[instance]`, with
+/// the argument that gave them (for later errors); `None` (the hand-made
+/// world) when none is given.
 pub fn cycle(
     cfg: &EnvConfig,
     variant: Variant,
     instance: Option<u64>,
     instances: Option<Vec<u64>>,
     split: Option<&str>,
-) -> PyResult<Option<Vec<u64>>> {
+) -> PyResult<Option<(Vec<u64>, &'static str)>> {
     if instance.is_some() && instances.is_some() {
         return Err(arg_err(
             "instances",
@@ -187,14 +188,14 @@ pub fn cycle(
         ));
     }
     let Some(name) = split else {
-        return Ok(list);
+        return Ok(list.map(|l| (l, arg)));
     };
     let r = split_range(cfg, name).map_err(|e| or_no_generator(cfg, variant, arg, e))?;
     match list {
-        None => Ok(Some((r.start..r.end).collect())),
+        None => Ok(Some(((r.start..r.end).collect(), arg))),
         Some(l) => match l.iter().find(|&&id| !r.contains(id)) {
             Some(&id) => Err(or_no_generator(cfg, variant, arg, not_in(arg, id, name, r))),
-            None => Ok(Some(l)),
+            None => Ok(Some((l, arg))),
         },
     }
 }

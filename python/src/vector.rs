@@ -252,19 +252,14 @@ impl RawVecEnv {
             } else {
                 None
             };
-            let arg = if instances.is_some() {
-                "instances"
-            } else if instance.is_some() {
-                "instance"
-            } else {
-                "split"
-            };
             let (worlds, order) = match cycle(&cfg, variant, instance, instances, split)? {
                 None => (
                     vec![World::new(cfg.clone(), variant).map_err(py_err)?],
                     vec![0],
                 ),
-                Some(ids) => py.detach(|| worlds(&cfg, variant, &ids, arg, pool.as_ref()))?,
+                Some((ids, arg)) => {
+                    py.detach(|| worlds(&cfg, variant, &ids, arg, pool.as_ref()))?
+                }
             };
             let mut slots = Vec::with_capacity(num_envs);
             for i in 0..num_envs {
