@@ -13,11 +13,11 @@
 //! ```
 
 use super::{context, EnvConfig, EnvFile, Origin};
-use crate::config::{Instances, Pairing, Split};
+use crate::config::{IdRange, Instances, Pairing, Split};
 use crate::env::context::INSTANCE_KEY;
 use crate::env::registry;
 use crate::env::{EnvFactory, Variant};
-use crate::error::{Error, Result};
+use crate::error::{ConfigError, Error, Result};
 use crate::mapping::{follow_landmarks, LandmarkMove, MappingFile};
 
 /// The `[mapping]` of `file` for the worlds `factory` built: as written
@@ -60,7 +60,60 @@ pub(super) fn followed_mapping(
     ))
 }
 
+/// `teacher.instances` (domain randomization), if set: the environment must
+/// have a generator, and the range must lie inside `[instances] train` (a
+/// randomized teacher never sees a validation or held-out instance).
+pub(super) fn check_teacher_instances(
+    file: &EnvFile,
+    instances: &Instances,
+    label: &str,
+) -> std::result::Result<(), ConfigError> {
+    let Some(r) = file.teacher.instances else {
+        return Ok(());
+    };
+    let key = "teacher.instances";
+    let kind = file.env.kind;
+    if !kind.environment().generator {
+        return Err(ConfigError::new(
+            label,
+            key,
+            format!(
+                "\"{r}\": {} has no generator (its source is one world), so there is no distribution of source instances to train a teacher on: leave teacher.instances out",
+                kind.name()
+            ),
+        ));
+    }
+    let train = instances
+        .range(Split::Train)
+        .expect("every environment has a train split");
+    if r.start < train.start || r.end > train.end {
+        return Err(ConfigError::new(
+            label,
+            key,
+            format!(
+                "\"{r}\" is not inside the training split instances.train = \"{train}\": a randomized teacher trains on training instances only (validation and test instances stay unseen); give a range inside it, e.g. \"{}..{}\"",
+                train.start,
+                train.start + train.len().min(50)
+            ),
+        ));
+    }
+    Ok(())
+}
+
 impl EnvConfig {
+    /// The source instances the teacher trains on (`teacher.instances`),
+    /// one drawn per episode; `None`: the source variant alone.
+    pub fn teacher_instances(&self) -> Option<IdRange> {
+        self.file.teacher.instances
+    }
+
+    /// The configuration whose source is generated instance `id` and whose
+    /// target is the hand-made one: the world a randomized teacher trains on
+    /// for an episode drawn on `id` (built as `source.instance = id` builds it).
+    pub fn source_instance(&self, id: u64) -> Result<EnvConfig> {
+        self.with_instances(Some(id), None)
+    }
+
     /// The validated `[instances]` (splits, context training part, pairing).
     pub fn instance_splits(&self) -> &Instances {
         &self.instances

@@ -117,6 +117,12 @@ pub struct TeacherCfg {
     pub tau: f64,
     /// Default teacher seed.
     pub seed: u64,
+    /// Domain randomization: train on a distribution of generated source
+    /// instances, `"START..END"` inside `[instances] train`, one drawn per
+    /// training episode ([`crate::learn::teacher_instances`]); absent = the
+    /// source variant alone (and the file serializes and hashes as before).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub instances: Option<IdRange>,
 }
 
 /// The whole file, after overrides, before kind-specific parsing.
@@ -266,6 +272,7 @@ impl EnvConfig {
         validate_common(&file, label)?;
         let has_context = !file.env.kind.environment().context.is_empty();
         let instances = Instances::new(&file.instances, has_context, label)?;
+        instances::check_teacher_instances(&file, &instances, label)?;
         for v in Variant::ALL {
             instance_of(file_table(&file, v), label, v)?;
         }
@@ -413,7 +420,10 @@ impl EnvConfig {
     /// SHA-256 of everything a teacher's knowledge depends on: kind, rewards,
     /// DFA, learning rate and discount, teacher settings (except its episode
     /// budget and default seed, which the artifact records) and the source
-    /// variant. A `--set target.…` override does not change it.
+    /// variant. A `--set target.…` override does not change it. With
+    /// `teacher.instances` (part of the teacher settings only when set, so
+    /// other hashes are unchanged) the source's `instance` is left out: one
+    /// randomized teacher serves every pair, whatever its source instance.
     pub fn teacher_hash(&self) -> String {
         #[derive(Serialize)]
         struct TeacherKey<'a> {
@@ -436,7 +446,12 @@ impl EnvConfig {
             seed: 0,
             ..f.teacher
         };
-        let generated = f.instance(Variant::Source).is_some();
+        let randomized = f.teacher.instances.is_some();
+        let generated = randomized || f.instance(Variant::Source).is_some();
+        let mut source = std::borrow::Cow::Borrowed(&f.source);
+        if randomized {
+            source.to_mut().remove(INSTANCE_KEY);
+        }
         hash_json(&TeacherKey {
             kind: f.env.kind,
             rewards: &f.rewards,
@@ -444,7 +459,7 @@ impl EnvConfig {
             alpha: f.learning.alpha,
             gamma: f.learning.gamma,
             teacher: &teacher,
-            source: &f.source,
+            source: &source,
             generator: generated.then_some(&f.generator),
             instances: generated.then_some(&f.instances),
         })

@@ -34,6 +34,9 @@ pub struct Environment {
     /// car): they enable the context splits of `[instances]`
     /// ([`crate::env::generate::splits`]) and the Python `context_in_obs`.
     pub context: &'static [&'static str],
+    /// Whether a file of this kind may select generated instances
+    /// (`[generator]`, `<variant>.instance`, and so `teacher.instances`).
+    pub generator: bool,
 }
 
 /// An environment's constructor: both variants of a file, validated, as a factory.
@@ -63,6 +66,7 @@ pub const ENVIRONMENTS: &[Environment] = &[
         parse: |ctx| factory(super::blind_craftsman::parse(ctx)),
         step_cost_ns: 60.0,
         context: &[],
+        generator: true,
     },
     // Grid maze: key, chest/sword, shield, dragon (paper §5).
     Environment {
@@ -78,6 +82,7 @@ pub const ENVIRONMENTS: &[Environment] = &[
         parse: |ctx| factory(super::dungeon_quest::parse(ctx)),
         step_cost_ns: 60.0,
         context: &[],
+        generator: true,
     },
     // rapier2d rover on hilly terrain collecting parts (paper §5).
     Environment {
@@ -88,6 +93,7 @@ pub const ENVIRONMENTS: &[Environment] = &[
         parse: |ctx| factory(super::mountain_car_collection::parse(ctx)),
         step_cost_ns: 13000.0,
         context: super::mountain_car_collection::generator::CONTEXT,
+        generator: true,
     },
     // rapier2d top-down robot in a warehouse (paper §5).
     Environment {
@@ -103,6 +109,7 @@ pub const ENVIRONMENTS: &[Environment] = &[
         parse: |ctx| factory(super::warehouse_robotics::parse(ctx)),
         step_cost_ns: 20000.0,
         context: super::warehouse_robotics::generator::CONTEXT,
+        generator: true,
     },
     // Gymnasium MountainCar-v0, exactly.
     Environment {
@@ -113,6 +120,7 @@ pub const ENVIRONMENTS: &[Environment] = &[
         parse: |ctx| factory(super::mountain_car::parse(ctx)),
         step_cost_ns: 90.0,
         context: &[],
+        generator: false,
     },
 ];
 

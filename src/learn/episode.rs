@@ -26,6 +26,9 @@ pub mod streams {
     pub const STUDENT_EVAL: u64 = 0x57e7;
     /// The tie-breaking of a student's greedy evaluations.
     pub const STUDENT_EVAL_TIES: u64 = 0x57e8;
+    /// The source instance of each training episode of a randomized teacher
+    /// (`teacher.instances`, [`crate::learn::teacher_instances`]).
+    pub const TEACHER_INSTANCE: u64 = 0x7e1d;
 }
 
 /// SplitMix64 finaliser.

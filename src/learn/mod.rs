@@ -9,6 +9,7 @@ pub mod mapped;
 pub mod qtable;
 pub mod student;
 pub mod teacher;
+pub mod teacher_instances;
 pub mod telemetry;
 pub mod trace;
 pub mod transition;

@@ -1,13 +1,16 @@
-//! The teacher pipeline: Q-learning on the source variant until the greedy
-//! policy completes the task reliably, then distillation of its table into
-//! [`TeacherKnowledge`] (paper eqs. 3–4, see [`crate::learn::knowledge`]).
+//! The teacher pipeline: Q-learning on the source variant (or, with
+//! `teacher.instances`, on a distribution of generated source instances,
+//! [`crate::learn::teacher_instances`]) until the greedy policy completes the
+//! task reliably, then distillation of its table into [`TeacherKnowledge`]
+//! (paper eqs. 3–4, see [`crate::learn::knowledge`]).
 
-use crate::config::EnvConfig;
-use crate::env::{Env, EnvKind, Variant};
+use crate::config::{EnvConfig, IdRange};
+use crate::env::EnvKind;
 use crate::error::{Error, Result};
 use crate::learn::episode::{derive_seed, greedy_episode, learn_episode, streams, Epsilon};
 use crate::learn::knowledge::TeacherKnowledge;
 use crate::learn::qtable::{QTable, QTableFile};
+use crate::learn::teacher_instances::SourceWorlds;
 use crate::learn::update::{Hyper, Learner};
 use crate::method::Method;
 use rand::SeedableRng;
@@ -39,6 +42,9 @@ pub struct CurvePoint {
     pub ret: f64,
     pub steps: u64,
     pub success: bool,
+    /// The source instance the episode ran on (`teacher.instances` only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub instance: Option<u64>,
 }
 
 /// The saved teacher (`DIR/<env>/teacher.json`), self-describing.
@@ -54,6 +60,10 @@ pub struct TeacherArtifact {
     /// Hash of the whole resolved environment file it was trained from.
     pub env_file_hash: String,
     pub seed: u64,
+    /// The source instances it trained on (`teacher.instances`; absent: the
+    /// source variant alone).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub instances: Option<IdRange>,
     /// The training budget (episodes); training stops earlier once solved.
     pub budget: u64,
     pub episodes_trained: u64,
@@ -84,9 +94,11 @@ pub struct TeacherOptions {
     pub episodes: Option<u64>,
 }
 
-/// Greedy evaluation on fixed seeds; returns (success rate, mean return, mean steps).
+/// Greedy evaluation on fixed seeds, rollout `i` in the world
+/// [`SourceWorlds::rollout`] gives it; returns (success rate, mean return,
+/// mean steps).
 fn evaluate(
-    env: &mut dyn Env,
+    worlds: &mut SourceWorlds,
     cfg: &EnvConfig,
     table: &QTable,
     seed: u64,
@@ -97,7 +109,7 @@ fn evaluate(
     let (mut succ, mut ret, mut steps) = (0u64, 0.0, 0u64);
     for i in 0..n {
         let st = greedy_episode(
-            env,
+            worlds.rollout(i, n),
             &cfg.dfa,
             table,
             derive_seed(seed, streams::EVAL, i),
@@ -123,8 +135,8 @@ pub struct TrainedTeacher {
     pub q: QTable,
 }
 
-/// Trains a teacher on the source variant and distils it.
-/// `progress(episode)` is called after each training episode.
+/// Trains a teacher on the source variant (or its `teacher.instances`) and
+/// distils it. `progress(episode)` is called after each training episode.
 pub fn train_teacher(
     cfg: &EnvConfig,
     opts: TeacherOptions,
@@ -133,8 +145,8 @@ pub fn train_teacher(
     let start = std::time::Instant::now();
     let f = &cfg.file;
     let tc = f.teacher;
-    let mut env = cfg.build(Variant::Source)?;
-    let spec = env.spec().clone();
+    let mut worlds = SourceWorlds::new(cfg, opts.seed)?;
+    let spec = worlds.spec().clone();
     let n_q = cfg.dfa.n_states();
     let hp = Hyper::new(&f.learning, &f.transfer.base);
     let mut learner = Learner::new(
@@ -152,7 +164,7 @@ pub fn train_teacher(
     let mut run = Training::default();
     run.train(
         cfg,
-        &mut *env,
+        &mut worlds,
         &mut learner,
         opts.seed,
         budget,
@@ -169,7 +181,7 @@ pub fn train_teacher(
     // observed automaton transitions for Q_AD.
     let mut visited = BTreeSet::new();
     let last = evaluate(
-        &mut *env,
+        &mut worlds,
         cfg,
         &learner.q,
         opts.seed,
@@ -190,6 +202,7 @@ pub fn train_teacher(
         teacher_hash: cfg.teacher_hash(),
         env_file_hash: cfg.hash(),
         seed: opts.seed,
+        instances: worlds.range(),
         budget,
         episodes_trained,
         total_steps,
@@ -223,12 +236,14 @@ struct Training {
 }
 
 impl Training {
-    /// Q-learning on the source variant, with a greedy evaluation every
-    /// `eval_every` episodes; stops once an evaluation reaches `target_success`.
+    /// Q-learning on the source worlds (episode `e` on the world
+    /// [`SourceWorlds::next_training`] draws for it), with a greedy
+    /// evaluation every `eval_every` episodes; stops once an evaluation
+    /// reaches `target_success`.
     fn train(
         &mut self,
         cfg: &EnvConfig,
-        env: &mut dyn Env,
+        worlds: &mut SourceWorlds,
         learner: &mut Learner,
         seed: u64,
         budget: u64,
@@ -243,6 +258,7 @@ impl Training {
         let mut rng = ChaCha8Rng::seed_from_u64(derive_seed(seed, streams::AGENT, 0));
         for ep in 0..budget {
             let transitions = &mut self.transitions;
+            let (env, instance) = worlds.next_training();
             let st = learn_episode(
                 env,
                 &cfg.dfa,
@@ -263,13 +279,14 @@ impl Training {
                 ret: st.ret,
                 steps: st.steps,
                 success: st.success,
+                instance,
             });
             progress(ep);
             if self.episodes_trained.is_multiple_of(tc.eval_every)
                 || self.episodes_trained == budget
             {
                 let mut e = evaluate(
-                    env,
+                    worlds,
                     cfg,
                     &learner.q,
                     seed,

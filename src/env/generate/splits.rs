@@ -157,6 +157,30 @@ impl std::fmt::Display for IdRange {
     }
 }
 
+/// Written as its text, `"START..END"` (`teacher.instances`).
+impl Serialize for IdRange {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
+}
+
+/// Read from `"START..END"`; anything else is an error that says how to write one.
+impl<'de> Deserialize<'de> for IdRange {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Text;
+        impl serde::de::Visitor<'_> for Text {
+            type Value = IdRange;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("an id range written \"START..END\" (ids START to END − 1, START < END), e.g. \"0..50\"")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<IdRange, E> {
+                IdRange::parse(v).map_err(E::custom)
+            }
+        }
+        d.deserialize_str(Text)
+    }
+}
+
 /// Kept as written (a string); checked by [`Instances::new`].
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct RawRange(pub String);
