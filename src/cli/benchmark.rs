@@ -3,15 +3,17 @@
 
 use super::input_error;
 use super::options::{dedup, method_parser, positive, RunOpts, TeacherOpts};
-use crate::config::EnvConfig;
+use crate::config::{EnvConfig, IdRange};
 use crate::env::generate::splits::Split;
 use crate::env::Variant;
+use crate::learn::teacher_instances::SourceWorlds;
 use crate::method::Method;
-use crate::orchestrate::benchmark;
-use crate::orchestrate::study::{self, StudyCell, StudyKind};
+use crate::orchestrate::study::{self, StudyCell, StudyKind, StudyPlan};
+use crate::orchestrate::{benchmark, randomized};
 use crate::store::{atomic_write, Layout};
 use anyhow::Result;
 use clap::Args;
+use std::sync::Arc;
 
 /// The environments `--all` benchmarks: every built-in with a generator.
 pub const ALL: [&str; 4] = [
@@ -79,18 +81,28 @@ pub struct BenchmarkArgs {
     /// the reference) [default: the default experiment's methods].
     #[arg(long = "method", value_name = "METHOD[,METHOD…]", value_delimiter = ',', value_parser = method_parser())]
     pub methods: Vec<Method>,
+    /// Also run every method that reads a teacher on the same instances and
+    /// seeds taught by one teacher trained on the source instances A..B
+    /// (ids A to B − 1, inside the training split; a new one per episode:
+    /// `teacher.instances`), and compare both teachers in the report.
+    #[arg(long, value_name = "A..B", value_parser = IdRange::parse)]
+    pub randomized_teacher: Option<IdRange>,
     #[command(flatten)]
     pub run: RunOpts,
     #[command(flatten)]
     pub teacher: TeacherOpts,
 }
 
-/// The instance study of `env`: one cell per instance of the split.
+/// A planned study and its cells' configurations.
+type Planned = (StudyPlan, Vec<Arc<EnvConfig>>);
+
+/// The instance study of `env`: one cell per instance of the split; with
+/// `--randomized-teacher`, its randomized-teacher arm too.
 fn plan(
     a: &BenchmarkArgs,
     env: &str,
     methods: &[Method],
-) -> Result<(study::StudyPlan, Vec<std::sync::Arc<EnvConfig>>, EnvConfig)> {
+) -> Result<(Planned, EnvConfig, Option<Planned>)> {
     let mut overrides = a.set.clone();
     overrides.extend(a.run.episodes_override());
     let cfg = EnvConfig::load(env, &overrides)?;
@@ -117,19 +129,82 @@ fn plan(
             values: vec![id as f64],
         });
     }
+    let keys = ["target.instance".to_string()];
     let (mut plan, cfgs) = study::plan_study(
         &cfg,
         &overrides,
         StudyKind::Instances,
-        &["target.instance".to_string()],
-        cells,
+        &keys,
+        cells.clone(),
         None,
         None,
         methods,
         &a.run.seed_list(),
     )?;
     plan.name = format!("benchmark-{}", a.split);
-    Ok((plan, cfgs, cfg))
+    let arm = match a.randomized_teacher {
+        Some(r) => {
+            let arm = randomized_arm(a, r, &cfg, &overrides, &keys, cells, methods)?;
+            plan.randomized = Some(arm.0.name.clone());
+            Some(arm)
+        }
+        None => None,
+    };
+    Ok(((plan, cfgs), cfg, arm))
+}
+
+/// The randomized-teacher arm (`--randomized-teacher r`): the benchmark's
+/// cells with `teacher.instances = r`, for the methods that read a teacher;
+/// the teacher's worlds are checked here, before anything runs.
+fn randomized_arm(
+    a: &BenchmarkArgs,
+    r: IdRange,
+    cfg: &EnvConfig,
+    overrides: &[String],
+    keys: &[String],
+    cells: Vec<StudyCell>,
+    methods: &[Method],
+) -> Result<Planned> {
+    let env = cfg.name();
+    if let Some(t) = cfg.teacher_instances() {
+        return Err(input_error(format!(
+            "--randomized-teacher {r} with teacher.instances = \"{t}\" in {env}'s file (or --set): the usual arm would not be taught by single-source teachers; leave one out"
+        )));
+    }
+    let arm: Vec<Method> = methods
+        .iter()
+        .copied()
+        .filter(|m| m.needs_teacher())
+        .collect();
+    if arm.is_empty() {
+        return Err(input_error(format!(
+            "--randomized-teacher {r}: none of the methods ({}) reads a teacher; add one, e.g. --method cadent",
+            methods.iter().map(|m| m.name()).collect::<Vec<_>>().join(", ")
+        )));
+    }
+    let key = format!("teacher.instances={r}");
+    let cells = cells
+        .into_iter()
+        .map(|mut c| {
+            c.overrides.push(key.clone());
+            c
+        })
+        .collect();
+    let (mut plan, cfgs) = study::plan_study(
+        cfg,
+        overrides,
+        StudyKind::Instances,
+        keys,
+        cells,
+        None,
+        None,
+        &arm,
+        &a.run.seed_list(),
+    )?;
+    plan.name = randomized::study_name(&format!("benchmark-{}", a.split));
+    // One state space over the range (refused here, not after the usual arm ran).
+    SourceWorlds::new(&cfgs[0], cfg.file.teacher.seed)?;
+    Ok((plan, cfgs))
 }
 
 pub fn run(a: BenchmarkArgs) -> Result<()> {
@@ -155,20 +230,32 @@ pub fn run(a: BenchmarkArgs) -> Result<()> {
         .collect::<Result<Vec<_>>>()?;
     let layout = Layout::new(&a.run.out);
     let mut tables = String::new();
-    for (plan, cfgs, cfg) in &plans {
-        let Some(report) = study::run_study(
-            cfg,
-            plan,
-            cfgs,
-            &layout,
-            a.teacher.request(),
-            &a.run.request(),
-        )?
-        else {
+    for (usual, cfg, arm) in &plans {
+        let run = |(plan, cfgs): &Planned| {
+            study::run_study(
+                cfg,
+                plan,
+                cfgs,
+                &layout,
+                a.teacher.request(),
+                &a.run.request(),
+            )
+        };
+        let report = run(usual)?;
+        let randomized = arm.as_ref().map(run).transpose()?;
+        let Some(report) = report else {
             println!("{}", a.run.shard_note().expect("sharded"));
             return Ok(());
         };
-        let files = crate::orchestrate::study_figures::write_outputs(&report, &layout)?;
+        let mut files = Vec::new();
+        if let Some(Some(r)) = &randomized {
+            files.extend(crate::orchestrate::study_figures::write_outputs(
+                r, &layout,
+            )?);
+        }
+        files.extend(crate::orchestrate::study_figures::write_outputs(
+            &report, &layout,
+        )?);
         let b = benchmark::report(&report, &layout)?;
         let md = benchmark::markdown(&b);
         print!("{md}");

@@ -142,6 +142,8 @@ fn actor(
                     }
                     let q = QTableFile::decode(&bytes)
                         .map_err(|e| input_error(format!("{}: {e}", qp.display())))?;
+                    // A randomized teacher's table is over its instances' states.
+                    let q = crate::learn::teacher_instances::on_source(cfg, t.instances, &q)?;
                     Actor::Greedy(q, rng)
                 }
                 Variant::Target => Actor::Distilled(t.knowledge, rng),

@@ -89,7 +89,7 @@ impl Policy {
 /// other commands use, through [`ensure_teacher`]).
 pub fn teacher_table(cfg: &EnvConfig, results: &Layout, quiet: bool) -> Result<QTable> {
     let t = ensure_teacher(cfg, results, TeacherRequest::default(), quiet)?;
-    Ok((*t.q).clone())
+    Ok((*t.q_for(cfg)?).clone())
 }
 
 /// A cell of the archive: how to get there again.

@@ -24,7 +24,8 @@
 //!   through χ), beside the gains, to show whether a gate refuses advice
 //!   where the advice is bad.
 
-use super::study::{gain, Gain, StudyKind, StudyReport};
+use super::randomized::{self, RandomizedComparison};
+use super::study::{cell_instance, gain, Gain, StudyKind, StudyReport};
 use crate::analysis::results::load_env;
 use crate::analysis::score::{mean_probability_of_improvement, pooled_iqm, stratified_bootstrap};
 use crate::analysis::stats::{fnv1a, Interval};
@@ -83,6 +84,11 @@ pub struct BenchmarkReport {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub best_transfer: Option<String>,
     pub methods: Vec<BenchmarkMethod>,
+    /// With `--randomized-teacher`: every teacher-reading method again, on
+    /// the same instances and seeds, taught by one teacher trained on a
+    /// range of source instances ([`super::randomized`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub randomized_teacher: Option<RandomizedComparison>,
 }
 
 /// A share with its 95% Wilson score interval.
@@ -112,14 +118,6 @@ pub fn wilson(k: usize, n: usize) -> Rate {
         low: (centre - half).max(0.0),
         high: (centre + half).min(1.0),
     }
-}
-
-/// The instance id of a cell (`instance-<id>`).
-fn cell_instance(label: &str) -> Result<u64> {
-    label
-        .strip_prefix("instance-")
-        .and_then(|s| s.parse().ok())
-        .ok_or_else(|| Error::Input(format!("benchmark cell `{label}`: not instance-<id>")))
 }
 
 /// The benchmark's report from an instance study's report and its runs.
@@ -243,7 +241,15 @@ pub fn report(study: &StudyReport, layout: &Layout) -> Result<BenchmarkReport> {
                 .and_then(|s| poi(s, "poi-strongest")),
         });
     }
+    let randomized_teacher = match &plan.randomized {
+        Some(name) => {
+            let rplan = randomized::load_plan(layout, plan, name)?;
+            Some(randomized::compare(study, &rplan, layout)?)
+        }
+        None => None,
+    };
     Ok(BenchmarkReport {
+        randomized_teacher,
         env: plan.env.clone(),
         split: plan.name.trim_start_matches("benchmark-").to_string(),
         instances: plan
@@ -298,6 +304,9 @@ pub fn markdown(r: &BenchmarkReport) -> String {
             m.negative_rate.low,
             m.negative_rate.high
         ));
+    }
+    if let Some(c) = &r.randomized_teacher {
+        s.push_str(&randomized::markdown(c));
     }
     s
 }

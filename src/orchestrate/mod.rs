@@ -4,7 +4,7 @@
 //! transfer, sampled contexts and the misleading teacher ([`study`],
 //! figures in [`study_figures`], the teacher acting alone on the target in
 //! [`teacher_on_target`]), the evaluation on held-out instances
-//! ([`benchmark`]), the
+//! ([`benchmark`], its randomized-teacher arm in [`randomized`]), the
 //! equal-budget hyperparameter search ([`tune`], what it prints for the file in [`tune_snippets`]), and writing the report of a
 //! results directory ([`report`]: summaries, figures, `summary.md`).
 
@@ -12,6 +12,7 @@ pub mod batch;
 pub mod benchmark;
 pub mod merge;
 pub mod part;
+pub mod randomized;
 pub mod report;
 pub mod runner;
 pub mod shard;

@@ -13,6 +13,7 @@ use crate::learn::knowledge::TeacherKnowledge;
 use crate::learn::mapped::MappedTeacher;
 use crate::learn::student::{csv_text, eval_csv_text, run_student, RunOutcome, Teaching};
 use crate::learn::teacher::{train_teacher, TeacherArtifact, TeacherOptions, TEACHER_FORMAT};
+use crate::learn::teacher_instances::SharedStates;
 use crate::learn::QTable;
 use crate::method::{AutomatonTerm, Method};
 use crate::orchestrate::shard::Shard;
@@ -59,6 +60,8 @@ pub struct ObtainedTeacher {
     pub q: Arc<QTable>,
     /// Trained by this command, not yet saved.
     new: bool,
+    /// A randomized teacher's shared states, once read ([`Self::q_for`]).
+    shared: std::sync::OnceLock<Arc<SharedStates>>,
 }
 
 impl ObtainedTeacher {
@@ -68,7 +71,26 @@ impl ObtainedTeacher {
             artifact,
             q: Arc::new(q),
             new,
+            shared: std::sync::OnceLock::new(),
         }
+    }
+
+    /// Its Q-table over `cfg`'s source states (what χ maps into): the table
+    /// itself, or for a teacher trained on `teacher.instances` its shared
+    /// states' table read on `cfg`'s source
+    /// ([`SharedStates::project`]; the shared states are made once).
+    pub fn q_for(&self, cfg: &EnvConfig) -> Result<Arc<QTable>> {
+        let Some(r) = self.artifact.instances else {
+            return Ok(self.q.clone());
+        };
+        let shared = match self.shared.get() {
+            Some(s) => s.clone(),
+            None => {
+                let s = Arc::new(SharedStates::of(cfg, r)?);
+                self.shared.get_or_init(|| s).clone()
+            }
+        };
+        shared.project(&self.q, cfg).map(Arc::new)
     }
 
     /// Trained by this command (rather than reused from disk).
@@ -292,7 +314,7 @@ pub fn prepare_teacher(
     let mapped = match teacher {
         Some(t) if methods.iter().any(|m| m.info().uses_mapping()) => {
             let chi = cfg.mapping_table()?;
-            let tq = &t.q;
+            let tq = t.q_for(cfg)?;
             let source_states = cfg
                 .state_space(Variant::Source)
                 .map(|s| s.n_states())
@@ -311,7 +333,7 @@ pub fn prepare_teacher(
                     spec.n_actions()
                 )));
             }
-            Some(Arc::new(MappedTeacher::new(tq, chi, t.artifact.tau)))
+            Some(Arc::new(MappedTeacher::new(&tq, chi, t.artifact.tau)))
         }
         _ => None,
     };

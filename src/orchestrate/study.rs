@@ -103,6 +103,10 @@ pub struct StudyPlan {
     /// The method every gain is measured against (the table's reference).
     pub reference: Method,
     pub seeds: Vec<u64>,
+    /// A benchmark with a randomized-teacher arm: that arm's study (its
+    /// plan `plan-<name>.json` beside this one, [`super::randomized`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub randomized: Option<String>,
 }
 
 /// A value as written in a cell label and an override (the shortest exact form).
@@ -170,6 +174,14 @@ impl StudyPlan {
                 .join(format!("sweep-{}.json", self.name)),
         }
     }
+}
+
+/// The instance id of an instance study's cell (`instance-<id>`).
+pub(crate) fn cell_instance(label: &str) -> Result<u64> {
+    label
+        .strip_prefix("instance-")
+        .and_then(|s| s.parse().ok())
+        .ok_or_else(|| Error::Input(format!("benchmark cell `{label}`: not instance-<id>")))
 }
 
 /// The counterpart of a key on the other side of the transfer.
@@ -273,6 +285,7 @@ pub fn plan_study(
         methods,
         reference,
         seeds: seeds.to_vec(),
+        randomized: None,
     };
     Ok((plan, cfgs))
 }

@@ -53,7 +53,7 @@ pub fn evaluate(
         return Ok(None);
     }
     let chi = cfg.mapping_table()?;
-    let mapped = MappedTeacher::new(&t.q, chi, t.artifact.tau);
+    let mapped = MappedTeacher::new(&*t.q_for(cfg)?, chi, t.artifact.tau);
     let q = QTable::from_values(
         mapped.n_states(),
         mapped.n_q(),
