@@ -95,6 +95,10 @@ fn space_of(c: &EnvConfig, what: &str) -> Result<Box<dyn StateSpace>> {
     })
 }
 
+/// One training instance: its configuration, and the shared index of each
+/// of its tabular states.
+type Instance = (EnvConfig, Vec<u32>);
+
 /// The tabular states of a randomized teacher: the union of its instances'
 /// states by point (see the module documentation).
 pub struct SharedStates {
@@ -106,10 +110,7 @@ impl SharedStates {
     /// The shared states of `cfg`'s `teacher.instances` = `range`, with each
     /// instance's configuration and its states' shared indices; refused when
     /// an instance's dimensions differ from the first's.
-    fn build(
-        cfg: &EnvConfig,
-        range: IdRange,
-    ) -> Result<(SharedStates, Vec<(EnvConfig, Vec<u32>)>)> {
+    fn build(cfg: &EnvConfig, range: IdRange) -> Result<(SharedStates, Vec<Instance>)> {
         let mut shared = SharedStates {
             dims: Vec::new(),
             index: HashMap::new(),
