@@ -76,20 +76,16 @@ impl ObtainedTeacher {
     }
 
     /// Its Q-table over `cfg`'s source states (what χ maps into): the table
-    /// itself, or for a teacher trained on `teacher.instances` its shared
-    /// states' table read on `cfg`'s source
+    /// itself, or a teacher's of `teacher.instances` read on `cfg`'s source
     /// ([`SharedStates::project`]; the shared states are made once).
     pub fn q_for(&self, cfg: &EnvConfig) -> Result<Arc<QTable>> {
         let Some(r) = self.artifact.instances else {
             return Ok(self.q.clone());
         };
-        let shared = match self.shared.get() {
-            Some(s) => s.clone(),
-            None => {
-                let s = Arc::new(SharedStates::of(cfg, r)?);
-                self.shared.get_or_init(|| s).clone()
-            }
-        };
+        if self.shared.get().is_none() {
+            let _ = self.shared.set(Arc::new(SharedStates::of(cfg, r)?));
+        }
+        let shared = self.shared.get().expect("set above");
         shared.project(&self.q, cfg).map(Arc::new)
     }
 
