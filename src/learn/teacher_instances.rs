@@ -372,4 +372,35 @@ mod tests {
         let one = IdRange { start: 7, end: 8 };
         assert!((0..20).all(|i| rollout_instance(one, i, 20) == 7));
     }
+
+    /// Every state a training world reports is the shared state of the
+    /// point it observes (cell and inventory), on every instance.
+    #[test]
+    fn training_worlds_report_the_shared_state_of_what_they_observe() {
+        let cfg = EnvConfig::load("dungeon_quest", &["teacher.instances=0..3".into()]).unwrap();
+        let range = cfg.teacher_instances().unwrap();
+        let (shared, _) = SharedStates::build(&cfg, range).unwrap();
+        let mut worlds = SourceWorlds::new(&cfg, 0).unwrap();
+        assert_eq!(worlds.spec().n_states, shared.n_states());
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let mut seen = std::collections::BTreeSet::new();
+        for k in 0..3 {
+            let env = &mut worlds.worlds[k];
+            let obs = env.reset(k as u64);
+            let mut s = env.state_index(&obs).unwrap();
+            assert_eq!(shared.index[&key(obs.as_slice())] as usize, s);
+            for _ in 0..400 {
+                let a = rng.random_range(0..6);
+                let obs = match env.step(a).unwrap() {
+                    st if st.terminated || st.truncated => env.reset(k as u64),
+                    st => st.obs,
+                };
+                let want = shared.index[&key(obs.as_slice())] as usize;
+                s = env.state_index(&obs).unwrap();
+                assert_eq!(s, want, "instance {k} at {:?}", obs.as_slice());
+                seen.insert(s);
+            }
+        }
+        assert!(seen.len() > 50, "{} states visited", seen.len());
+    }
 }
