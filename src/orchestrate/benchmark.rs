@@ -22,7 +22,10 @@
 //!   lies below 0, with its 95% Wilson interval;
 //! - the mapped teacher's own greedy return on each instance (acting alone
 //!   through χ), beside the gains, to show whether a gate refuses advice
-//!   where the advice is bad.
+//!   where the advice is bad;
+//! - with `--randomized-teacher a..b`, the comparison with a second arm in
+//!   which one teacher trained on source instances `a..b` teaches every
+//!   instance ([`super::randomized`]).
 
 use super::randomized::{self, RandomizedComparison};
 use super::study::{cell_instance, gain, Gain, StudyKind, StudyReport};
