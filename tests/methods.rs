@@ -445,17 +445,16 @@ fn policy_reuse_acts_on_the_teacher_with_probability_psi_upsilon_to_the_episode(
             }
         }
     }
-    // ψ = 0: never the teacher; after its coin, no_transfer's own draws.
+    // ψ = 0: never the teacher, and no coin for it: exactly no_transfer's
+    // draws (the search's off trial is no_transfer byte for byte).
     h.transfer.psi = 0.0;
     let mut reuse = fresh(Method::PolicyReuse, h);
     reuse.begin_episode(0);
     let plain = fresh(Method::NoTransfer, h);
     let mut r1 = rand_chacha::ChaCha8Rng::seed_from_u64(5);
     let mut r2 = rand_chacha::ChaCha8Rng::seed_from_u64(5);
-    use rand::Rng;
     for i in 0..50 {
         let (a, reused) = reuse.act(i % N_S, i % N_Q, 0.5, &mut r1);
-        let _coin = r2.random::<f64>();
         let (b, _) = plain.act(i % N_S, i % N_Q, 0.5, &mut r2);
         assert!(!reused);
         assert_eq!(a, b);
