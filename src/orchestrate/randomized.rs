@@ -105,10 +105,7 @@ pub struct RandomizedComparison {
 
 /// The randomized arm's plan, saved beside the usual arm's.
 pub fn load_plan(layout: &Layout, usual: &StudyPlan, name: &str) -> Result<StudyPlan> {
-    let path = layout
-        .env_dir(&usual.env)
-        .join("sweep")
-        .join(format!("plan-{name}.json"));
+    let path = super::sweep::plan_path(layout, &usual.env, name);
     let bytes = std::fs::read(&path).map_err(|e| {
         Error::Input(format!(
             "{}: the randomized-teacher arm's plan is missing ({e}); rerun `cadent benchmark {} --randomized-teacher …`",

@@ -151,10 +151,7 @@ impl StudyPlan {
                 .env_dir(&self.env)
                 .join("misleading")
                 .join("plan.json"),
-            _ => layout
-                .env_dir(&self.env)
-                .join("sweep")
-                .join(format!("plan-{}.json", self.name)),
+            _ => super::sweep::plan_path(layout, &self.env, &self.name),
         }
     }
 
