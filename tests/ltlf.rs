@@ -174,6 +174,8 @@ fn every_builtin_formula_compiles_to_the_hand_written_automaton() {
         assert_ne!(with.hash(), file.hash(), "{name}");
         let mut plain = file.file.clone();
         plain.task = Default::default();
+        // `[misleading]` is a study's plan, never hashed.
+        plain.misleading = Default::default();
         assert_eq!(file.hash(), cadent::config::hash_json(&plain), "{name}");
     }
 }

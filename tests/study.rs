@@ -319,3 +319,152 @@ fn greedy_evaluation_on_a_hand_computed_case() {
         );
     }
 }
+
+/// The environment files' built-in misleading studies (`[misleading]`,
+/// `cadent misleading ENV` without `--source-set`): on the grids the study's
+/// target is the source map with slip, where the file's teacher acting alone
+/// through χ completes the task and the misleading source's teacher does
+/// clearly worse, seed by seed. Both cells' runs sit under
+/// `<env>/misleading/<label>/`, the experiment's own runs untouched.
+#[test]
+fn the_built_in_grid_studies_have_teachers_that_measurably_mislead() {
+    for env_name in ["blind_craftsman", "dungeon_quest"] {
+        let d = tempfile::tempdir().unwrap();
+        let args = [
+            "misleading",
+            env_name,
+            "--method",
+            "q_reuse",
+            "--seeds",
+            "3",
+            "--episodes",
+            "5",
+            "--out",
+            "out",
+        ];
+        ok(d.path(), &args);
+        let env = d.path().join("out").join(env_name);
+        let r: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(env.join("misleading.json")).unwrap()).unwrap();
+        let cfg = cadent::EnvConfig::load(env_name, &[]).unwrap();
+        let target: Vec<String> = r["plan"]["target"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_str().unwrap().to_string())
+            .collect();
+        assert_eq!(target, cfg.file.misleading.set, "{env_name}");
+        let cells = r["cells"].as_array().unwrap();
+        assert_eq!(
+            cells[1]["overrides"].as_array().unwrap().len(),
+            cfg.file.misleading.source.len()
+        );
+        let seeds = |c: &serde_json::Value, k: &str| -> Vec<f64> {
+            c["teacher_on_target"][k]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap())
+                .collect()
+        };
+        let (good, bad) = (seeds(&cells[0], "per_seed"), seeds(&cells[1], "per_seed"));
+        assert_eq!(seeds(&cells[0], "success"), vec![1.0; 3], "{env_name}");
+        for (g, b) in good.iter().zip(&bad) {
+            assert!(g - b > 50.0, "{env_name}: good {good:?} misleading {bad:?}");
+        }
+        let low = r["difference"]["teacher_on_target"]["interval"]["low"]
+            .as_f64()
+            .unwrap();
+        assert!(low > 0.0, "{env_name}: the interval excludes 0");
+        for label in ["good", "misleading"] {
+            let csv = env
+                .join("misleading")
+                .join(label)
+                .join(env_name)
+                .join("q_reuse/seed-0.csv");
+            assert!(csv.exists(), "{}", csv.display());
+        }
+        assert!(
+            !env.join("q_reuse").exists(),
+            "the ordinary tree is not used"
+        );
+        let md = std::fs::read_to_string(env.join("misleading.md")).unwrap();
+        assert!(md.contains("The study's target"), "{md}");
+    }
+}
+
+/// Every built-in environment but the classic car has a built-in study
+/// whose cells load: its source change changes the teacher's source, its
+/// target (where it has one) changes the student's world and leaves the
+/// teacher's alone, and the table is never part of the configuration hash.
+#[test]
+fn every_built_in_misleading_table_loads_and_changes_the_right_side() {
+    for env_name in [
+        "blind_craftsman",
+        "dungeon_quest",
+        "mountain_car_collection",
+        "warehouse_robotics",
+    ] {
+        let base = cadent::EnvConfig::load(env_name, &[]).unwrap();
+        let m = base.file.misleading.clone();
+        assert!(!m.source.is_empty(), "{env_name}");
+        let study = cadent::EnvConfig::load(env_name, &m.set).unwrap();
+        assert_eq!(study.teacher_hash(), base.teacher_hash(), "{env_name}");
+        assert_eq!(study.hash() == base.hash(), m.set.is_empty(), "{env_name}");
+        let mut o = m.set.clone();
+        o.extend(m.source.iter().cloned());
+        let bad = cadent::EnvConfig::load(env_name, &o).unwrap();
+        assert_ne!(bad.teacher_hash(), base.teacher_hash(), "{env_name}");
+        study.mapping_table().unwrap();
+        let other = cadent::EnvConfig::load(
+            env_name,
+            &["misleading.source=[\"source.max_steps=7\"]".to_string()],
+        )
+        .unwrap();
+        assert_eq!(other.hash(), base.hash(), "{env_name}: not hashed");
+    }
+}
+
+#[test]
+fn a_bad_misleading_table_is_refused_naming_the_key() {
+    let d = tempfile::tempdir().unwrap();
+    let cases: &[(&str, &[&str])] = &[
+        (
+            "misleading.source=[\"target.slip=0.1\"]",
+            &["misleading.source", "source.KEY=VALUE"],
+        ),
+        (
+            "misleading.set=[\"source.slip=0.1\"]",
+            &["misleading.set", "target.KEY=VALUE or mapping.KEY=VALUE"],
+        ),
+        ("misleading.source=[]", &["misleading.source", "is empty"]),
+        (
+            "misleading.set=[\"target.slip=7\"]",
+            &["[misleading] set", "slip"],
+        ),
+        ("misleading.nonsense=1", &["nonsense"]),
+    ];
+    for (set, what) in cases {
+        let a = [
+            "misleading",
+            "dungeon_quest",
+            "--set",
+            set,
+            "--method",
+            "q_reuse",
+            "--seeds",
+            "2",
+            "--episodes",
+            "5",
+            "--out",
+            "out",
+        ];
+        refused(d.path(), &a, what);
+        assert!(!d.path().join("out").exists(), "{set}: nothing written");
+    }
+    refused(
+        d.path(),
+        &["misleading", "mountain_car", "--out", "out"],
+        &["no built-in misleading study", "--source-set"],
+    );
+}

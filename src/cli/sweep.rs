@@ -262,16 +262,21 @@ pub struct MisleadingArgs {
     /// A change of the teacher's source task that makes its mapped advice
     /// wrong in part of the student's state space, `source.KEY=VALUE`
     /// (repeatable), e.g. `source.items.sensor_array=-4.0` or
-    /// `source.map=dungeon_quest_source_moved.txt`.
-    #[arg(long = "source-set", value_name = "source.KEY=VALUE", required = true)]
+    /// `source.map=dungeon_quest_source_moved.txt`; the student's target
+    /// stays the file's [default: the environment file's built-in study,
+    /// its `[misleading]` table: that source change, on the study's own
+    /// target `[misleading] set`].
+    #[arg(long = "source-set", value_name = "source.KEY=VALUE")]
     pub source_set: Vec<String>,
     /// Methods, comma-separated or repeated (no_transfer is always added as
     /// the reference) [default: the default experiment's methods].
     #[arg(long = "method", value_name = "METHOD[,METHOD…]", value_delimiter = ',', value_parser = method_parser())]
     pub methods: Vec<Method>,
-    /// Seeds per method and the rest of the run options. The good teacher's
-    /// runs are the ordinary runs in DIR/<env>/ (shared with `experiment`),
-    /// the misleading teacher's in DIR/<env>/misleading/.
+    /// Seeds per method and the rest of the run options. On the file's
+    /// target the good teacher's runs are the ordinary runs in DIR/<env>/
+    /// (shared with `experiment`) and the misleading teacher's are in
+    /// DIR/<env>/misleading/; the built-in study with its own target keeps
+    /// both in DIR/<env>/misleading/good/ and misleading/.
     #[command(flatten)]
     pub run: RunOpts,
     #[command(flatten)]
@@ -287,8 +292,31 @@ pub fn misleading(a: MisleadingArgs) -> Result<()> {
             )));
         }
     }
-    let overrides = a.env.overrides(&a.run.episodes_override());
-    let cfg = crate::EnvConfig::load(&a.env.env, &overrides)?;
+    let mut overrides = a.env.overrides(&a.run.episodes_override());
+    // Without --source-set: the file's built-in study, on its own target.
+    let (source_set, target) = if a.source_set.is_empty() {
+        let file = crate::EnvConfig::load(&a.env.env, &overrides)?;
+        let m = file.file.misleading.clone();
+        if m.source.is_empty() {
+            return Err(input_error(format!(
+                "{} has no built-in misleading study (no [misleading] table): give --source-set source.KEY=VALUE",
+                a.env.env
+            )));
+        }
+        (m.source, m.set)
+    } else {
+        (a.source_set.clone(), Vec::new())
+    };
+    // The study's target first, so that the command's --set can change it.
+    overrides.splice(0..0, target.iter().cloned());
+    let cfg = match crate::EnvConfig::load(&a.env.env, &overrides) {
+        Err(e) if !target.is_empty() => {
+            return Err(input_error(format!(
+                "the study's target ([misleading] set = {target:?}): {e}"
+            )))
+        }
+        r => r?,
+    };
     let mut methods = if a.methods.is_empty() {
         Method::experiment_set()
     } else {
@@ -297,20 +325,21 @@ pub fn misleading(a: MisleadingArgs) -> Result<()> {
     if !methods.contains(&Method::reference()) {
         methods.push(Method::reference());
     }
-    let (plan, cfgs) = study::plan_study(
+    let (mut plan, cfgs) = study::plan_study(
         &cfg,
         &overrides,
         StudyKind::Misleading,
         &[],
-        crate::orchestrate::study_cells::misleading_cells(&a.source_set),
+        crate::orchestrate::study_cells::misleading_cells(&source_set),
         None,
         None,
         &methods,
         &a.run.seed_list(),
     )?;
+    plan.target = target;
     if cfgs[1].teacher_hash() == cfg.teacher_hash() {
         return Err(input_error(
-            "--source-set does not change the teacher's source task (same source configuration)",
+            "the source change does not change the teacher's source task (same source configuration)",
         ));
     }
     finish(&a.run, &cfg, &plan, &cfgs, a.teacher.request())

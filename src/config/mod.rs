@@ -15,17 +15,20 @@
 //! | `[source]`, `[target]` | the two variants; their keys depend on `env.kind`; `instance = N` selects generated instance `N` instead of the hand-made world |
 //! | `[generator]` | how an instance id becomes a world ([`crate::env::generate`]; keys depend on `env.kind`, all with defaults) |
 //! | `[instances]` | the train / validation / test id ranges and context splits ([`crate::env::generate::splits`], all with defaults) |
+//! | `[misleading]` | optional: the built-in misleading-teacher study, its source change and the study's target ([`misleading`]) |
 //!
 //! Parsing goes text → TOML table → overrides → typed structs (unknown keys
 //! rejected, naming the valid keys at that level) → range checks. Only a
 //! validated [`EnvConfig`] can build environments.
 
+mod misleading;
 mod overrides;
 mod task;
 
 pub use overrides::{apply_override, dfa_file_override};
 use overrides::{dfa_file_of, name_dfa_source};
 
+pub use misleading::MisleadingFile;
 pub use task::{ltlf_override, Task, LTLF_SOURCE};
 
 use crate::dfa::{Dfa, DfaSpec};
@@ -159,6 +162,10 @@ pub struct EnvFile {
     /// `[instances]`: the id splits (absent = every default).
     #[serde(default, skip_serializing_if = "InstancesFile::is_empty")]
     pub instances: InstancesFile,
+    /// `[misleading]`: the built-in misleading-teacher study ([`misleading`];
+    /// absent = none). Changes no world: never hashed.
+    #[serde(default, skip_serializing_if = "MisleadingFile::is_empty")]
+    pub misleading: MisleadingFile,
 }
 
 impl EnvFile {
@@ -379,7 +386,7 @@ impl EnvConfig {
     /// is selected (so a file that gained them keeps its hash, and so do
     /// its results and teachers); a formula beside a written `[dfa]` is left
     /// out (the runs learn with the `[dfa]`, which the formula was checked to
-    /// agree with).
+    /// agree with), and so is `[misleading]` (a study's plan, not a world).
     pub fn hash(&self) -> String {
         hash_json(&self.hashed_file())
     }
@@ -394,6 +401,7 @@ impl EnvConfig {
         if !(self.dfa_from_task || self.file.task.is_empty()) {
             f.task = Task::default();
         }
+        f.misleading = MisleadingFile::default();
         f
     }
 
@@ -591,6 +599,7 @@ fn validate_common(f: &EnvFile, file: &str) -> Result<(), ConfigError> {
 
     f.evaluation.validate(file)?;
     f.selection.validate(file)?;
+    f.misleading.validate(file)?;
 
     let l = Checker::new(file, "learning");
     l.left_open("alpha", f.learning.alpha, 0.0, 1.0)?;

@@ -107,6 +107,12 @@ pub struct StudyPlan {
     /// plan `plan-<name>.json` beside this one, [`super::randomized`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub randomized: Option<String>,
+    /// A misleading-teacher study's own student side: the overrides (the
+    /// environment file's `[misleading] set`, `target.…` and `mapping.…`)
+    /// every cell ran with; empty = the file's target, whose good runs are
+    /// the ordinary runs of the results directory.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub target: Vec<String>,
 }
 
 /// A value as written in a cell label and an override (the shortest exact form).
@@ -128,9 +134,19 @@ pub fn study_name(kind: StudyKind, keys: &[String]) -> String {
 }
 
 impl StudyPlan {
-    /// The results tree of `cell`'s runs.
+    /// The results tree of `cell`'s runs. A misleading-teacher study on the
+    /// file's target keeps its good runs in the ordinary tree (shared with
+    /// `experiment`) and the misleading ones in `<env>/misleading/`; one with
+    /// its own target ([`StudyPlan::target`]) keeps both in
+    /// `<env>/misleading/<label>/`.
     pub fn cell_layout(&self, layout: &Layout, cell: &StudyCell) -> Layout {
         match self.kind {
+            StudyKind::Misleading if !self.target.is_empty() => Layout::new(
+                layout
+                    .env_dir(&self.env)
+                    .join("misleading")
+                    .join(&cell.label),
+            ),
             StudyKind::Misleading if cell.overrides.is_empty() => layout.clone(),
             StudyKind::Misleading => Layout::new(layout.env_dir(&self.env).join("misleading")),
             StudyKind::Instances => Layout::new(
@@ -283,6 +299,7 @@ pub fn plan_study(
         reference,
         seeds: seeds.to_vec(),
         randomized: None,
+        target: Vec::new(),
     };
     Ok((plan, cfgs))
 }

@@ -348,7 +348,15 @@ fn misleading(r: &StudyReport) -> StudyFigure {
             "{}: transfer gain with a good and a misleading teacher",
             r.plan.env
         ),
-        subtitle: format!("{} · misleading: {misleading}", subtitle(r)),
+        subtitle: if r.plan.target.is_empty() {
+            format!("{} · misleading: {misleading}", subtitle(r))
+        } else {
+            format!(
+                "{} · misleading: {misleading} · target: {}",
+                subtitle(r),
+                r.plan.target.join(", ")
+            )
+        },
         scale_label: GAIN.into(),
         panels: vec![HeatPanel {
             title: String::new(),
@@ -419,6 +427,12 @@ pub fn markdown(r: &StudyReport) -> String {
             "Transfer gain on `{}`: mean return over all episodes minus `{reference}`'s, paired by seed ({seeds} seeds), 95% bootstrap CI; bold where the CI excludes 0. The first row is the mapped teacher acting alone on the target (its greedy policy through χ, no learning): a misleading source must lower it. The last column is good − misleading, paired by seed.\n\n",
             plan.env
         ));
+        if !plan.target.is_empty() {
+            s.push_str(&format!(
+                "The study's target (the file's `[misleading] set`, for both teachers): `{}`.\n\n",
+                plan.target.join("`, `")
+            ));
+        }
         let diff = r.difference.as_ref();
         s.push_str("| method |");
         for c in &r.cells {
