@@ -58,7 +58,8 @@ pub enum Command {
     /// the teacher's or the student's world (grid, zipped or sampled contexts).
     Sweep(sweep::SweepArgs),
     /// Misleading-teacher study: every method's transfer gain with the
-    /// file's teacher and with one whose source was changed by --source-set.
+    /// file's teacher and with one whose source was changed (the file's
+    /// built-in study `[misleading]`, or --source-set).
     Misleading(sweep::MisleadingArgs),
     /// Every method on held-out generated instances (a split's first N):
     /// per-instance gains, IQM, probability of improvement and the
