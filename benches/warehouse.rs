@@ -19,7 +19,9 @@
 //!
 //! `cargo bench --bench warehouse`
 
-use cadent::env::lockstep::{Lockstep, SlotStep};
+#[path = "support/batched.rs"]
+mod batched;
+
 use cadent::env::warehouse_robotics::lockstep::Robots;
 use cadent::env::warehouse_robotics::{self, Physics, WarehouseRobotics, World};
 use cadent::env::Env;
@@ -195,64 +197,16 @@ fn batched(c: &mut Criterion) {
     let mut g = c.benchmark_group("warehouse");
     g.throughput(Throughput::Elements(1));
     let mut env = WarehouseRobotics::new(params.clone());
-    let mut rng = ChaCha8Rng::seed_from_u64(1);
-    let mut seed = 0;
-    env.reset(seed);
-    g.bench_function("env_step_single", |b| {
-        b.iter(|| {
-            let s = env.step(rng.random_range(0..5)).unwrap();
-            if s.terminated || s.truncated {
-                seed += 1;
-                env.reset(seed);
-            }
-            black_box(s.reward)
-        })
-    });
+    batched::single_step(&mut g, &mut env, 5);
     for n in [8usize, 16, 32] {
         g.throughput(Throughput::Elements(n as u64));
-        let mut world = Robots::new(params.clone(), n);
-        let mut rng = ChaCha8Rng::seed_from_u64(2);
-        let mut seeds: Vec<u64> = (0..n as u64).collect();
-        let mut running = vec![false; n];
-        let mut out: Vec<Option<SlotStep>> = (0..n).map(|_| None).collect();
-        g.bench_function(format!("env_step_batched/{n}"), |b| {
-            b.iter(|| {
-                for k in 0..n {
-                    if !running[k] {
-                        running[k] = world.reset(k, seeds[k]).unwrap().is_some();
-                    }
-                    if running[k] {
-                        world.act(k, rng.random_range(0..5)).unwrap();
-                    }
-                }
-                world.step(&mut out);
-                for k in 0..n {
-                    if let Some(s) = out[k].take() {
-                        let s = s.unwrap();
-                        if s.terminated || s.truncated {
-                            running[k] = false;
-                            seeds[k] += n as u64;
-                        }
-                    }
-                }
-            })
-        });
+        batched::batched_step(&mut g, &mut Robots::new(params.clone(), n), n, 5);
         // rapier alone on that world: every slot's robot at its start,
         // random pushes, the same physics steps per control step.
         let mut full = Robots::new(params.clone(), n);
-        for k in 0..n {
-            full.reset(k, k as u64)
-                .unwrap()
-                .expect("a fresh slot starts");
-        }
+        let robots = batched::started_bodies(&mut full, |w| &w.physics().bodies);
         let mut ph = full.physics().clone();
-        let robots: Vec<_> = ph
-            .bodies
-            .iter()
-            .filter(|(_, b)| b.is_dynamic())
-            .map(|(h, _)| h)
-            .collect();
-        assert_eq!(robots.len(), n);
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
         let p = params.physics;
         let force = p.push_force as f32;
         let mut pipeline = PhysicsPipeline::new();
