@@ -197,10 +197,7 @@ const ARGS: &[&str] = &[
 ];
 
 fn bench(dir: &Path, extra: &[&str]) -> (BenchmarkReport, Vec<u8>) {
-    let args: Vec<&str> = ARGS.iter().chain(extra).copied().collect();
-    ok(dir, &args);
-    let bytes = std::fs::read(dir.join("B/dungeon_quest/benchmark-test.json")).unwrap();
-    (serde_json::from_slice(&bytes).unwrap(), bytes)
+    common::dungeon_quest_benchmark(dir, ARGS, extra)
 }
 
 #[test]

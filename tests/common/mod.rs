@@ -94,3 +94,16 @@ pub fn tree(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
     out.sort();
     out
 }
+
+/// `cadent ARGS EXTRA` in `dir` (a `cadent benchmark` of `dungeon_quest`
+/// writing to `B`): the test split's report, parsed and as bytes.
+pub fn dungeon_quest_benchmark(
+    dir: &Path,
+    args: &[&str],
+    extra: &[&str],
+) -> (cadent::orchestrate::benchmark::BenchmarkReport, Vec<u8>) {
+    let all: Vec<&str> = args.iter().chain(extra).copied().collect();
+    ok(dir, &all);
+    let bytes = std::fs::read(dir.join("B/dungeon_quest/benchmark-test.json")).unwrap();
+    (serde_json::from_slice(&bytes).unwrap(), bytes)
+}
