@@ -6,6 +6,7 @@
 
 use crate::core::{load, parse_variant, words, Act, Core};
 use crate::errors::{arg_err, guard, lock, sub_err};
+use crate::instances::select;
 use cadent::learn::episode::{derive_seed, streams};
 use cadent::Error;
 use pyo3::prelude::*;
@@ -19,6 +20,8 @@ pub struct RawTabularVecEnv {
     cfg: cadent::EnvConfig,
     n_actions: usize,
     n_states: usize,
+    /// The generated instance every copy plays (None: the file's world).
+    instance: Option<u64>,
     cores: Mutex<Vec<Core>>,
 }
 
@@ -31,9 +34,13 @@ struct Packed {
 
 #[pymethods]
 impl RawTabularVecEnv {
-    /// `RawTabularVecEnv(kind, num_envs, variant, overrides, env_file, entropy)`.
+    /// `RawTabularVecEnv(kind, num_envs, variant, overrides, env_file,
+    /// entropy, instance, split)`: every copy plays `variant`, or generated
+    /// instance `instance` of it (in `split` if given; `split` alone: its
+    /// first id), as `RawEnv` selects it.
     #[new]
-    #[pyo3(signature = (kind, num_envs, variant="target", overrides=Vec::new(), env_file=None, entropy=0))]
+    #[pyo3(signature = (kind, num_envs, variant="target", overrides=Vec::new(), env_file=None, entropy=0, instance=None, split=None))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         kind: &str,
         num_envs: usize,
@@ -41,13 +48,15 @@ impl RawTabularVecEnv {
         overrides: Vec<String>,
         env_file: Option<PathBuf>,
         entropy: u64,
+        instance: Option<u64>,
+        split: Option<&str>,
     ) -> PyResult<RawTabularVecEnv> {
         guard("RawTabularVecEnv()", || {
             if num_envs == 0 {
                 return Err(arg_err("num_envs", "must be at least 1"));
             }
             let variant = parse_variant(variant)?;
-            let cfg = load(kind, env_file, &overrides)?;
+            let cfg = select(load(kind, env_file, &overrides)?, variant, instance, split)?;
             let mut cores = Vec::with_capacity(num_envs);
             for i in 0..num_envs {
                 let e = derive_seed(entropy, streams::ENV, i as u64);
@@ -57,10 +66,16 @@ impl RawTabularVecEnv {
             Ok(RawTabularVecEnv {
                 n_actions: spec.n_actions(),
                 n_states: spec.n_states,
+                instance: cfg.file.instance(variant),
                 cfg,
                 cores: Mutex::new(cores),
             })
         })
+    }
+
+    /// The generated instance every copy plays (None: the file's world).
+    fn instance(&self) -> Option<u64> {
+        self.instance
     }
 
     /// `(n_states, n_dfa_states, n_actions)`.

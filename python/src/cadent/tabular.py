@@ -24,7 +24,17 @@ from typing import NamedTuple, Optional, Sequence, Union
 import numpy as np
 
 from . import _cadent
-from .env import VARIANTS, Overrides, _check_choice, _check_seed, _entropy, format_overrides, kind_of
+from .env import (
+    VARIANTS,
+    Overrides,
+    _check_choice,
+    _check_instance,
+    _check_seed,
+    _check_split,
+    _entropy,
+    format_overrides,
+    kind_of,
+)
 
 
 class TabularStep(NamedTuple):
@@ -54,12 +64,18 @@ class TabularVectorEnv:
             the physics worlds work too, discretized).
         num_envs: number of sub-environments (at least 1).
         variant, overrides, env_file: as :class:`cadent.env.CadentEnv`.
+        instance, split: as :class:`cadent.env.CadentEnv`: every
+            sub-environment plays generated instance ``instance`` (in
+            ``split`` if one is named; ``split`` alone: its first id). One
+            instance for all, since the table's shape is that instance's.
 
     Attributes:
         n_states, n_dfa_states, n_actions: the table's shape
             ``Q[n_states, n_dfa_states, n_actions]``.
         accepting: bool ``(n_dfa_states,)``, the accepting DFA states
             (``accepting[q_next]`` on an ended step is the episode's success).
+        instance: the generated instance every sub-environment plays, or
+            None for the hand-made world.
     """
 
     def __init__(
@@ -69,6 +85,8 @@ class TabularVectorEnv:
         variant: str = "target",
         overrides: Overrides = None,
         env_file: Optional[Union[str, os.PathLike]] = None,
+        instance: Optional[int] = None,
+        split: Optional[str] = None,
     ):
         self.kind = kind_of(name)
         _check_choice("variant", variant, VARIANTS)
@@ -80,7 +98,10 @@ class TabularVectorEnv:
         self._raw = _cadent.RawTabularVecEnv(
             self.kind, n, variant, format_overrides(overrides),
             None if env_file is None else os.fspath(env_file), _entropy(),
+            _check_instance(instance), _check_split(split),
         )
+        #: The generated instance every sub-environment plays (None: the hand-made world).
+        self.instance = self._raw.instance()
         self.n_states, self.n_dfa_states, self.n_actions = self._raw.shape()
         self.accepting = np.array(self._raw.accepting(), dtype=bool)
 
