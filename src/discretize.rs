@@ -46,6 +46,22 @@ pub struct DiscretizerSpec {
     pub dims: Vec<DimSpec>,
 }
 
+impl DiscretizerSpec {
+    /// The spec without the dimensions named in `hidden` (a task-blind
+    /// variant's automaton features, [`crate::env::Observation`]); the
+    /// order of the others is kept.
+    pub fn without(&self, hidden: &[&str]) -> DiscretizerSpec {
+        DiscretizerSpec {
+            dims: self
+                .dims
+                .iter()
+                .filter(|d| !hidden.contains(&d.name.as_str()))
+                .cloned()
+                .collect(),
+        }
+    }
+}
+
 /// One validated dimension: the observation component it reads, its size
 /// (bins or categories) and how a value maps to `0..size`.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -2,7 +2,7 @@
 
 use super::options::EnvArgs;
 use crate::config::EnvConfig;
-use crate::env::{EnvKind, Variant};
+use crate::env::{observation, EnvKind, Variant};
 use crate::method::table;
 use anyhow::Result;
 use clap::Args;
@@ -160,6 +160,14 @@ fn list() -> Result<()> {
 /// Markdown tables of one environment's variants.
 fn detail(a: &EnvArgs) -> Result<()> {
     let cfg = a.load(&[])?;
+    // The same file with both variants task-blind (docs/ENVIRONMENTS.md,
+    // "Task-blind variants"); environments without the key have none.
+    let blind = a
+        .load(&[
+            format!("source.{}=task_blind", observation::KEY),
+            format!("target.{}=task_blind", observation::KEY),
+        ])
+        .ok();
     println!("# {}\n\n{}\n", cfg.name(), cfg.file.env.description);
     for v in Variant::ALL {
         let env = cfg.build(v)?;
@@ -174,6 +182,14 @@ fn detail(a: &EnvArgs) -> Result<()> {
             num(s.return_bounds.0),
             num(s.return_bounds.1)
         );
+        if let Some(b) = &blind {
+            let n = b.build(v)?.spec().n_states;
+            println!(
+                "task-blind (`--set source.observation=task_blind --set target.observation=task_blind`): {n} tabular states × {} automaton states = {} product states\n",
+                b.dfa.n_states(),
+                n * b.dfa.n_states()
+            );
+        }
         println!("| index | observation | min | max | unit |\n|---|---|---|---|---|");
         for (i, d) in s.obs.iter().enumerate() {
             println!(

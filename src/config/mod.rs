@@ -23,6 +23,7 @@
 mod overrides;
 mod task;
 
+mod blind;
 pub use overrides::{apply_override, dfa_file_override};
 use overrides::{dfa_file_of, name_dfa_source};
 
@@ -277,13 +278,37 @@ impl EnvConfig {
             instance_of(file_table(&file, v), label, v)?;
         }
         let factory = registry::parse(file.env.kind, &context(&file, &origin, &instances))?;
+        // A task-blind Blind Craftsman variant needs the automaton of its
+        // rules (docs/ENVIRONMENTS.md, "Task-blind variants"): it replaces
+        // the file's [dfa] for both variants, so manifests and hashes name
+        // the automaton the runs learn with; the file's [task] formula is
+        // about the full variant's labels and is not checked against it.
+        let blind = blind::any_blind(&file);
+        let full_source = match blind {
+            true => blind::full_source_dims(&file, &origin, &instances)?,
+            false => Vec::new(),
+        };
+        let mut file = file;
+        let replaced = match factory.task_dfa() {
+            Some(spec) => {
+                file.dfa = spec;
+                true
+            }
+            None => false,
+        };
         let dfa = Dfa::from_spec(&file.dfa, &factory.labels(), label)?;
-        if !dfa_from_task {
+        if !dfa_from_task && !replaced {
             task::check_against(&file.task, &dfa, label)?;
         }
-        let followed = instances::followed_mapping(&file, &origin, &instances, &*factory)?;
-        let mapping = validate_mapping(&followed, &*factory, label);
-        if !file.mapping.is_empty() {
+        let mut followed = instances::followed_mapping(&file, &origin, &instances, &*factory)?;
+        if blind {
+            followed = blind::drop_hidden(followed, &full_source, &*factory);
+        }
+        let mapping = validate_mapping(&followed, &*factory, label)
+            .map_err(|e| if blind { blind::explain(e, &file) } else { e });
+        // A task-blind variant defers the check to the methods that read χ
+        // (`blind`).
+        if !file.mapping.is_empty() && !blind {
             // A table that is written is checked on load.
             mapping.clone()?;
         }

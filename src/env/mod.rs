@@ -24,6 +24,7 @@ pub mod dispatch;
 pub mod generate;
 pub mod grid;
 pub mod lockstep;
+pub mod observation;
 pub mod rapier;
 pub mod registry;
 pub mod variants;
@@ -34,6 +35,7 @@ pub mod mountain_car;
 pub mod mountain_car_collection;
 pub mod warehouse_robotics;
 
+pub use observation::Observation;
 pub use registry::EnvKind;
 pub use variants::EnvFactory;
 

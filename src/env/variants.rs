@@ -83,6 +83,11 @@ pub trait BuildEnv: Send + Sync + 'static {
     fn state_space(&self) -> Option<Box<dyn StateSpace>> {
         None
     }
+    /// The automaton this variant's rules need instead of the file's
+    /// `[dfa]` (Blind Craftsman's task-blind rules); `None` by default.
+    fn task_dfa(&self) -> Option<crate::dfa::DfaSpec> {
+        None
+    }
 }
 
 /// What a validated variant tells about its world besides building it:
@@ -122,6 +127,10 @@ impl<P: BuildEnv + WorldInfo> EnvFactory for Variants<P> {
     fn landmarks(&self, variant: Variant) -> Vec<Landmark> {
         self.get(variant).landmarks()
     }
+
+    fn task_dfa(&self) -> Option<crate::dfa::DfaSpec> {
+        self.source.task_dfa().or_else(|| self.target.task_dfa())
+    }
 }
 
 /// Boxes parsed variants as the factory of their environment.
@@ -145,6 +154,11 @@ pub trait EnvFactory: Send + Sync {
     fn context(&self, variant: Variant) -> Vec<ContextFeature>;
     /// One variant's landmarks ([`BuildEnv::landmarks`]).
     fn landmarks(&self, variant: Variant) -> Vec<Landmark>;
+    /// The automaton that replaces the file's `[dfa]` for both variants
+    /// ([`BuildEnv::task_dfa`]), if one variant's rules need it.
+    fn task_dfa(&self) -> Option<crate::dfa::DfaSpec> {
+        None
+    }
 }
 
 /// A context feature of a variant: its value, and the range the generator

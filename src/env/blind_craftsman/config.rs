@@ -11,7 +11,7 @@ use crate::env::context::EnvContext;
 use crate::env::generate::grid as generate;
 use crate::env::grid::{self, map, GridEnv};
 use crate::env::variants::Variants;
-use crate::env::Variant;
+use crate::env::{Observation, Variant};
 use crate::error::ConfigError;
 use serde::Deserialize;
 
@@ -35,6 +35,9 @@ pub struct VariantFile {
     /// Tools needed before going home.
     #[serde(default = "default_quota")]
     pub tool_quota: u64,
+    /// `"full"` or `"task_blind"` ([`crate::env::Observation`]).
+    #[serde(default)]
+    pub observation: Observation,
 }
 
 fn default_capacity() -> u64 {
@@ -55,6 +58,7 @@ pub fn parse_variant(ctx: &EnvContext, v: Variant) -> Result<GridEnv<BlindCrafts
     let params = grid::params(&c, f.max_steps, f.slip, f.random_start)?;
     c.count("wood_capacity", f.wood_capacity, 1, MAX_CAPACITY)?;
     c.count("tool_quota", f.tool_quota, 1, MAX_WOOD as u64)?;
+    check_blind_pair(ctx, v, &f)?;
     let key = c.key("map");
     let text = ctx.load_map(&f.map, &key)?;
     let g = generator::settings(ctx.generator, v, &ctx.label)?;
@@ -78,6 +82,45 @@ pub fn parse_variant(ctx: &EnvContext, v: Variant) -> Result<GridEnv<BlindCrafts
         |rng| generator::draw(rng, &g, size, n_wood, &title),
         |text| build(ctx, v, &f, &name, text, params),
     )
+}
+
+/// A task-blind variant replaces the file's automaton by the one of its
+/// rules ([`super::env::task_blind_dfa`]), for both variants (one automaton
+/// serves teacher and student): the other variant must then follow it too,
+/// which a full variant does only with one piece carried at a time, and the
+/// quota must be the same.
+fn check_blind_pair(ctx: &EnvContext, v: Variant, f: &VariantFile) -> Result<(), ConfigError> {
+    let w = match v {
+        Variant::Source => Variant::Target,
+        Variant::Target => Variant::Source,
+    };
+    let Ok(other) = ctx.variant::<VariantFile>(w) else {
+        // The other variant's own parse reports its error.
+        return Ok(());
+    };
+    if !f.observation.is_blind() && !other.observation.is_blind() {
+        return Ok(());
+    }
+    let c = ctx.checker(v);
+    if !f.observation.is_blind() && f.wood_capacity > 1 {
+        return Err(c.err(
+            "observation",
+            format!(
+                "is \"full\" with wood_capacity = {} while {w}.observation = \"task_blind\": a task-blind Blind Craftsman variant replaces the automaton by the task-blind one (one piece carried at a time), which both variants share and which this variant does not follow; set {v}.observation = \"task_blind\" too (or {v}.wood_capacity = 1)",
+                f.wood_capacity
+            ),
+        ));
+    }
+    if f.tool_quota != other.tool_quota {
+        return Err(c.err(
+            "tool_quota",
+            format!(
+                "{} differs from {w}.tool_quota = {}: with a task-blind variant the automaton counts the tools, so both variants need the same quota",
+                f.tool_quota, other.tool_quota
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// One variant from its map text (`name` in messages).
@@ -132,7 +175,11 @@ fn build(
             ),
         ));
     }
-    let game = BlindCraftsman::new(n_wood, f.wood_capacity as u8, f.tool_quota as u8);
+    let game = if f.observation.is_blind() {
+        BlindCraftsman::task_blind(n_wood, f.tool_quota as u8)
+    } else {
+        BlindCraftsman::new(n_wood, f.wood_capacity as u8, f.tool_quota as u8)
+    };
     GridEnv::new(ctx, v, m, game, params)
 }
 

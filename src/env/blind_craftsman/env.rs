@@ -72,6 +72,11 @@ pub struct BlindCraftsman {
     /// `min(capacity, quota)`, the most wood ever carried.
     carry_max: u8,
     n_inv: usize,
+    /// `observation = "task_blind"` (see [`super`], "Task-blind variant"):
+    /// the tabular state is the cell alone, wood is never used up, one piece
+    /// is carried at a time, and every `interact` on wood, the factory or
+    /// home emits its label.
+    blind: bool,
 }
 
 impl BlindCraftsman {
@@ -102,7 +107,24 @@ impl BlindCraftsman {
             codes: codes.into(),
             carry_max,
             n_inv: n as usize,
+            blind: false,
         }
+    }
+
+    /// The task-blind rules for a map with `n_wood` wood tiles: capacity 1
+    /// whatever `wood_capacity` says (so the automaton's "carrying wood"
+    /// states say exactly what is carried), wood tiles never used up, and
+    /// a tabular state that is the cell alone ([`super`], "Task-blind variant").
+    pub fn task_blind(n_wood: usize, quota: u8) -> Self {
+        let mut g = BlindCraftsman::new(n_wood, 1, quota);
+        g.blind = true;
+        g.n_inv = 1;
+        g
+    }
+
+    /// Whether these are the task-blind rules.
+    pub fn is_blind(&self) -> bool {
+        self.blind
     }
 
     pub fn n_wood(&self) -> usize {
@@ -146,6 +168,9 @@ impl Game for BlindCraftsman {
 
     #[inline]
     fn interact(&self, tile: Tile, inv: &mut Inventory, fx: &mut Effects) {
+        if self.blind {
+            return self.blind_interact(tile, inv, fx);
+        }
         match tile.kind {
             WOOD => {
                 let bit = 1u16 << tile.index;
@@ -182,6 +207,9 @@ impl Game for BlindCraftsman {
 
     #[inline]
     fn inv_code(&self, inv: &Inventory) -> usize {
+        if self.blind {
+            return 0;
+        }
         self.code(
             inv.remaining as usize,
             inv.tools as usize,
@@ -190,6 +218,9 @@ impl Game for BlindCraftsman {
     }
 
     fn obs_dims(&self) -> Vec<ObsDim> {
+        if self.blind {
+            return Vec::new();
+        }
         let mut d = vec![
             ObsDim::new("carried", 0.0, self.carry_max as f64, "pieces"),
             ObsDim::new("tools", 0.0, self.quota as f64, "tools"),
@@ -202,6 +233,9 @@ impl Game for BlindCraftsman {
 
     #[inline]
     fn write_obs(&self, inv: &Inventory, out: &mut [f64]) {
+        if self.blind {
+            return;
+        }
         out[0] = inv.carried as f64;
         out[1] = inv.tools as f64;
         for (i, o) in out[2..].iter_mut().enumerate() {
@@ -211,6 +245,9 @@ impl Game for BlindCraftsman {
 
     #[inline]
     fn code_from_obs(&self, o: &[f64]) -> Result<usize, EnvError> {
+        if self.blind {
+            return Ok(0);
+        }
         let carried = int_in(o, 0, self.carry_max as u64, "carried")?;
         let tools = int_in(o, 1, self.quota as u64, "tools")?;
         // Branch-free over the flags; one test at the end.
@@ -254,7 +291,11 @@ impl Game for BlindCraftsman {
     }
 
     fn size_note(&self) -> String {
-        format!("{} wood", self.n_wood)
+        if self.blind {
+            format!("{} wood, task-blind", self.n_wood)
+        } else {
+            format!("{} wood", self.n_wood)
+        }
     }
 
     /// Every schedule of trips: wood×k then factory×k for trip sizes
@@ -292,5 +333,78 @@ impl Game for BlindCraftsman {
 
     fn failing_words(&self) -> Vec<Vec<&'static str>> {
         Vec::new()
+    }
+
+    fn task_dfa(&self) -> Option<crate::dfa::DfaSpec> {
+        self.blind.then(|| task_blind_dfa(self.quota))
+    }
+}
+
+impl BlindCraftsman {
+    /// `interact` of the task-blind rules: the tile's label on every
+    /// `interact`, the effect only when the rules allow it: a piece of wood
+    /// when nothing is carried and the quota still needs one (the tile stays),
+    /// a tool from the carried piece, completion with the quota.
+    #[inline]
+    fn blind_interact(&self, tile: Tile, inv: &mut Inventory, fx: &mut Effects) {
+        match tile.kind {
+            WOOD => {
+                fx.labels.push(L_WOOD);
+                if inv.carried == 0 && inv.tools < self.quota {
+                    inv.carried = 1;
+                    fx.subgoals = 1;
+                }
+            }
+            FACTORY => {
+                fx.labels.push(L_FACTORY);
+                if inv.carried == 1 {
+                    inv.carried = 0;
+                    inv.tools += 1;
+                    fx.subgoals = 1;
+                }
+            }
+            HOME => {
+                fx.labels.push(L_HOME);
+                if inv.tools >= self.quota {
+                    fx.outcome = Outcome::Success;
+                }
+            }
+            _ => {}
+        }
+    }
+}
+
+/// The automaton of the task-blind variant with quota `quota`: `tK` = K
+/// tools, `tKw` = K tools and one piece carried, `done` (accepting);
+/// `tK -wood-> tKw` (K < quota), `tKw -factory-> t(K+1)`, `t<quota>
+/// -home-> done`, every other label a self-loop. For quota 3 it has the
+/// built-in `[dfa]`'s states in its order, without the moves `tK
+/// -factory-> t(K+1)` that only a second carried piece makes. Its state is
+/// a function of the hidden inventory and back (carried, tools), so
+/// `(cell, q)` is Markov.
+pub fn task_blind_dfa(quota: u8) -> crate::dfa::DfaSpec {
+    use crate::dfa::TransitionSpec;
+    let mut states = Vec::new();
+    let mut transitions = Vec::new();
+    let t = |from: String, label: &str, to: String| TransitionSpec {
+        from,
+        label: label.to_string(),
+        to,
+    };
+    for k in 0..quota {
+        states.push(format!("t{k}"));
+        states.push(format!("t{k}w"));
+        transitions.push(t(format!("t{k}"), LABELS[L_WOOD], format!("t{k}w")));
+        transitions.push(t(format!("t{k}w"), LABELS[L_FACTORY], format!("t{}", k + 1)));
+    }
+    states.push(format!("t{quota}"));
+    states.push("done".to_string());
+    transitions.push(t(format!("t{quota}"), LABELS[L_HOME], "done".to_string()));
+    crate::dfa::DfaSpec {
+        states,
+        initial: "t0".to_string(),
+        accepting: vec!["done".to_string()],
+        rejecting: Vec::new(),
+        transitions,
     }
 }

@@ -8,7 +8,7 @@ use crate::env::context::EnvContext;
 use crate::env::generate::grid as generate;
 use crate::env::grid::{self, map, GridEnv};
 use crate::env::variants::Variants;
-use crate::env::Variant;
+use crate::env::{Observation, Variant};
 use crate::error::ConfigError;
 use serde::Deserialize;
 
@@ -26,6 +26,9 @@ pub struct VariantFile {
     /// Start on a uniformly random floor cell instead of `S`.
     #[serde(default)]
     pub random_start: bool,
+    /// `"full"` or `"task_blind"` ([`crate::env::Observation`]).
+    #[serde(default)]
+    pub observation: Observation,
 }
 
 /// Parses and validates one variant of a Dungeon Quest file (map included):
@@ -38,7 +41,10 @@ pub fn parse_variant(ctx: &EnvContext, v: Variant) -> Result<GridEnv<DungeonQues
     let key = c.key("map");
     let text = ctx.load_map(&f.map, &key)?;
     let g = generator::settings(ctx.generator, v, &ctx.label)?;
-    let handmade = build(ctx, v, &f.map, &text, params)?;
+    let game = DungeonQuest {
+        blind: f.observation.is_blind(),
+    };
+    let handmade = build(ctx, v, &f.map, &text, params, game)?;
     let Some(id) = ctx.instance(v)? else {
         return Ok(handmade);
     };
@@ -51,7 +57,7 @@ pub fn parse_variant(ctx: &EnvContext, v: Variant) -> Result<GridEnv<DungeonQues
         id,
         (g.seed, g.max_tries),
         |rng| Ok(generator::draw(rng, &g, w, h, &title)),
-        |text| build(ctx, v, &name, text, params),
+        |text| build(ctx, v, &name, text, params, game),
     )
 }
 
@@ -62,6 +68,7 @@ fn build(
     name: &str,
     text: &str,
     params: grid::Params,
+    game: DungeonQuest,
 ) -> Result<GridEnv<DungeonQuest>, ConfigError> {
     let c = ctx.checker(v);
     let key = c.key("map");
@@ -94,7 +101,7 @@ fn build(
             }
         }
     }
-    GridEnv::new(ctx, v, m, DungeonQuest, params)
+    GridEnv::new(ctx, v, m, game, params)
 }
 
 /// Parses and validates both variants of a `dungeon_quest` file, and checks

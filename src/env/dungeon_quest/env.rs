@@ -54,9 +54,16 @@ pub struct Inventory {
     pub shield: bool,
 }
 
-/// The Dungeon Quest rules (they have no parameters).
+/// The Dungeon Quest rules: their one parameter is the observation
+/// ([`crate::env::Observation`]).
 #[derive(Clone, Copy, Debug, Default)]
-pub struct DungeonQuest;
+pub struct DungeonQuest {
+    /// `observation = "task_blind"`: the tabular state is the cell alone
+    /// (key, sword and shield are hidden), and every `interact` on an item
+    /// tile emits the item's label, whatever the hero holds (see [`super`],
+    /// "Task-blind variant").
+    pub blind: bool,
+}
 
 impl Game for DungeonQuest {
     type Inv = Inventory;
@@ -71,6 +78,9 @@ impl Game for DungeonQuest {
 
     #[inline]
     fn interact(&self, tile: Tile, inv: &mut Inventory, fx: &mut Effects) {
+        if self.blind {
+            return blind_interact(tile, inv, fx);
+        }
         match tile.kind {
             KEY if !inv.key => {
                 inv.key = true;
@@ -100,15 +110,25 @@ impl Game for DungeonQuest {
     }
 
     fn n_inv(&self) -> usize {
-        6
+        if self.blind {
+            1
+        } else {
+            6
+        }
     }
 
     #[inline]
     fn inv_code(&self, inv: &Inventory) -> usize {
+        if self.blind {
+            return 0;
+        }
         (inv.key as usize + inv.sword as usize) * 2 + inv.shield as usize
     }
 
     fn obs_dims(&self) -> Vec<ObsDim> {
+        if self.blind {
+            return Vec::new();
+        }
         vec![
             ObsDim::new("key", 0.0, 1.0, "flag"),
             ObsDim::new("sword", 0.0, 1.0, "flag"),
@@ -118,6 +138,9 @@ impl Game for DungeonQuest {
 
     #[inline]
     fn write_obs(&self, inv: &Inventory, out: &mut [f64]) {
+        if self.blind {
+            return;
+        }
         out[0] = inv.key as u8 as f64;
         out[1] = inv.sword as u8 as f64;
         out[2] = inv.shield as u8 as f64;
@@ -125,6 +148,9 @@ impl Game for DungeonQuest {
 
     #[inline]
     fn code_from_obs(&self, o: &[f64]) -> Result<usize, EnvError> {
+        if self.blind {
+            return Ok(0);
+        }
         let key = flag(o, 0, "key")?;
         let sword = flag(o, 1, "sword")?;
         let shield = flag(o, 2, "shield")?;
@@ -150,7 +176,11 @@ impl Game for DungeonQuest {
     }
 
     fn size_note(&self) -> String {
-        "4 items".to_string()
+        if self.blind {
+            "4 items, task-blind".to_string()
+        } else {
+            "4 items".to_string()
+        }
     }
 
     /// The three orders of {key → chest} and {shield}, then `dragon`.
@@ -170,5 +200,47 @@ impl Game for DungeonQuest {
             vec![k, s, d],
             vec![s, k, d],
         ]
+    }
+}
+
+/// `interact` of the task-blind variant: the item's label on every
+/// `interact` on its tile, the effect only when the rules allow it (the key
+/// and shield once, the chest with the key, once). The DFA's self-loops
+/// ignore a label that is no progress (a second `key`, `chest` without the
+/// key), so the automaton state, which is a function of the held items, is
+/// exactly the memory the hidden inventory needs.
+#[inline]
+fn blind_interact(tile: Tile, inv: &mut Inventory, fx: &mut Effects) {
+    match tile.kind {
+        KEY => {
+            fx.labels.push(L_KEY);
+            if !inv.key {
+                inv.key = true;
+                fx.subgoals = 1;
+            }
+        }
+        CHEST => {
+            fx.labels.push(L_CHEST);
+            if inv.key && !inv.sword {
+                inv.sword = true;
+                fx.subgoals = 1;
+            }
+        }
+        SHIELD => {
+            fx.labels.push(L_SHIELD);
+            if !inv.shield {
+                inv.shield = true;
+                fx.subgoals = 1;
+            }
+        }
+        DRAGON => {
+            fx.labels.push(L_DRAGON);
+            fx.outcome = if inv.sword && inv.shield {
+                Outcome::Success
+            } else {
+                Outcome::Failure
+            };
+        }
+        _ => {}
     }
 }

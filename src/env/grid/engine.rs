@@ -99,6 +99,11 @@ pub trait Game: Clone + Send + Sync + 'static {
     /// Every label word with which an episode can fail; the DFA must not
     /// accept them (and must reject them if it has rejecting states).
     fn failing_words(&self) -> Vec<Vec<&'static str>>;
+    /// The automaton these rules need instead of the file's `[dfa]`, if any
+    /// (Blind Craftsman's task-blind rules, [`crate::env::blind_craftsman`]).
+    fn task_dfa(&self) -> Option<crate::dfa::DfaSpec> {
+        None
+    }
 }
 
 /// The validated variant settings every grid game shares.

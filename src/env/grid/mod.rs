@@ -52,11 +52,21 @@ pub fn parse<G: Game>(
 ) -> Result<Variants<GridEnv<G>>, ConfigError> {
     let envs = Variants::BOTH.try_map(|v| parse_variant(ctx, v))?;
     let labels = envs.source.spec().labels.clone();
-    let dfa = Dfa::from_spec(ctx.dfa, &labels, &ctx.label)?;
+    let task = task_dfa(&envs);
+    let dfa = Dfa::from_spec(task.as_ref().unwrap_or(ctx.dfa), &labels, &ctx.label)?;
     for (v, env) in envs.iter() {
         check_dfa(&dfa, env.game(), v, &ctx.label)?;
     }
     Ok(envs)
+}
+
+/// The automaton the games of `envs` need instead of the file's `[dfa]`
+/// ([`Game::task_dfa`]; the source's first).
+pub fn task_dfa<G: Game>(envs: &Variants<GridEnv<G>>) -> Option<crate::dfa::DfaSpec> {
+    envs.source
+        .game()
+        .task_dfa()
+        .or_else(|| envs.target.game().task_dfa())
 }
 
 /// A validated grid variant is its own blueprint: building clones it (the
@@ -68,6 +78,10 @@ impl<G: Game> BuildEnv for GridEnv<G> {
 
     fn build(&self) -> Box<dyn Env> {
         Box::new(self.clone())
+    }
+
+    fn task_dfa(&self) -> Option<crate::dfa::DfaSpec> {
+        self.game().task_dfa()
     }
 
     fn state_space(&self) -> Option<Box<dyn crate::spaces::StateSpace>> {

@@ -7,7 +7,7 @@ use crate::discretize::{Discretizer, DiscretizerSpec};
 use crate::env::context::{EnvContext, Rewards};
 use crate::env::generate::Span;
 use crate::env::variants::Variants;
-use crate::env::{ObsDim, Variant};
+use crate::env::{ObsDim, Observation, Variant};
 use crate::error::{check::Checker, ConfigError};
 use serde::Deserialize;
 
@@ -45,7 +45,14 @@ pub struct VariantFile {
     pub terrain: TerrainSpec,
     pub items: Items,
     pub discretizer: DiscretizerSpec,
+    /// `"full"` or `"task_blind"` ([`crate::env::Observation`]).
+    #[serde(default)]
+    pub observation: Observation,
 }
+
+/// The observation components a task-blind variant leaves out of its
+/// tabular state: what the automaton tracks.
+pub const TASK_BLIND_HIDDEN: [&str; 3] = ["has_power_cell", "has_sensor_array", "has_data_crystal"];
 
 /// `[<variant>.physics]`: every number that changes a trajectory.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
@@ -138,6 +145,10 @@ pub struct Params {
     pub terrain: TerrainSpec,
     pub items: Items,
     pub discretizer: Discretizer,
+    /// `observation = "task_blind"`: the discretizer leaves out
+    /// [`TASK_BLIND_HIDDEN`] and every item touched counts as a label, in
+    /// or out of order (see [`super`], "Task-blind variant").
+    pub blind: bool,
     /// The declared ranges of the context features (`[generator]`), for
     /// [`crate::env::variants::BuildEnv::context`].
     pub context_spans: [Span; 4],
@@ -228,8 +239,14 @@ pub fn parse_table(
     ic.left_open("radius", i.radius, 0.0, 100.0)?;
 
     // The bounds depend on the validated values: the discretizer only needs the names.
+    let blind = cfg.observation.is_blind();
+    let spec = if blind {
+        cfg.discretizer.without(&TASK_BLIND_HIDDEN)
+    } else {
+        cfg.discretizer.clone()
+    };
     let discretizer = Discretizer::new(
-        &cfg.discretizer,
+        &spec,
         &obs_names(),
         &ctx.label,
         &c.key("discretizer"),
@@ -245,6 +262,7 @@ pub fn parse_table(
         terrain: cfg.terrain,
         items: cfg.items,
         discretizer,
+        blind,
         context_spans: g.context_spans(),
     })
 }

@@ -90,6 +90,9 @@ pub(crate) struct ControlStep {
     /// The horizontal engine force of the step (N), when the engine pushes.
     pub force: Option<f32>,
     labels: Labels,
+    /// Task-blind variant: bit `k` set when the rover touched item `k` at
+    /// one of the step's physics steps.
+    touched: u8,
     reward: f64,
     /// The episode terminated during the step (its remaining physics steps
     /// are not run).
@@ -142,6 +145,7 @@ impl Episode {
             had_charge,
             force,
             labels: Labels::new(),
+            touched: 0,
             reward: p.rewards.step,
             terminated: false,
         }
@@ -166,8 +170,19 @@ impl Episode {
             });
         }
         self.last = s;
-        while self.collected < N_ITEMS && world.overlaps(self.collected, s[0], s[1]) {
-            cs.labels.push(self.collected);
+        if p.blind {
+            // Task-blind: every item the rover touches is a label; the next
+            // item in order is collected once touched during the step.
+            for k in 0..N_ITEMS {
+                if world.overlaps(k, s[0], s[1]) {
+                    cs.touched |= 1 << k;
+                }
+            }
+        }
+        while self.collected < N_ITEMS && self.reached(p, world, s, cs) {
+            if !p.blind {
+                cs.labels.push(self.collected);
+            }
             if self.collected == N_ITEMS - 1 {
                 cs.reward += p.rewards.completion;
                 cs.terminated = true;
@@ -182,6 +197,18 @@ impl Episode {
         Ok(cs.terminated)
     }
 
+    /// Whether the next item in order is collected at this physics step:
+    /// the rover overlaps it now, or (task-blind) touched it earlier in the
+    /// control step.
+    #[inline(always)]
+    fn reached(&self, p: &Params, world: &World, s: [f64; 5], cs: &ControlStep) -> bool {
+        if p.blind {
+            cs.touched & (1 << self.collected) != 0
+        } else {
+            world.overlaps(self.collected, s[0], s[1])
+        }
+    }
+
     /// Ends the control step: battery labels and failure, the step limit.
     pub(crate) fn end(&mut self, p: &Params, cs: ControlStep) -> Step {
         let ControlStep {
@@ -189,8 +216,16 @@ impl Episode {
             mut labels,
             mut reward,
             mut terminated,
+            touched,
             ..
         } = cs;
+        // Task-blind: the items touched, in item order, whatever the stage
+        // (the order the DFA reads them in; see [`super`], "Task-blind variant").
+        for k in 0..N_ITEMS {
+            if touched & (1 << k) != 0 {
+                labels.push(k);
+            }
+        }
         if had_charge && self.battery == 0 {
             labels.push(BATTERY_EMPTY);
             if p.battery.on_empty == OnEmpty::Fail && !terminated {

@@ -10,7 +10,7 @@ use crate::discretize::{Discretizer, DiscretizerSpec};
 use crate::env::context::{EnvContext, Rewards};
 use crate::env::generate::Span;
 use crate::env::variants::Variants;
-use crate::env::{ObsDim, Variant};
+use crate::env::{ObsDim, Observation, Variant};
 use crate::error::ConfigError;
 use serde::{Deserialize, Serialize};
 
@@ -55,7 +55,26 @@ pub struct VariantFile {
     pub physics: PhysicsFile,
     pub battery: BatteryFile,
     pub discretizer: DiscretizerSpec,
+    /// `"full"` or `"task_blind"` ([`crate::env::Observation`]).
+    #[serde(default, skip_serializing_if = "is_full")]
+    pub observation: Observation,
 }
+
+fn is_full(o: &Observation) -> bool {
+    *o == Observation::Full
+}
+
+/// The observation components a task-blind variant leaves out of its
+/// tabular state: the four workflow flags the automaton tracks, and
+/// `next_station_distance`, whose station is the next one of the workflow
+/// (so it reads the stage as well).
+pub const TASK_BLIND_HIDDEN: [&str; 5] = [
+    "has_scanner",
+    "scanned",
+    "scanner_returned",
+    "has_item",
+    "next_station_distance",
+];
 
 /// `[<variant>.physics]`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -315,7 +334,12 @@ pub fn parse_table(
     };
 
     let dims = obs_dims(&map, cell, &physics);
-    let discretizer = Discretizer::new(&raw.discretizer, &dims, &ctx.label, &c.key("discretizer"))?;
+    let spec = if raw.observation.is_blind() {
+        raw.discretizer.without(&TASK_BLIND_HIDDEN)
+    } else {
+        raw.discretizer.clone()
+    };
+    let discretizer = Discretizer::new(&spec, &dims, &ctx.label, &c.key("discretizer"))?;
     Ok(Params {
         name: ctx.name.to_string(),
         variant: v,
