@@ -6,11 +6,16 @@ use rand::Rng;
 pub const MAX_ACTIONS: usize = 16;
 
 /// `Q(s, q, a)` stored densely, row-major as `[(s·|Q| + q)·|A| + a]`.
+/// A table made by [`QTable::ignoring_q`] has one row per `s` and reads
+/// every `q` as 0 (`no_automaton`: Q on the environment state alone).
 #[derive(Clone, Debug, PartialEq)]
 pub struct QTable {
     n_states: usize,
     n_q: usize,
     n_actions: usize,
+    /// `q & q_mask` is the automaton index used: `usize::MAX` (every `q`
+    /// its own row), or 0 for a table that ignores `q`.
+    q_mask: usize,
     data: Vec<f64>,
 }
 
@@ -29,8 +34,24 @@ impl QTable {
             n_states,
             n_q,
             n_actions,
+            q_mask: usize::MAX,
             data: vec![init; n],
         }
+    }
+
+    /// A table over the environment state alone, filled with 0: `|Q| = 1`,
+    /// and every access with any automaton state `q` reads row `s`
+    /// (`no_automaton`).
+    pub fn ignoring_q(n_states: usize, n_actions: usize) -> Self {
+        QTable {
+            q_mask: 0,
+            ..QTable::new(n_states, 1, n_actions, 0.0)
+        }
+    }
+
+    /// Whether every automaton state reads the same row ([`QTable::ignoring_q`]).
+    pub fn ignores_q(&self) -> bool {
+        self.q_mask == 0
     }
 
     /// A table holding `data` (in table order: `(s·|Q| + q)·|A| + a`).
@@ -63,8 +84,8 @@ impl QTable {
     /// Flat offset of `(s, q, 0)`.
     #[inline]
     pub fn offset(&self, s: usize, q: usize) -> usize {
-        debug_assert!(s < self.n_states && q < self.n_q);
-        (s * self.n_q + q) * self.n_actions
+        debug_assert!(s < self.n_states && (q & self.q_mask) < self.n_q);
+        (s * self.n_q + (q & self.q_mask)) * self.n_actions
     }
 
     #[inline]
@@ -80,8 +101,8 @@ impl QTable {
         if N == 0 {
             self.offset(s, q)
         } else {
-            debug_assert!(N == self.n_actions && s < self.n_states && q < self.n_q);
-            (s * self.n_q + q) * N
+            debug_assert!(N == self.n_actions && s < self.n_states && (q & self.q_mask) < self.n_q);
+            (s * self.n_q + (q & self.q_mask)) * N
         }
     }
 

@@ -16,6 +16,7 @@
 //! | `cadent_ad_only` | as `cadent` with `λ_PD = 0` |
 //! | `cadent_pd_only` | as `cadent` with `λ_AD = 0` |
 //! | `cadent_additive` | V, ω, r_AD, g_PD as `cadent`; `ΔQ = δ + (1−ω)(r_AD + g_PD[a])` |
+//! | `no_automaton` | as `no_transfer`, on a table over `s` alone (every `q` reads row `s`, [`QTable::ignoring_q`]); the automaton still gives the task's reward and termination |
 //! | `crm` | as `no_transfer`, also for every other non-terminal automaton state (counterfactual experience, [`crate::learn::counterfactual`]) |
 //! | `q_reuse` | as `no_transfer`, from a table that starts at `β·Q_T(χ(s), q, a)` |
 //! | `policy_reuse` | as `no_transfer`; acts on the teacher with probability `ψ·υ^episode` ([`Learner::act_as`]) |
@@ -203,6 +204,7 @@ impl Learner {
                     m.values().iter().map(|&v| beta * v).collect(),
                 )
             }
+            _ if !info.product => QTable::ignoring_q(n_states, n_actions),
             _ => QTable::new(n_states, n_q, n_actions, 0.0),
         };
         let teacher = teacher.as_deref().map(Guidance::new);
@@ -460,7 +462,11 @@ impl Learner {
             info.chi = self.mapped.as_ref().map(|m| m.chi(t.s));
         }
         match method {
-            Method::NoTransfer | Method::Crm | Method::QReuse | Method::PolicyReuse => {
+            Method::NoTransfer
+            | Method::NoAutomaton
+            | Method::Crm
+            | Method::QReuse
+            | Method::PolicyReuse => {
                 let delta = t.r + bootstrap - q_before;
                 info.td_error = delta;
                 info.delta_q = delta;

@@ -40,6 +40,9 @@ pub struct MethodInfo {
     /// Counterfactual experience (CRM): every real transition also updates
     /// every other non-terminal automaton state (as `learning.counterfactual = true`).
     pub counterfactual: bool,
+    /// Q is indexed by the product state `(s, q)`; false: by `s` alone (the
+    /// automaton still gives the task's reward and termination).
+    pub product: bool,
     pub gate: Gate,
     /// The gate scales the student's own TD error, `ΔQ = ω·δ + (1 − ω)·(teacher)`
     /// (eq. 9), so a low ω withholds δ. False without a gate and for
@@ -111,6 +114,7 @@ pub const DEFAULT: MethodInfo = MethodInfo {
     policy: false,
     tactics: Tactics::None,
     counterfactual: false,
+    product: true,
     gate: Gate::None,
     td_gated: false,
     table: None,
@@ -220,6 +224,17 @@ method_table! {
         counterfactual: true,
         color: (82, 84, 163),
         describe: "no teacher: every real transition also updates Q(s, q~, a) for every other non-terminal automaton state q~ (counterfactual experiences, CRM)",
+        ..DEFAULT
+    },
+    /// Q-learning on the environment state alone: what the product state buys.
+    NoAutomaton => MethodInfo {
+        name: "no_automaton",
+        display: "No Automaton",
+        role: Role::Baseline,
+        product: false,
+        experiment: false,
+        color: (140, 86, 75),
+        describe: "Q-learning from scratch on the environment state s alone, the automaton only giving the task's reward and termination (not in the default experiment; for the task-blind variants)",
         ..DEFAULT
     },
     /// Algorithm 1 (eqs. 7–10).

@@ -214,7 +214,8 @@ pub struct Candidate {
 
 /// The untuned methods run as references on the tuning seeds:
 /// `no_transfer` first, then every other method with no search space that
-/// needs no teacher and is not an ablation (`crm`).
+/// needs no teacher, is not an ablation and is in the default experiment
+/// (`crm`; not `no_automaton`).
 pub fn reference_methods() -> Vec<Method> {
     let mut out = vec![Method::reference()];
     out.extend(Method::ALL.iter().copied().filter(|m| {
@@ -222,6 +223,7 @@ pub fn reference_methods() -> Vec<Method> {
             && space(*m).is_empty()
             && !m.needs_teacher()
             && m.info().role == crate::method::Role::Baseline
+            && m.info().experiment
     }));
     out
 }

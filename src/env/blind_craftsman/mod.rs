@@ -91,6 +91,35 @@
 //! | `random_start` | start on a random floor cell | bool | false |
 //! | `wood_capacity` | wood pieces carried at once | 1 ..= 8 | 2 |
 //! | `tool_quota` | tools needed before going home | 1 ..= wood on the map | 3 |
+//! | `observation` | `"full"` or `"task_blind"` (below) | | `"full"` |
+//!
+//! ## Task-blind variant (`observation = "task_blind"`)
+//!
+//! The tabular state is the reachable cell alone (`n_states` = reachable
+//! cells; the observation is `x, y`): carried wood, tools and the
+//! remaining-wood flags are hidden, and the automaton is the agent's memory
+//! ([`crate::env::Observation`], `docs/ENVIRONMENTS.md` "Task-blind variants").
+//! Hiding them alone would not leave `(cell, q)` Markov: a used-up wood tile
+//! is memory the automaton does not track, and the built-in automaton's
+//! `t0w` does not say whether one or two pieces are carried. So the
+//! task-blind rules change the least that restores it:
+//!
+//! - wood tiles are never used up;
+//! - one piece is carried at a time, whatever `wood_capacity` says;
+//! - `wood`, `factory` and `home` are emitted on every `interact` on their
+//!   tile; the effect (and its subgoal reward) happens only when the rules
+//!   allow it: a piece when nothing is carried and the quota still needs one,
+//!   a tool from the carried piece, completion with the quota;
+//! - the automaton is the one of these rules
+//!   ([`env::task_blind_dfa`]: `tK -wood-> tKw -factory-> t(K+1)`, `t<quota>
+//!   -home-> done`, every other label a self-loop): the built-in `[dfa]`'s
+//!   states without its empty-handed `tK -factory-> t(K+1)` moves. It
+//!   replaces the file's `[dfa]` for both variants, so the other variant must
+//!   follow it too (task-blind, or full with `wood_capacity = 1`; the same
+//!   `tool_quota`), else the file is refused.
+//!
+//! Its state is then a function of the hidden (carried, tools) and back,
+//! and every subgoal reward is one automaton move.
 //!
 //! ## Version History
 //!

@@ -85,6 +85,19 @@
 //! | `max_steps` | step limit | 1 ..= 10 000 000 | required |
 //! | `slip` | probability a move goes in a random direction | [0, 1) | 0 |
 //! | `random_start` | start on a random floor cell | bool | false |
+//! | `observation` | `"full"` or `"task_blind"` (below) | | `"full"` |
+//!
+//! ## Task-blind variant (`observation = "task_blind"`)
+//!
+//! The tabular state is the reachable cell alone (`n_states` = reachable
+//! cells; the observation is `x, y`): key, sword and shield are hidden
+//! ([`crate::env::Observation`], `docs/ENVIRONMENTS.md` "Task-blind
+//! variants"). `key`, `chest` and `shield` are emitted on every `interact`
+//! on their tile, whatever the hero holds (the chest without the key too);
+//! the effect and its subgoal reward happen only as above (the key and the
+//! shield once, the chest with the key, once). The built-in DFA ignores a
+//! label that is no progress (self-loops), and its state is a function of
+//! the held items and back, so `(cell, q)` is Markov with no other change.
 //!
 //! ## Version History
 //!

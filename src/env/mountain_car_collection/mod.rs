@@ -139,6 +139,24 @@
 //! | `items.power_cell`, `.sensor_array`, `.data_crystal`, `.base_station` | item x (m) | inside the walls by one radius |
 //! | `items.radius` | item disc radius (m) | (0, 100] |
 //! | `discretizer` | tabular index, see [`crate::discretize`] | |
+//! | `observation` | `"full"` (default) or `"task_blind"` (below) | |
+//!
+//! ## Task-blind variant (`observation = "task_blind"`)
+//!
+//! The discretizer leaves out `has_power_cell`, `has_sensor_array` and
+//! `has_data_crystal` ([`config::TASK_BLIND_HIDDEN`]; the observation vector
+//! is unchanged), and the automaton is the agent's memory
+//! ([`crate::env::Observation`], `docs/ENVIRONMENTS.md` "Task-blind
+//! variants"). Labels no longer depend on the stage: every item the rover
+//! touches at a physics step of the control step is a label, reported once
+//! per control step in item order, in or out of order (the DFA self-loops on
+//! an item that is not the next). The next item in order is collected once
+//! it has been touched at any physics step of the control step (the full
+//! variant tests it at the current physics step only), so the DFA's
+//! progression over the reported labels is exactly the environment's
+//! collection and its rewards. The discretized position is not Markov in
+//! either variant; what the test checks is the automaton's part: the reward
+//! and the next automaton state are functions of the product transition.
 //!
 //! ## Version History
 //!

@@ -165,6 +165,7 @@
 //! | `battery.drain_per_step` | charge per control step | 0 – 1 |
 //! | `battery.charge_per_step` | charge gained per step on the charger | (0, 1] |
 //! | `discretizer` | tabular index over the observation names above | see [`crate::discretize`] |
+//! | `observation` | `"full"` or `"task_blind"` (below) | default `"full"` |
 //!
 //! ### Default variants (`envs/warehouse_robotics.toml`)
 //!
@@ -193,6 +194,16 @@
 //! because with an idle drain a robot stalled against a wall dies slowly,
 //! and a failure worth 0 then looks better to an ε-greedy learner than the
 //! −0.1-per-step wandering it has seen so far (tuning runs got stuck there).
+//!
+//! ## Task-blind variant (`observation = "task_blind"`)
+//!
+//! The discretizer leaves out the four workflow flags and
+//! `next_station_distance` (the distance to the next station *of the
+//! workflow*, so a stage readout too; [`config::TASK_BLIND_HIDDEN`]); the
+//! observation vector is unchanged, and the automaton is the agent's memory
+//! ([`crate::env::Observation`], `docs/ENVIRONMENTS.md` "Task-blind
+//! variants"). Labels are already emitted whatever the stage, so nothing
+//! else changes.
 //!
 //! ## Version History
 //!
