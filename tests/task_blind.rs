@@ -39,6 +39,9 @@ fn label(cfg: &EnvConfig, name: &str) -> usize {
 /// One step of the product: `(s', r, q', terminated, labels as bits)`.
 type Outcome = (usize, u64, usize, bool, u32);
 
+/// A physics product transition `(s, q, a, s', labels as bits, terminated)`.
+type PhysicsKey = (usize, usize, usize, usize, u32, bool);
+
 /// Steps `env` with `a` from product state `q`.
 fn product_step(env: &mut dyn Env, dfa: &Dfa, q: usize, a: usize) -> (Outcome, bool) {
     let st = env.step_indexed(a).unwrap();
@@ -112,7 +115,10 @@ fn grid_product_states_of_the_blind_variants_are_markov_and_the_tabular_states_a
         // Without q the same (s, a) leads to different rewards: the
         // hidden inventory matters, and only the automaton restores it.
         let non_markov = alone.values().filter(|v| v.len() > 1).count();
-        assert!(non_markov > 0, "{env}: the blind tabular state alone looks Markov");
+        assert!(
+            non_markov > 0,
+            "{env}: the blind tabular state alone looks Markov"
+        );
         // The full variants' tabular state is Markov by itself.
         let (_, alone_full) = grid_records(&full(env), 30);
         assert!(alone_full.values().all(|v| v.len() == 1), "{env} (full)");
@@ -123,13 +129,16 @@ fn grid_product_states_of_the_blind_variants_are_markov_and_the_tabular_states_a
 fn blind_labels_do_not_depend_on_the_hidden_inventory() {
     // Dungeon Quest: the chest's label comes without the key too (the DFA
     // self-loops on it); the full variant emits it only when it opens.
-    for (cfg, expect_no_key_chest) in [(blind("dungeon_quest"), true), (full("dungeon_quest"), false)] {
+    for (cfg, expect_no_key_chest) in [
+        (blind("dungeon_quest"), true),
+        (full("dungeon_quest"), false),
+    ] {
         let chest = label(&cfg, "chest");
         let (product, _) = grid_records(&cfg, 150);
         let start = cfg.dfa.initial();
-        let seen = product.iter().any(|(&(_, q, _), outs)| {
-            q == start && outs.iter().any(|o| o.4 & (1 << chest) != 0)
-        });
+        let seen = product
+            .iter()
+            .any(|(&(_, q, _), outs)| q == start && outs.iter().any(|o| o.4 & (1 << chest) != 0));
         assert_eq!(seen, expect_no_key_chest);
     }
 }
@@ -137,7 +146,11 @@ fn blind_labels_do_not_depend_on_the_hidden_inventory() {
 #[test]
 fn blind_craftsman_uses_the_task_blind_automaton() {
     let cfg = blind("blind_craftsman");
-    let names = |d: &Dfa| (0..d.n_states()).map(|q| d.state_name(q).to_string()).collect::<Vec<_>>();
+    let names = |d: &Dfa| {
+        (0..d.n_states())
+            .map(|q| d.state_name(q).to_string())
+            .collect::<Vec<_>>()
+    };
     assert_eq!(names(&cfg.dfa), names(&full("blind_craftsman").dfa));
     // `factory` with nothing carried is no progress.
     let f = label(&cfg, "factory");
@@ -145,7 +158,12 @@ fn blind_craftsman_uses_the_task_blind_automaton() {
     // A full variant carrying two pieces cannot share it.
     common::refused(
         std::env::temp_dir().as_path(),
-        &["envs", "blind_craftsman", "--set", "target.observation=task_blind"],
+        &[
+            "envs",
+            "blind_craftsman",
+            "--set",
+            "target.observation=task_blind",
+        ],
         &["source.observation", "task_blind", "wood_capacity"],
     );
     // With one piece carried at a time it can.
@@ -171,8 +189,7 @@ fn physics_rewards_and_automaton_steps_are_functions_of_the_product_transition()
         let mut e = cfg.build(Variant::Target).unwrap();
         let n_a = e.spec().n_actions();
         let mut rng = ChaCha8Rng::seed_from_u64(3);
-        let mut seen: HashMap<(usize, usize, usize, usize, u32, bool), HashSet<(u64, usize)>> =
-            HashMap::new();
+        let mut seen: HashMap<PhysicsKey, HashSet<(u64, usize)>> = HashMap::new();
         let mut idle_labels = 0;
         for ep in 0..episodes {
             let mut s = e.reset_indexed(ep).unwrap();
@@ -203,10 +220,7 @@ fn reachable(cfg: &EnvConfig) -> HashSet<(usize, usize)> {
     use cadent::env::blind_craftsman::BlindCraftsman;
     use cadent::env::dungeon_quest::DungeonQuest;
     use cadent::env::grid::GridEnv;
-    fn bfs<G: cadent::env::grid::Game>(
-        start: GridEnv<G>,
-        dfa: &Dfa,
-    ) -> HashSet<(usize, usize)> {
+    fn bfs<G: cadent::env::grid::Game>(start: GridEnv<G>, dfa: &Dfa) -> HashSet<(usize, usize)> {
         let mut seen = HashSet::new();
         let mut queue = VecDeque::new();
         let s0 = start.current_index();
@@ -252,7 +266,12 @@ fn counterfactual_states(cfg: &EnvConfig, episodes: u64) -> Vec<(usize, usize)> 
         .lines()
         .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
         .filter(|v| v["counterfactual"].as_bool() == Some(true))
-        .map(|v| (v["s"].as_u64().unwrap() as usize, v["q"].as_u64().unwrap() as usize))
+        .map(|v| {
+            (
+                v["s"].as_u64().unwrap() as usize,
+                v["q"].as_u64().unwrap() as usize,
+            )
+        })
         .collect()
 }
 
@@ -299,7 +318,10 @@ fn no_automaton_learns_the_full_dungeon_quest_but_not_the_blind_one() {
     let cfg = full("dungeon_quest");
     let episodes = cfg.file.learning.episodes;
     let (_, success) = returns(&cfg, Method::NoAutomaton, 0, episodes);
-    assert!(success >= 0.9, "full dungeon_quest: final success {success}");
+    assert!(
+        success >= 0.9,
+        "full dungeon_quest: final success {success}"
+    );
     // Blind: without q the cell cannot tell the stages apart.
     let cfg = blind("dungeon_quest");
     let (_, blind_success) = returns(&cfg, Method::NoAutomaton, 0, episodes);

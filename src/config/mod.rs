@@ -304,8 +304,13 @@ impl EnvConfig {
         if blind {
             followed = blind::drop_hidden(followed, &full_source, &*factory);
         }
-        let mapping = validate_mapping(&followed, &*factory, label)
-            .map_err(|e| if blind { blind::explain(e, &file) } else { e });
+        let mapping = validate_mapping(&followed, &*factory, label).map_err(|e| {
+            if blind {
+                blind::explain(e, &file)
+            } else {
+                e
+            }
+        });
         // A task-blind variant defers the check to the methods that read χ
         // (`blind`).
         if !file.mapping.is_empty() && !blind {

@@ -395,7 +395,11 @@ pub fn task_blind_dfa(quota: u8) -> crate::dfa::DfaSpec {
         states.push(format!("t{k}"));
         states.push(format!("t{k}w"));
         transitions.push(t(format!("t{k}"), LABELS[L_WOOD], format!("t{k}w")));
-        transitions.push(t(format!("t{k}w"), LABELS[L_FACTORY], format!("t{}", k + 1)));
+        transitions.push(t(
+            format!("t{k}w"),
+            LABELS[L_FACTORY],
+            format!("t{}", k + 1),
+        ));
     }
     states.push(format!("t{quota}"));
     states.push("done".to_string());

@@ -245,12 +245,7 @@ pub fn parse_table(
     } else {
         cfg.discretizer.clone()
     };
-    let discretizer = Discretizer::new(
-        &spec,
-        &obs_names(),
-        &ctx.label,
-        &c.key("discretizer"),
-    )?;
+    let discretizer = Discretizer::new(&spec, &obs_names(), &ctx.label, &c.key("discretizer"))?;
     Ok(Params {
         name: ctx.name.to_string(),
         variant: v,
