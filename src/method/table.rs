@@ -233,7 +233,7 @@ method_table! {
         role: Role::Baseline,
         product: false,
         experiment: false,
-        color: (140, 86, 75),
+        color: (101, 67, 33),
         describe: "Q-learning from scratch on the environment state s alone, the automaton only giving the task's reward and termination (not in the default experiment; for the task-blind variants)",
         ..DEFAULT
     },
