@@ -351,6 +351,9 @@ fn trace_replays_to_the_same_q_table() {
                 .map(|x| h.transfer.beta * x)
                 .collect();
             QTable::from_values(LEN * 2, d.n_states(), 3, v)
+        } else if !m.info().product {
+            // no_automaton: one row per s, read with any q.
+            QTable::ignoring_q(LEN * 2, 3)
         } else {
             QTable::new(LEN * 2, d.n_states(), 3, 0.0)
         };
