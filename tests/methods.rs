@@ -718,7 +718,13 @@ fn updates_touch_only_the_visited_pair() {
         for s in 0..N_S {
             for q in 0..N_Q {
                 for a in 0..N_A {
-                    if (s, q, a) != (t.s, t.q, t.a) {
+                    // no_automaton's table has one row per s: every q reads it.
+                    let visited = if m.info().product {
+                        (s, q, a) == (t.s, t.q, t.a)
+                    } else {
+                        (s, a) == (t.s, t.a)
+                    };
+                    if !visited {
                         assert_eq!(l.q.get(s, q, a), before.get(s, q, a), "{m}");
                     }
                 }

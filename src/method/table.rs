@@ -226,7 +226,7 @@ method_table! {
         describe: "no teacher: every real transition also updates Q(s, q~, a) for every other non-terminal automaton state q~ (counterfactual experiences, CRM)",
         ..DEFAULT
     },
-    /// Q-learning on the environment state alone: what the product state buys.
+    /// Q-learning (eq. 2) on the environment state alone, `Q(s, ·)` for every `q`: what the product state buys.
     NoAutomaton => MethodInfo {
         name: "no_automaton",
         display: "No Automaton",
