@@ -392,3 +392,24 @@ fn the_checker_shows_the_blind_state_counts() {
     assert!(o.stdout.contains("task-blind"), "{}", o.stdout);
     assert!(o.stdout.contains("180 tabular states"), "{}", o.stdout);
 }
+
+#[test]
+fn the_environment_checker_passes_on_every_blind_variant() {
+    use cadent::env::checker::{check_env, CheckOptions};
+    for env in [
+        "blind_craftsman",
+        "dungeon_quest",
+        "mountain_car_collection",
+        "warehouse_robotics",
+    ] {
+        let cfg = blind(env);
+        for v in Variant::ALL {
+            let mut e = cfg.build(v).unwrap();
+            let opts = CheckOptions {
+                episodes: 3,
+                ..CheckOptions::default()
+            };
+            check_env(e.as_mut(), opts).unwrap_or_else(|err| panic!("{env} {v}: {err}"));
+        }
+    }
+}
