@@ -399,12 +399,7 @@ fn the_built_in_grid_studies_have_teachers_that_measurably_mislead() {
 /// teacher's alone, and the table is never part of the configuration hash.
 #[test]
 fn every_built_in_misleading_table_loads_and_changes_the_right_side() {
-    for env_name in [
-        "blind_craftsman",
-        "dungeon_quest",
-        "mountain_car_collection",
-        "warehouse_robotics",
-    ] {
+    for env_name in common::TASK_WORLDS {
         let base = cadent::EnvConfig::load(env_name, &[]).unwrap();
         let m = base.file.misleading.clone();
         assert!(!m.source.is_empty(), "{env_name}");

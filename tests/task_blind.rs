@@ -332,12 +332,7 @@ fn no_automaton_learns_the_full_dungeon_quest_but_not_the_blind_one() {
 
 #[test]
 fn mappings_drop_dimensions_both_blind_variants_hide() {
-    for env in [
-        "blind_craftsman",
-        "dungeon_quest",
-        "mountain_car_collection",
-        "warehouse_robotics",
-    ] {
+    for env in common::TASK_WORLDS {
         let cfg = blind(env);
         let m = cfg.mapping().unwrap_or_else(|e| panic!("{env}: {e}"));
         let rows: Vec<String> = m.describe().into_iter().map(|(n, _)| n).collect();
@@ -358,12 +353,7 @@ fn mappings_drop_dimensions_both_blind_variants_hide() {
 #[test]
 fn a_bad_observation_is_refused_naming_the_key_and_the_values() {
     let dir = tempfile::tempdir().unwrap();
-    for env in [
-        "blind_craftsman",
-        "dungeon_quest",
-        "mountain_car_collection",
-        "warehouse_robotics",
-    ] {
+    for env in common::TASK_WORLDS {
         common::refused(
             dir.path(),
             &["envs", env, "--set", "target.observation=blind"],
@@ -396,12 +386,7 @@ fn the_checker_shows_the_blind_state_counts() {
 #[test]
 fn the_environment_checker_passes_on_every_blind_variant() {
     use cadent::env::checker::{check_env, CheckOptions};
-    for env in [
-        "blind_craftsman",
-        "dungeon_quest",
-        "mountain_car_collection",
-        "warehouse_robotics",
-    ] {
+    for env in common::TASK_WORLDS {
         let cfg = blind(env);
         for v in Variant::ALL {
             let mut e = cfg.build(v).unwrap();

@@ -9,6 +9,14 @@ use assert_cmd::Command;
 use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
 
+/// The four task worlds of the paper (every built-in but the classic car).
+pub const TASK_WORLDS: [&str; 4] = [
+    "blind_craftsman",
+    "dungeon_quest",
+    "mountain_car_collection",
+    "warehouse_robotics",
+];
+
 /// Exit code and captured output of one `cadent` command.
 pub struct Out {
     pub code: i32,

@@ -76,27 +76,18 @@ impl Game for DungeonQuest {
         Inventory::default()
     }
 
+    /// An item acts once (the key, the shield; the chest with the key), and
+    /// its label comes with the effect, or, task-blind, on every `interact`
+    /// on its tile: the DFA's self-loops ignore a label that is no progress
+    /// (a second `key`, `chest` without the key), so the automaton state, a
+    /// function of the held items, is exactly the memory the hidden
+    /// inventory needs.
     #[inline]
     fn interact(&self, tile: Tile, inv: &mut Inventory, fx: &mut Effects) {
-        if self.blind {
-            return blind_interact(tile, inv, fx);
-        }
-        match tile.kind {
-            KEY if !inv.key => {
-                inv.key = true;
-                fx.labels.push(L_KEY);
-                fx.subgoals = 1;
-            }
-            CHEST if inv.key && !inv.sword => {
-                inv.sword = true;
-                fx.labels.push(L_CHEST);
-                fx.subgoals = 1;
-            }
-            SHIELD if !inv.shield => {
-                inv.shield = true;
-                fx.labels.push(L_SHIELD);
-                fx.subgoals = 1;
-            }
+        let (label, allowed, held) = match tile.kind {
+            KEY => (L_KEY, true, &mut inv.key),
+            CHEST => (L_CHEST, inv.key, &mut inv.sword),
+            SHIELD => (L_SHIELD, true, &mut inv.shield),
             DRAGON => {
                 fx.labels.push(L_DRAGON);
                 fx.outcome = if inv.sword && inv.shield {
@@ -104,8 +95,17 @@ impl Game for DungeonQuest {
                 } else {
                     Outcome::Failure
                 };
+                return;
             }
-            _ => {}
+            _ => return,
+        };
+        let acts = allowed && !*held;
+        if acts || self.blind {
+            fx.labels.push(label);
+        }
+        if acts {
+            *held = true;
+            fx.subgoals = 1;
         }
     }
 
@@ -200,47 +200,5 @@ impl Game for DungeonQuest {
             vec![k, s, d],
             vec![s, k, d],
         ]
-    }
-}
-
-/// `interact` of the task-blind variant: the item's label on every
-/// `interact` on its tile, the effect only when the rules allow it (the key
-/// and shield once, the chest with the key, once). The DFA's self-loops
-/// ignore a label that is no progress (a second `key`, `chest` without the
-/// key), so the automaton state, which is a function of the held items, is
-/// exactly the memory the hidden inventory needs.
-#[inline]
-fn blind_interact(tile: Tile, inv: &mut Inventory, fx: &mut Effects) {
-    match tile.kind {
-        KEY => {
-            fx.labels.push(L_KEY);
-            if !inv.key {
-                inv.key = true;
-                fx.subgoals = 1;
-            }
-        }
-        CHEST => {
-            fx.labels.push(L_CHEST);
-            if inv.key && !inv.sword {
-                inv.sword = true;
-                fx.subgoals = 1;
-            }
-        }
-        SHIELD => {
-            fx.labels.push(L_SHIELD);
-            if !inv.shield {
-                inv.shield = true;
-                fx.subgoals = 1;
-            }
-        }
-        DRAGON => {
-            fx.labels.push(L_DRAGON);
-            fx.outcome = if inv.sword && inv.shield {
-                Outcome::Success
-            } else {
-                Outcome::Failure
-            };
-        }
-        _ => {}
     }
 }
